@@ -1,0 +1,234 @@
+//! The synthetic atrium's data sets, with seed 001's counts (Table 1): Real (852 capture
+//! images on a walking path), the medium (145, ground level near the training path) and
+//! low (198, drone altitude far from it) coverage sequences, and per sequence the rendered
+//! Coincide (the evaluation poses) and Diverge (interpolated and perturbed) sets.
+
+use std::f64::consts::TAU;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+use super::{PlannedFrame, item_rng, item_seed};
+use crate::data::Camera;
+use crate::geometry::{Pose, interpolate};
+use crate::render::Mode;
+use crate::scene::{Scene, atrium};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AtriumConfig {
+    pub width: u32,
+    pub height: u32,
+    /// Horizontal field of view; the focal length follows from it.
+    pub hfov_deg: f64,
+    /// Images per set (seed 001, Table 1).
+    pub real: usize,
+    pub medium: usize,
+    pub low: usize,
+    pub diverge_medium: usize,
+    pub diverge_low: usize,
+    /// Diverge noise (seed 001, section 4): per position component in metres and per
+    /// quaternion component before renormalizing.
+    pub diverge_position_sigma: f64,
+    pub diverge_quaternion_sigma: f64,
+    /// Pedestrians in capture images (dynamic occluders).
+    pub pedestrians: bool,
+}
+
+impl Default for AtriumConfig {
+    fn default() -> Self {
+        AtriumConfig {
+            width: 640,
+            height: 480,
+            hfov_deg: 60.0,
+            real: 852,
+            medium: 145,
+            low: 198,
+            diverge_medium: 1150,
+            diverge_low: 1458,
+            diverge_position_sigma: 1.0,
+            diverge_quaternion_sigma: 0.1,
+            pedestrians: true,
+        }
+    }
+}
+
+/// Evaluation sequences of the atrium.
+pub const SEQUENCES: [&str; 2] = ["medium", "low"];
+
+impl AtriumConfig {
+    pub fn camera(&self) -> Camera {
+        Camera::from_hfov(self.width, self.height, self.hfov_deg)
+    }
+
+    /// Split names with the mode that renders them.
+    pub fn splits(&self) -> Vec<(String, Mode)> {
+        let mut splits = vec![("real".to_string(), Mode::Capture)];
+        splits.extend(SEQUENCES.iter().map(|s| (s.to_string(), Mode::Capture)));
+        for kind in ["coincide", "diverge"] {
+            splits.extend(SEQUENCES.iter().map(|s| (format!("{kind}-{s}"), Mode::Model)));
+        }
+        splits
+    }
+
+    /// Every frame of every split, with its pose, mode, dynamic objects and seed.
+    pub fn plan(&self, scene: &Scene, seed: u64) -> Vec<PlannedFrame> {
+        let real = walking_path(self.real, seed);
+        let medium = medium_sequence(self.medium, seed);
+        let low = low_sequence(self.low, seed);
+        let diverge_medium = self.diverge(&medium, self.diverge_medium, "diverge-medium", seed);
+        let diverge_low = self.diverge(&low, self.diverge_low, "diverge-low", seed);
+        let sets: [(&str, Mode, &[Pose]); 7] = [
+            ("real", Mode::Capture, &real),
+            ("medium", Mode::Capture, &medium),
+            ("low", Mode::Capture, &low),
+            ("coincide-medium", Mode::Model, &medium),
+            ("coincide-low", Mode::Model, &low),
+            ("diverge-medium", Mode::Model, &diverge_medium),
+            ("diverge-low", Mode::Model, &diverge_low),
+        ];
+        let mut frames = Vec::new();
+        for (split, mode, poses) in sets {
+            for (index, pose) in poses.iter().enumerate() {
+                let dynamic = if mode == Mode::Capture && self.pedestrians {
+                    atrium::pedestrians(scene, pose, &mut item_rng(seed ^ 0x9ed, split, index))
+                } else {
+                    Vec::new()
+                };
+                frames.push(PlannedFrame {
+                    split: split.to_string(),
+                    index,
+                    pose: *pose,
+                    mode,
+                    dynamic,
+                    randomize: false,
+                    seed: item_seed(seed, split, index),
+                });
+            }
+        }
+        frames
+    }
+
+    /// Seed 001's Diverge set: `count` poses interpolated evenly along the evaluation
+    /// trajectory, each perturbed by Gaussian noise on the position components and on the
+    /// quaternion components (renormalized). A perturbed camera that would stand inside a
+    /// wall or pillar is drawn again (up to 50 times, then kept at its interpolated pose),
+    /// since a render from inside geometry shows nothing of the scene.
+    fn diverge(&self, sequence: &[Pose], count: usize, split: &str, seed: u64) -> Vec<Pose> {
+        let position = Normal::new(0.0, self.diverge_position_sigma).expect("finite sigma");
+        let quaternion = Normal::new(0.0, self.diverge_quaternion_sigma).expect("finite sigma");
+        (0..count)
+            .map(|i| {
+                let t = if count > 1 { i as f64 * (sequence.len() - 1) as f64 / (count - 1) as f64 } else { 0.0 };
+                let k = (t.floor() as usize).min(sequence.len().saturating_sub(2));
+                let base = if sequence.len() > 1 { interpolate(&sequence[k], &sequence[k + 1], t - k as f64) } else { sequence[0] };
+                let mut rng = item_rng(seed, split, i);
+                (0..50)
+                    .map(|_| {
+                        let p = base.position + Vector3::from_fn(|_, _| position.sample(&mut rng));
+                        let q = base.rotation.into_inner() + nalgebra::Quaternion::from_parts(quaternion.sample(&mut rng), Vector3::from_fn(|_, _| quaternion.sample(&mut rng)));
+                        Pose::new(p, UnitQuaternion::from_quaternion(q))
+                    })
+                    .find(|p| p.position.z > 0.3 && atrium::is_free(&p.position, 0.5))
+                    .unwrap_or(base)
+            })
+            .collect()
+    }
+}
+
+/// A camera at `position` looking at heading `yaw` (degrees from world +x towards +y),
+/// pitched up by `pitch` and rolled by `roll` about its optical axis.
+pub fn camera_pose(position: Vector3<f64>, yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> Pose {
+    let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
+    let forward = Vector3::new(pitch.cos() * yaw.cos(), pitch.cos() * yaw.sin(), pitch.sin());
+    let level = Pose::look_at(position, position + forward, Vector3::z());
+    let roll = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll_deg.to_radians());
+    Pose::new(position, level.rotation * roll)
+}
+
+/// A point on a closed rounded-rectangle loop (centre, half sizes, corner radius) at
+/// arc-length fraction `u` in [0, 1), with the heading of travel in degrees.
+fn loop_point(centre: [f64; 2], half: [f64; 2], radius: f64, u: f64) -> (Vector3<f64>, f64) {
+    let (sx, sy) = (half[0] - radius, half[1] - radius);
+    let straight = [2.0 * sx, 2.0 * sy, 2.0 * sx, 2.0 * sy];
+    let arc = 0.5 * std::f64::consts::PI * radius;
+    let total: f64 = straight.iter().sum::<f64>() + 4.0 * arc;
+    let mut d = u.rem_euclid(1.0) * total;
+    // Start at the bottom-left end of the bottom edge, travel anticlockwise (+x first).
+    let corners = [[sx, -sy], [sx, sy], [-sx, sy], [-sx, -sy]];
+    let headings = [0.0f64, 90.0, 180.0, 270.0];
+    for side in 0..4 {
+        let h = headings[side].to_radians();
+        let dir = [h.cos(), h.sin()];
+        let end = corners[side];
+        let start = [end[0] - dir[0] * straight[side], end[1] - dir[1] * straight[side]];
+        if d <= straight[side] {
+            let p = [start[0] + dir[0] * d, start[1] + dir[1] * d];
+            return (Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0), headings[side]);
+        }
+        d -= straight[side];
+        if d <= arc {
+            let a = h - 0.5 * std::f64::consts::PI + d / radius;
+            let p = [end[0] + radius * a.cos(), end[1] + radius * a.sin()];
+            return (Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0), headings[side] + (d / radius).to_degrees());
+        }
+        d -= arc;
+    }
+    loop_point(centre, half, radius, 0.0)
+}
+
+/// Real: a photographer walking a loop through the western part of the courtyard at eye
+/// height, turning to photograph facades to the sides and ahead, as one does for SfM.
+fn walking_path(count: usize, seed: u64) -> Vec<Pose> {
+    let look_offsets = [0.0, 50.0, 95.0, -50.0, -95.0, 20.0, -20.0, 140.0];
+    (0..count)
+        .map(|i| {
+            let mut rng = item_rng(seed, "real", i);
+            let u = (i as f64 + rng.gen_range(-0.3..0.3)) / count as f64;
+            let (mut p, heading) = loop_point([17.0, 17.5], [10.5, 12.0], 4.0, u);
+            p.z = 1.6 + rng.gen_range(-0.08..0.08);
+            p.x += rng.gen_range(-0.4..0.4);
+            p.y += rng.gen_range(-0.4..0.4);
+            let yaw = heading + look_offsets[i % look_offsets.len()] + rng.gen_range(-12.0..12.0);
+            camera_pose(p, yaw, rng.gen_range(-2.0..14.0), rng.gen_range(-2.0..2.0))
+        })
+        .collect()
+}
+
+/// Medium coverage: a walk at ground level close to the training loop (offset inwards and
+/// outwards by 1-3 m), looking mostly ahead and to the sides at angles between the training
+/// views.
+fn medium_sequence(count: usize, seed: u64) -> Vec<Pose> {
+    (0..count)
+        .map(|i| {
+            let mut rng = item_rng(seed, "medium", i);
+            let u = 0.1 + 0.75 * i as f64 / count.max(1) as f64;
+            let offset = 2.0 * (TAU * 2.0 * u).sin();
+            let (mut p, heading) = loop_point([17.0, 17.5], [10.5 + offset, 12.0 + offset], 4.0, u);
+            p.z = 1.5 + rng.gen_range(-0.05..0.05);
+            let yaw = heading + 35.0 * (TAU * 5.0 * u).sin() + rng.gen_range(-5.0..5.0);
+            camera_pose(p, yaw, 3.0 + rng.gen_range(-3.0..3.0), rng.gen_range(-1.5..1.5))
+        })
+        .collect()
+}
+
+/// Low coverage: a drone flight at 6-12 m over the eastern part of the courtyard, pitched
+/// down 20-45 degrees, far from the training path in position and viewing direction.
+fn low_sequence(count: usize, seed: u64) -> Vec<Pose> {
+    (0..count)
+        .map(|i| {
+            let mut rng = item_rng(seed, "low", i);
+            let u = i as f64 / count.max(1) as f64;
+            // A figure-of-eight over x in [25, 35], y in [5, 31].
+            let a = TAU * u;
+            let p = Vector3::new(30.5 + 4.5 * (2.0 * a).sin(), 18.0 + 12.0 * a.sin(), 9.0 + 3.0 * (3.0 * a).sin());
+            let velocity = Vector3::new(9.0 * (2.0 * a).cos(), 12.0 * a.cos(), 0.0);
+            let heading = velocity.y.atan2(velocity.x).to_degrees();
+            let yaw = heading + 40.0 * (TAU * 3.0 * u).cos() + rng.gen_range(-6.0..6.0);
+            let pitch = -(32.5 + 12.5 * (TAU * 4.0 * u).sin()) + rng.gen_range(-2.0..2.0);
+            camera_pose(p, yaw, pitch, rng.gen_range(-4.0..4.0))
+        })
+        .collect()
+}

@@ -1,0 +1,136 @@
+//! Rendered data sets: plan every frame (pose, mode, dynamic objects, seed), render them on
+//! all cores, and write them as a locbench manifest v1 into a cache entry.
+
+pub mod atrium;
+pub mod quadrotor;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use image::ImageEncoder;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+
+use crate::data::{Camera, Dataset, Frame};
+use crate::geometry::Pose;
+use crate::render::{Mode, Renderer};
+use crate::scene::{Scene, Surface};
+
+/// One image to render.
+#[derive(Debug, Clone)]
+pub struct PlannedFrame {
+    pub split: String,
+    pub index: usize,
+    pub pose: Pose,
+    pub mode: Mode,
+    /// Surfaces present in this image only (pedestrians, the quadrotor's target object).
+    pub dynamic: Vec<Surface>,
+    /// Apply domain randomization (seed 002) after rendering.
+    pub randomize: bool,
+    pub seed: u64,
+}
+
+impl PlannedFrame {
+    pub fn image_path(&self) -> PathBuf {
+        PathBuf::from(format!("images/{}/{:05}.png", self.split, self.index))
+    }
+
+    pub fn depth_path(&self) -> PathBuf {
+        PathBuf::from(format!("depth/{}/{:05}.png", self.split, self.index))
+    }
+}
+
+/// A seed for one item of a split, independent of the order items are produced in.
+pub fn item_seed(seed: u64, split: &str, index: usize) -> u64 {
+    let mut h = blake3::Hasher::new();
+    h.update(&seed.to_le_bytes());
+    h.update(split.as_bytes());
+    h.update(&(index as u64).to_le_bytes());
+    u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().unwrap())
+}
+
+pub fn item_rng(seed: u64, split: &str, index: usize) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(item_seed(seed, split, index))
+}
+
+/// Renders `frames` into `out` (images/, depth/) on all cores and returns the data set's
+/// frames in plan order. Every image depends only on its own plan entry, so the bytes are
+/// the same whatever the number of threads.
+pub fn render_frames(
+    name: &str,
+    scene: &Scene,
+    camera: &Camera,
+    frames: &[PlannedFrame],
+    out: &Path,
+    quiet: bool,
+) -> Result<Dataset> {
+    let uses = |mode| frames.iter().any(|f| f.mode == mode);
+    let capture = uses(Mode::Capture).then(|| Renderer::new(scene, Mode::Capture));
+    let model = uses(Mode::Model).then(|| Renderer::new(scene, Mode::Model));
+    for f in frames {
+        for path in [f.image_path(), f.depth_path()] {
+            std::fs::create_dir_all(out.join(path.parent().unwrap()))?;
+        }
+    }
+    let progress = progress_bar(frames.len() as u64, &format!("rendering {name}"), quiet);
+    frames.par_iter().try_for_each(|f| -> Result<()> {
+        let renderer = match f.mode {
+            Mode::Capture => capture.as_ref(),
+            Mode::Model => model.as_ref(),
+        }
+        .expect("a renderer for every mode in the plan");
+        let mut rendered = renderer.render(camera, &f.pose, &f.dynamic, f.seed);
+        if f.randomize {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(f.seed ^ 0x5eed_d0a1);
+            crate::render::randomize_domain(&mut rendered.rgb, &mut rng);
+        }
+        write_png_rgb(&out.join(f.image_path()), &rendered.rgb)?;
+        write_png_depth(&out.join(f.depth_path()), &rendered.depth_png())?;
+        progress.inc(1);
+        Ok(())
+    })?;
+    progress.finish_and_clear();
+    Ok(Dataset {
+        name: name.to_string(),
+        root: out.to_path_buf(),
+        camera: camera.clone(),
+        frames: frames
+            .iter()
+            .map(|f| Frame { image: f.image_path(), split: f.split.clone(), pose: f.pose, depth: Some(f.depth_path()) })
+            .collect(),
+    })
+}
+
+pub fn progress_bar(len: u64, message: &str, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len).with_message(message.to_string());
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>20} [{bar:30}] {pos}/{len} {per_sec} ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+fn png_encoder(path: &Path) -> Result<PngEncoder<std::io::BufWriter<std::fs::File>>> {
+    let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    Ok(PngEncoder::new_with_quality(std::io::BufWriter::new(file), CompressionType::Fast, FilterType::Adaptive))
+}
+
+fn write_png_rgb(path: &Path, img: &image::RgbImage) -> Result<()> {
+    png_encoder(path)?
+        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+fn write_png_depth(path: &Path, img: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>) -> Result<()> {
+    let bytes: Vec<u8> = img.as_raw().iter().flat_map(|v| v.to_ne_bytes()).collect();
+    png_encoder(path)?
+        .write_image(&bytes, img.width(), img.height(), image::ExtendedColorType::L16)
+        .with_context(|| format!("writing {}", path.display()))
+}

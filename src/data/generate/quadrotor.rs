@@ -1,0 +1,98 @@
+//! Seed 002's object data: a red cuboid seen from a quadrotor camera. Sets NoRot (the
+//! object's yaw fixed at 0, 3002 images) and Rot (yaw uniform over the circle, 5236 images),
+//! and optionally a domain-randomized copy of Rot's distribution. Labels, the object's
+//! (x, y, z) in the camera frame and its yaw theta, go to `labels.csv` beside the manifest.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+
+use super::{PlannedFrame, item_rng, item_seed};
+use crate::data::Camera;
+use crate::render::Mode;
+use crate::scene::{Scene, quadrotor};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QuadrotorConfig {
+    /// The paper used 640 x 360.
+    pub width: u32,
+    pub height: u32,
+    pub hfov_deg: f64,
+    pub norot: usize,
+    pub rot: usize,
+    /// Images with domain randomization (contrast, hue, lighting), yaw as in Rot; 0 for none.
+    pub randomized: usize,
+}
+
+impl Default for QuadrotorConfig {
+    fn default() -> Self {
+        QuadrotorConfig { width: 640, height: 360, hfov_deg: 70.0, norot: 3002, rot: 5236, randomized: 0 }
+    }
+}
+
+/// The label of one image.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct LabelRow {
+    pub image: String,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub theta_deg: f64,
+}
+
+impl QuadrotorConfig {
+    pub fn camera(&self) -> Camera {
+        Camera::from_hfov(self.width, self.height, self.hfov_deg)
+    }
+
+    pub fn splits(&self) -> Vec<(String, usize)> {
+        [("norot", self.norot), ("rot", self.rot), ("randomized", self.randomized)]
+            .into_iter()
+            .filter(|(_, n)| *n > 0)
+            .map(|(s, n)| (s.to_string(), n))
+            .collect()
+    }
+
+    /// Every frame with its label.
+    pub fn plan(&self, scene: &Scene, seed: u64) -> Vec<(PlannedFrame, LabelRow)> {
+        let mut out = Vec::new();
+        for (split, count) in self.splits() {
+            for index in 0..count {
+                let sample = quadrotor::sample(scene, split != "norot", &mut item_rng(seed, &split, index));
+                let frame = PlannedFrame {
+                    split: split.clone(),
+                    index,
+                    pose: sample.camera,
+                    mode: Mode::Capture,
+                    dynamic: sample.dynamic,
+                    randomize: split == "randomized",
+                    seed: item_seed(seed, &split, index),
+                };
+                let l = &sample.label;
+                let image = frame.image_path().to_string_lossy().into_owned();
+                out.push((frame, LabelRow { image, x: l.x, y: l.y, z: l.z, theta_deg: l.theta_deg }));
+            }
+        }
+        out
+    }
+}
+
+pub const LABELS_FILE: &str = "labels.csv";
+
+pub fn write_labels(out: &Path, labels: &[LabelRow]) -> Result<()> {
+    let path = out.join(LABELS_FILE);
+    let mut w = csv::Writer::from_path(&path).with_context(|| format!("creating {}", path.display()))?;
+    for l in labels {
+        w.serialize(l)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+pub fn read_labels(root: &Path) -> Result<Vec<LabelRow>> {
+    let path = root.join(LABELS_FILE);
+    let mut r = csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+    r.deserialize().enumerate().map(|(i, row)| row.with_context(|| format!("{}:{}", path.display(), i + 2))).collect()
+}

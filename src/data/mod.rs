@@ -1,0 +1,150 @@
+//! Data sets: the plain types every stage reads (`Camera`, `Frame`, `Dataset`), the
+//! importers for users' data, and the locbench manifest v1 that generated sets are stored in.
+
+pub mod cambridge;
+pub mod coverage;
+pub mod error;
+pub mod generate;
+pub mod import;
+pub mod kitti;
+pub mod manifest;
+pub mod prepare;
+pub mod sevenscenes;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Pose;
+
+pub use error::DataError;
+
+/// Pinhole intrinsics in pixels, with optional OpenCV radial/tangential distortion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camera {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub k1: f64,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub k2: f64,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub p1: f64,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub p2: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+impl Camera {
+    /// An ideal pinhole with the principal point at the image centre and square pixels,
+    /// focal length from the horizontal field of view.
+    pub fn from_hfov(width: u32, height: u32, hfov_deg: f64) -> Self {
+        let f = 0.5 * width as f64 / (0.5 * hfov_deg.to_radians()).tan();
+        Camera::pinhole(width, height, f)
+    }
+
+    pub fn pinhole(width: u32, height: u32, focal: f64) -> Self {
+        Camera {
+            width,
+            height,
+            fx: focal,
+            fy: focal,
+            cx: 0.5 * width as f64,
+            cy: 0.5 * height as f64,
+            k1: 0.0,
+            k2: 0.0,
+            p1: 0.0,
+            p2: 0.0,
+        }
+    }
+
+    /// Pixel coordinates of a camera-frame point (no distortion), None behind the camera.
+    pub fn project(&self, p: &nalgebra::Vector3<f64>) -> Option<(f64, f64)> {
+        (p.z > 0.0).then(|| (self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
+    }
+
+    /// The camera-frame point at pixel (u, v) with z-depth `depth`.
+    pub fn back_project(&self, u: f64, v: f64, depth: f64) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::new((u - self.cx) / self.fx * depth, (v - self.cy) / self.fy * depth, depth)
+    }
+}
+
+/// Whether an image stands for a photo (`capture`) or a render of a reconstructed model
+/// (`model`); Table 1 counts them as real and rendered images.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Source {
+    Capture,
+    Model,
+}
+
+/// One image of a data set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Image path relative to the data set root.
+    pub image: PathBuf,
+    /// Split name: train, test, medium, low, ...
+    pub split: String,
+    pub pose: Pose,
+    /// 16-bit PNG depth in millimetres, relative to the root.
+    pub depth: Option<PathBuf>,
+}
+
+/// A validated data set: every image exists, names are unique, poses are finite.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    pub name: String,
+    pub root: PathBuf,
+    pub camera: Camera,
+    pub frames: Vec<Frame>,
+}
+
+impl Dataset {
+    pub fn split(&self, name: &str) -> impl Iterator<Item = &Frame> {
+        self.frames.iter().filter(move |f| f.split == name)
+    }
+
+    /// Number of frames per split, in name order.
+    pub fn split_counts(&self) -> BTreeMap<&str, usize> {
+        let mut counts = BTreeMap::new();
+        for f in &self.frames {
+            *counts.entry(f.split.as_str()).or_default() += 1;
+        }
+        counts
+    }
+
+    pub fn image_path(&self, frame: &Frame) -> PathBuf {
+        self.root.join(&frame.image)
+    }
+
+    pub fn depth_path(&self, frame: &Frame) -> Option<PathBuf> {
+        frame.depth.as_ref().map(|d| self.root.join(d))
+    }
+}
+
+/// Checks that the files a data set names exist, reporting how many are missing and the
+/// first few, relative to `file` (the list that named them).
+pub fn check_files_exist(root: &Path, file: &Path, frames: &[Frame]) -> Result<(), DataError> {
+    let missing: Vec<&Path> = frames
+        .iter()
+        .flat_map(|f| std::iter::once(f.image.as_path()).chain(f.depth.as_deref()))
+        .filter(|p| !root.join(p).is_file())
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let first: Vec<String> = missing.iter().take(5).map(|p| p.display().to_string()).collect();
+    Err(DataError::file(
+        file,
+        format!("{} image file(s) missing under {}, first: {}", missing.len(), root.display(), first.join(", ")),
+    ))
+}

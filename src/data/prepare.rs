@@ -1,0 +1,77 @@
+//! A suite's data, ready for the methods: generated into the cache (or found there), or
+//! imported and validated.
+
+use std::collections::BTreeSet;
+
+use anyhow::{Context, Result};
+
+use super::generate::{quadrotor, render_frames};
+use super::import::{ImportOptions, import};
+use super::{Dataset, manifest};
+use crate::cache::{Cache, Origin, key_of};
+use crate::render::Mode;
+use crate::scene;
+use crate::suite::{DataSpec, Suite};
+
+pub struct PreparedData {
+    pub dataset: Dataset,
+    /// Splits rendered in `model` mode (counted as rendered, not real, in Table 1).
+    pub rendered_splits: BTreeSet<String>,
+    /// Whether the data came from the cache (None: imported).
+    pub origin: Option<Origin>,
+}
+
+/// Cache stage name of generated data sets.
+pub const STAGE: &str = "data";
+
+/// The cache key of a suite's generated data (None for imported data).
+pub fn data_key(suite: &Suite) -> Option<String> {
+    match &suite.data {
+        DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed))),
+        DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed))),
+        DataSpec::Import(_) => None,
+    }
+}
+
+pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData> {
+    let name = &suite.name;
+    let seed = suite.seed;
+    let (path, origin, rendered_splits) = match &suite.data {
+        DataSpec::Import(spec) => {
+            let dataset = import(spec.format, &spec.path, &ImportOptions { focal: spec.focal })?;
+            suite.check_splits(&split_names(&dataset)).context("the suite does not fit its data")?;
+            return Ok(PreparedData { dataset, rendered_splits: BTreeSet::new(), origin: None });
+        }
+        DataSpec::Atrium(config) => {
+            let key = data_key(suite).expect("generated");
+            let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
+                let scene = scene::atrium::build(seed);
+                let frames = config.plan(&scene, seed);
+                let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
+                manifest::write_index(&dataset, out).context("writing the manifest")?;
+                Ok(())
+            })?;
+            let rendered = config.splits().into_iter().filter(|(_, m)| *m == Mode::Model).map(|(s, _)| s).collect();
+            (path, origin, rendered)
+        }
+        DataSpec::Quadrotor(config) => {
+            let key = data_key(suite).expect("generated");
+            let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
+                let scene = scene::quadrotor::build(seed);
+                let (frames, labels): (Vec<_>, Vec<_>) = config.plan(&scene, seed).into_iter().unzip();
+                let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
+                quadrotor::write_labels(out, &labels)?;
+                manifest::write_index(&dataset, out).context("writing the manifest")?;
+                Ok(())
+            })?;
+            (path, origin, BTreeSet::new())
+        }
+    };
+    let mut dataset = manifest::read(&path)?;
+    dataset.name = name.clone();
+    Ok(PreparedData { dataset, rendered_splits, origin: Some(origin) })
+}
+
+pub fn split_names(dataset: &Dataset) -> Vec<String> {
+    dataset.split_counts().keys().map(|s| s.to_string()).collect()
+}

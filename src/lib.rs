@@ -1,0 +1,14 @@
+//! locbench: a benchmark harness for camera localization.
+//!
+//! One module per stage of the flow in DESIGN.md: `data` (formats, importers, generation),
+//! `scene` and `render` (the synthetic data), `cache` (keyed, atomic outputs), `suite`
+//! (the suite file), `report` (tables), and the `bench` CLI on top.
+
+pub mod cache;
+pub mod data;
+pub mod eval;
+pub mod geometry;
+pub mod render;
+pub mod report;
+pub mod scene;
+pub mod suite;

@@ -1,0 +1,169 @@
+//! `bench`: the locbench command line.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+
+use locbench::cache::{Cache, Origin};
+use locbench::data::coverage::coverage;
+use locbench::data::import::{Format, ImportOptions, import};
+use locbench::data::prepare::{PreparedData, prepare};
+use locbench::data::{Dataset, manifest};
+use locbench::geometry::Pose;
+use locbench::report::table1;
+use locbench::suite::Suite;
+
+#[derive(Parser)]
+#[command(name = "bench", version, about = "Benchmark camera localization methods on scenes and sequences")]
+struct Cli {
+    /// No progress bars (for CI logs).
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a suite: prepare its data and print Table 1.
+    Run { suite: PathBuf },
+    /// Generate, import and export data sets.
+    #[command(subcommand)]
+    Data(DataCommand),
+}
+
+#[derive(Subcommand)]
+enum DataCommand {
+    /// Render every data set a suite declares (cached) and print Table 1.
+    Generate { suite: PathBuf },
+    /// Validate a data set in a known format and print a summary.
+    Import {
+        #[arg(long)]
+        format: Format,
+        path: PathBuf,
+        /// Focal length in pixels (Cambridge Landmarks without reconstruction.nvm).
+        #[arg(long)]
+        focal: Option<f64>,
+    },
+    /// Write a data set (a suite's data, or one imported with --format) as another format.
+    Export {
+        /// A suite file, or a data set folder together with --format.
+        source: PathBuf,
+        #[arg(long, value_enum)]
+        to: ExportFormat,
+        out: PathBuf,
+        /// The format of SOURCE when it is a data set folder.
+        #[arg(long)]
+        format: Option<Format>,
+        #[arg(long)]
+        focal: Option<f64>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ExportFormat {
+    Manifest,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let cache = Cache::from_env();
+    match cli.command {
+        Command::Run { suite } | Command::Data(DataCommand::Generate { suite }) => {
+            let suite = Suite::load(&suite)?;
+            let data = prepare_reporting(&suite, &cache, cli.quiet)?;
+            println!("\nTable 1: {} ({} images)\n", suite.name, data.dataset.frames.len());
+            println!("{}", table1::build(&suite, &data).to_markdown());
+        }
+        Command::Data(DataCommand::Import { format, path, focal }) => {
+            let dataset = import(format, &path, &ImportOptions { focal })?;
+            print!("{}", summary(&dataset));
+        }
+        Command::Data(DataCommand::Export { source, to: ExportFormat::Manifest, out, format, focal }) => {
+            let dataset = match format {
+                Some(format) => import(format, &source, &ImportOptions { focal })?,
+                None => prepare_reporting(&Suite::load(&source)?, &cache, cli.quiet)?.dataset,
+            };
+            export_manifest(&dataset, &out)?;
+            println!("wrote {} images as manifest v1 to {}", dataset.frames.len(), out.display());
+        }
+    }
+    Ok(())
+}
+
+fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData> {
+    let start = Instant::now();
+    let data = prepare(suite, cache, quiet)?;
+    let took = start.elapsed().as_secs_f64();
+    match data.origin {
+        Some(Origin::Built) => eprintln!(
+            "generated {} images in {took:.1} s ({:.1} images/s) into {}",
+            data.dataset.frames.len(),
+            data.dataset.frames.len() as f64 / took,
+            data.dataset.root.display()
+        ),
+        Some(Origin::Cached) => eprintln!("data cached at {}", data.dataset.root.display()),
+        None => eprintln!("imported {} images from {}", data.dataset.frames.len(), data.dataset.root.display()),
+    }
+    Ok(data)
+}
+
+/// Writes into a temporary sibling first, so that an interrupted export leaves no folder
+/// that looks like a complete data set.
+fn export_manifest(dataset: &Dataset, out: &Path) -> Result<()> {
+    if out.exists() && std::fs::read_dir(out)?.next().is_some() {
+        bail!("{} exists and is not empty: choose a new folder", out.display());
+    }
+    let name = out.file_name().context("the output needs a folder name")?.to_string_lossy();
+    let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp)?;
+    let written = manifest::write(dataset, &tmp);
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    if out.exists() {
+        std::fs::remove_dir(out)?;
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("moving the export into {}", out.display()))
+}
+
+/// Images per split, position bounds, camera, and coverage of each split by `train`.
+fn summary(dataset: &Dataset) -> String {
+    let mut s = format!("data set {} at {}\n", dataset.name, dataset.root.display());
+    let c = &dataset.camera;
+    s += &format!(
+        "camera: {} x {} px, fx {:.1}, fy {:.1}, cx {:.1}, cy {:.1}, k1 {}, k2 {}, p1 {}, p2 {}\n",
+        c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2
+    );
+    let poses = |split: &str| -> Vec<Pose> { dataset.split(split).map(|f| f.pose).collect() };
+    let train = poses("train");
+    for (split, count) in dataset.split_counts() {
+        let p = poses(split);
+        let lo = p.iter().fold([f64::INFINITY; 3], |m, q| std::array::from_fn(|i| m[i].min(q.position[i])));
+        let hi = p.iter().fold([f64::NEG_INFINITY; 3], |m, q| std::array::from_fn(|i| m[i].max(q.position[i])));
+        s += &format!(
+            "split {split}: {count} images, x [{:.2}, {:.2}], y [{:.2}, {:.2}], z [{:.2}, {:.2}] m",
+            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+        );
+        if split != "train" && !train.is_empty() {
+            if let Some(cov) = coverage(&train, &p) {
+                s += &format!(
+                    "; nearest train camera {:.2} m median ({:.2} m p90), rotation {:.1}° median ({:.1}° p90)",
+                    cov.median_m, cov.p90_m, cov.median_deg, cov.p90_deg
+                );
+            }
+        }
+        s.push('\n');
+    }
+    s
+}

@@ -1,0 +1,3 @@
+//! Paper-style tables.
+
+pub mod table1;

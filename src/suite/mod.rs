@@ -1,0 +1,159 @@
+//! The suite file: what data a run uses, which training sets and evaluation sequences it
+//! forms from the data's splits, and (in later stages) which methods run on them. A suite is
+//! refused before any work starts when it has an unknown key, a wrong type or a reference
+//! to something that does not exist, with the file, line and column.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
+use crate::data::import::Format;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    pub name: String,
+    /// Seeds everything random in every stage.
+    #[serde(default)]
+    pub seed: u64,
+    pub data: DataSpec,
+    /// Evaluation sequences: split names of the data.
+    pub sequences: Vec<String>,
+    /// Training sets, in the order tables list them.
+    pub training_sets: Vec<TrainingSet>,
+}
+
+/// Where a suite's data comes from: one table under `[data]`, `[data.atrium]`,
+/// `[data.quadrotor]` or `[data.import]` (an externally tagged enum, so that toml keeps the
+/// line and column of errors inside it).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum DataSpec {
+    /// The synthetic atrium of seed 001, rendered.
+    Atrium(AtriumConfig),
+    /// The quadrotor object scene of seed 002, rendered.
+    Quadrotor(QuadrotorConfig),
+    /// A data set the user brings.
+    Import(ImportSpec),
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImportSpec {
+    pub format: Format,
+    pub path: PathBuf,
+    /// Focal length in pixels, for Cambridge Landmarks without a `reconstruction.nvm`.
+    pub focal: Option<f64>,
+}
+
+/// A named union of splits. `{sequence}` in a split name stands for each evaluation
+/// sequence in turn, so that `coincide-{sequence}` is a different set per sequence.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingSet {
+    pub name: String,
+    pub splits: Vec<String>,
+}
+
+impl TrainingSet {
+    /// The splits this set holds when evaluated on `sequence`.
+    pub fn splits_for(&self, sequence: &str) -> Vec<String> {
+        self.splits.iter().map(|s| s.replace("{sequence}", sequence)).collect()
+    }
+}
+
+impl Suite {
+    pub fn load(path: &Path) -> Result<Suite> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading suite {}", path.display()))?;
+        Suite::parse(&text, path)
+    }
+
+    /// Parses and checks a suite; `path` names the file in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Suite> {
+        let suite: Suite = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), located(&e, text)))?;
+        suite.check().with_context(|| format!("{}: invalid suite", path.display()))?;
+        Ok(suite)
+    }
+
+    /// The hash of everything in the suite: results carry it so that only runs of the same
+    /// suite are compared.
+    pub fn hash(&self) -> String {
+        crate::cache::key_of(self)
+    }
+
+    /// The splits that the data of this suite will have, when known before it is prepared
+    /// (generated data; imported data only tells once it is read).
+    pub fn known_splits(&self) -> Option<Vec<String>> {
+        match &self.data {
+            DataSpec::Atrium(c) => Some(c.splits().into_iter().map(|(name, _)| name).collect()),
+            DataSpec::Quadrotor(c) => Some(c.splits().into_iter().map(|(name, _)| name).collect()),
+            DataSpec::Import(_) => None,
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        if self.name.trim().is_empty() {
+            bail!("field name: must not be empty");
+        }
+        if let DataSpec::Import(ImportSpec { path, .. }) = &self.data {
+            if !path.exists() {
+                bail!("field data.import.path: {} does not exist", path.display());
+            }
+        }
+        if self.sequences.is_empty() {
+            bail!("field sequences: name at least one evaluation sequence");
+        }
+        if self.training_sets.is_empty() {
+            bail!("field training_sets: name at least one training set");
+        }
+        if let Some(splits) = self.known_splits() {
+            self.check_splits(&splits)?;
+        }
+        Ok(())
+    }
+
+    /// Every sequence and every training set's split must be one of `splits`.
+    pub fn check_splits(&self, splits: &[String]) -> Result<()> {
+        let known = || splits.join(", ");
+        for s in &self.sequences {
+            if !splits.contains(s) {
+                bail!("field sequences: unknown split {s:?}; the data has {}", known());
+            }
+        }
+        for set in &self.training_sets {
+            for seq in &self.sequences {
+                for split in set.splits_for(seq) {
+                    if !splits.contains(&split) {
+                        bail!("training set {:?}: unknown split {split:?}; the data has {}", set.name, known());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// toml's error with its line, column and the field it is about spelled out.
+fn located(e: &toml::de::Error, text: &str) -> String {
+    let message = e.message();
+    let Some(span) = e.span() else { return message.to_string() };
+    let before = &text[..span.start.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    let lines: Vec<&str> = text.lines().collect();
+    // `key = value` on that line, inside the last `[table]` above it.
+    let key = lines.get(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim()).filter(|k| !k.is_empty());
+    let table = lines[..line.min(lines.len())]
+        .iter()
+        .rev()
+        .map(|l| l.trim())
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim());
+    match (table, key) {
+        (Some(t), Some(k)) => format!("line {line}, column {column}: field {t}.{k}: {message}"),
+        (None, Some(k)) => format!("line {line}, column {column}: field {k}: {message}"),
+        _ => format!("line {line}, column {column}: {message}"),
+    }
+}

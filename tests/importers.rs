@@ -1,0 +1,1016 @@
+//! The importers (manifest v1, Cambridge Landmarks, 7-Scenes, KITTI odometry) on small
+//! fixtures written here: valid data gives poses computed by hand, bad data gives an error
+//! naming the file, the line and the field.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use locbench::data::import::{Format, ImportOptions, import};
+use locbench::data::{Camera, DataError, Dataset, Frame, manifest};
+use locbench::geometry::Pose;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use tempfile::TempDir;
+
+const H: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+fn write(path: &Path, text: &str) {
+    fs::create_dir_all(path.parent().unwrap()).unwrap();
+    fs::write(path, text).unwrap();
+}
+
+fn png(path: &Path, width: u32, height: u32) {
+    fs::create_dir_all(path.parent().unwrap()).unwrap();
+    let img =
+        image::GrayImage::from_fn(width, height, |x, y| image::Luma([(x * 7 + y * 13) as u8]));
+    img.save(path).unwrap();
+}
+
+fn png16(path: &Path, width: u32, height: u32) {
+    fs::create_dir_all(path.parent().unwrap()).unwrap();
+    image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_pixel(
+        width,
+        height,
+        image::Luma([1234]),
+    )
+    .save(path)
+    .unwrap();
+}
+
+fn error(result: Result<Dataset, DataError>) -> String {
+    match result {
+        Ok(d) => panic!("expected an error, imported {} frames", d.frames.len()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[track_caller]
+fn assert_has(message: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(message.contains(part), "{part:?} not in error {message:?}");
+    }
+}
+
+#[track_caller]
+fn assert_rotation(pose: &Pose, expected: [[f64; 3]; 3], tol: f64) {
+    let m = pose.rotation_matrix();
+    for r in 0..3 {
+        for c in 0..3 {
+            assert!(
+                (m[(r, c)] - expected[r][c]).abs() < tol,
+                "R[{r}][{c}] = {} in\n{m}",
+                m[(r, c)]
+            );
+        }
+    }
+}
+
+#[track_caller]
+fn assert_wxyz(pose: &Pose, expected: [f64; 4], tol: f64) {
+    let q = pose.wxyz();
+    for i in 0..4 {
+        assert!(
+            (q[i] - expected[i]).abs() < tol,
+            "q = {q:?}, expected {expected:?}"
+        );
+    }
+}
+
+#[track_caller]
+fn assert_position(pose: &Pose, expected: [f64; 3]) {
+    assert!(
+        (pose.position - Vector3::from(expected)).norm() < 1e-12,
+        "position {}",
+        pose.position
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Formats
+
+#[test]
+fn format_names_parse_display_and_deserialize() {
+    for (name, format) in [
+        ("manifest", Format::Manifest),
+        ("cambridge", Format::Cambridge),
+        ("7scenes", Format::SevenScenes),
+        ("kitti", Format::Kitti),
+    ] {
+        assert_eq!(name.parse::<Format>().unwrap(), format);
+        assert_eq!(format.to_string(), name);
+        #[derive(serde::Deserialize)]
+        struct Spec {
+            format: Format,
+        }
+        let spec: Spec = toml::from_str(&format!("format = \"{name}\"")).unwrap();
+        assert_eq!(spec.format, format);
+    }
+    let e = "colmap".parse::<Format>().unwrap_err().to_string();
+    assert_has(&e, &["colmap", "manifest, cambridge, 7scenes, kitti"]);
+}
+
+#[test]
+fn import_of_a_missing_path_names_it() {
+    let dir = TempDir::new().unwrap();
+    let e = error(import(
+        Format::Kitti,
+        &dir.path().join("nowhere"),
+        &ImportOptions::default(),
+    ));
+    assert_has(&e, &["nowhere", "not found"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Manifest v1
+
+const CAMERA_TOML: &str =
+    "width = 4\nheight = 3\nfx = 10.0\nfy = 11.0\ncx = 2.0\ncy = 1.5\nk1 = 0.125\n";
+const HEADER: &str = "image,split,x,y,z,qw,qx,qy,qz";
+
+/// A manifest with images a.png (train) and b.png (test), and `poses` as poses.csv.
+fn manifest_fixture(poses: &str) -> TempDir {
+    let dir = TempDir::new().unwrap();
+    let root = dir.path();
+    write(&root.join("camera.toml"), CAMERA_TOML);
+    write(&root.join("poses.csv"), poses);
+    png(&root.join("images/a.png"), 4, 3);
+    png(&root.join("images/b.png"), 4, 3);
+    png16(&root.join("depth/a.png"), 4, 3);
+    dir
+}
+
+/// A manifest whose line 3 is `row` (line 2 is a valid frame).
+fn manifest_error(row: &str) -> String {
+    let dir = manifest_fixture(&format!(
+        "{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\n{row}\n"
+    ));
+    error(import(
+        Format::Manifest,
+        dir.path(),
+        &ImportOptions::default(),
+    ))
+}
+
+#[test]
+fn manifest_imports_poses_camera_and_depth() {
+    let dir = manifest_fixture(&format!(
+        "{HEADER},depth\n\
+         images/a.png,train,1,2,3,1,0,0,0,depth/a.png\n\
+         images/b.png,test,0.5,-1,2.25,-{H},0,0,{H},\n"
+    ));
+    let d = import(Format::Manifest, dir.path(), &ImportOptions::default()).unwrap();
+    assert_eq!(d.name, dir.path().file_name().unwrap().to_string_lossy());
+    assert_eq!(d.root, dir.path());
+    assert_eq!(
+        d.camera,
+        Camera {
+            width: 4,
+            height: 3,
+            fx: 10.0,
+            fy: 11.0,
+            cx: 2.0,
+            cy: 1.5,
+            k1: 0.125,
+            k2: 0.0,
+            p1: 0.0,
+            p2: 0.0
+        }
+    );
+    assert_eq!(d.frames.len(), 2);
+    let (a, b) = (&d.frames[0], &d.frames[1]);
+    assert_eq!(
+        (a.image.as_path(), a.split.as_str()),
+        (Path::new("images/a.png"), "train")
+    );
+    assert_eq!(a.depth.as_deref(), Some(Path::new("depth/a.png")));
+    assert_position(&a.pose, [1.0, 2.0, 3.0]);
+    assert_eq!(a.pose.wxyz(), [1.0, 0.0, 0.0, 0.0]);
+    assert_eq!((b.split.as_str(), b.depth.as_ref()), ("test", None));
+    assert_position(&b.pose, [0.5, -1.0, 2.25]);
+    // (-h, 0, 0, h) is stored as (h, 0, 0, -h): a -90 degree turn about z, camera to world.
+    assert_wxyz(&b.pose, [H, 0.0, 0.0, -H], 1e-15);
+    assert_rotation(
+        &b.pose,
+        [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        1e-15,
+    );
+    assert_eq!(
+        d.split_counts().into_iter().collect::<Vec<_>>(),
+        [("test", 1), ("train", 1)]
+    );
+}
+
+#[test]
+fn manifest_round_trip_is_exact() {
+    // Awkward numbers: many rotations, positions that print with many digits.
+    let dir = TempDir::new().unwrap();
+    let src = dir.path().join("src");
+    let mut frames = Vec::new();
+    for i in 0..60 {
+        let t = i as f64;
+        let image = PathBuf::from(format!("img/{i:03}.png"));
+        png(&src.join(&image), 2, 2);
+        let depth = (i % 3 == 0).then(|| PathBuf::from(format!("depth/{i:03}.png")));
+        if let Some(d) = &depth {
+            png16(&src.join(d), 2, 2);
+        }
+        let rotation = UnitQuaternion::from_euler_angles(0.37 * t, -1.1 + 0.05 * t, 2.9 - 0.11 * t);
+        let position = Vector3::new(0.1 + 0.2 * t, 1e-7 / (t + 1.0), -123.456789 * t.sqrt());
+        let split = if i % 4 == 0 { "test" } else { "train" };
+        frames.push(Frame {
+            image,
+            split: split.into(),
+            pose: Pose::new(position, rotation),
+            depth,
+        });
+    }
+    let camera = Camera {
+        k2: -0.01,
+        p1: 1e-4,
+        ..Camera::from_hfov(640, 480, 63.7)
+    };
+    let original = Dataset {
+        name: "src".into(),
+        root: src.clone(),
+        camera,
+        frames,
+    };
+
+    let (out1, out2) = (dir.path().join("out1"), dir.path().join("out2"));
+    manifest::write(&original, &out1).unwrap();
+    let read1 = manifest::read(&out1).unwrap();
+    assert_eq!(read1.frames, original.frames);
+    assert_eq!(read1.camera, original.camera);
+    assert_eq!(read1.name, "out1");
+    for f in &original.frames {
+        assert_eq!(
+            fs::read(src.join(&f.image)).unwrap(),
+            fs::read(out1.join(&f.image)).unwrap()
+        );
+    }
+
+    manifest::write(&read1, &out2).unwrap();
+    for file in ["poses.csv", "camera.toml"] {
+        assert_eq!(
+            fs::read(out1.join(file)).unwrap(),
+            fs::read(out2.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    let text = fs::read_to_string(out1.join("poses.csv")).unwrap();
+    assert!(
+        text.starts_with("image,split,x,y,z,qw,qx,qy,qz,depth\n"),
+        "{text}"
+    );
+    for line in text.lines().skip(1) {
+        let qw: f64 = line.split(',').nth(5).unwrap().parse().unwrap();
+        assert!(qw >= 0.0, "{line}");
+    }
+
+    // Writing into the data set's own root only adds the index.
+    let gen_root = dir.path().join("gen");
+    png(&gen_root.join("img/000.png"), 2, 2);
+    let generated = Dataset {
+        name: "gen".into(),
+        root: gen_root.clone(),
+        camera: original.camera.clone(),
+        frames: vec![Frame {
+            depth: None,
+            ..original.frames[1].clone()
+        }],
+    };
+    let generated = Dataset {
+        frames: vec![Frame {
+            image: "img/000.png".into(),
+            ..generated.frames[0].clone()
+        }],
+        ..generated
+    };
+    manifest::write(&generated, &gen_root).unwrap();
+    let back = manifest::read(&gen_root).unwrap();
+    assert_eq!(back.frames, generated.frames);
+    manifest::write_index(&back, &gen_root).unwrap();
+    assert_eq!(manifest::read(&gen_root).unwrap().frames, generated.frames);
+}
+
+#[test]
+fn manifest_wrong_column_count() {
+    let e = manifest_error("images/b.png,train,1,2,3,1,0,0");
+    assert_has(
+        &e,
+        &["poses.csv:3: field qz", "expected 9 columns", "found 8"],
+    );
+    let e = manifest_error("images/b.png,train,1,2,3,1,0,0,0,5");
+    assert_has(&e, &["poses.csv:3: field column 10", "\"5\""]);
+}
+
+#[test]
+fn manifest_non_numeric_nan_inf() {
+    assert_has(
+        &manifest_error("images/b.png,train,abc,2,3,1,0,0,0"),
+        &["poses.csv:3: field x", "not a number", "abc"],
+    );
+    assert_has(
+        &manifest_error("images/b.png,train,1,2,3,NaN,0,0,0"),
+        &["poses.csv:3: field qw", "NaN"],
+    );
+    assert_has(
+        &manifest_error("images/b.png,train,1,inf,3,1,0,0,0"),
+        &["poses.csv:3: field y", "infinite"],
+    );
+    assert_has(
+        &manifest_error("images/b.png,train,1,2,-Infinity,1,0,0,0"),
+        &["poses.csv:3: field z", "infinite"],
+    );
+    assert_has(
+        &manifest_error("images/b.png,train,1,2,3,1,0,,0"),
+        &["poses.csv:3: field qy", "empty"],
+    );
+}
+
+#[test]
+fn manifest_quaternion_norm() {
+    let e = manifest_error("images/b.png,train,1,2,3,1.5,0,0,0");
+    assert_has(&e, &["poses.csv:3: field qw,qx,qy,qz", "norm 1.5"]);
+    let e = manifest_error("images/b.png,train,1,2,3,0,0,0,0");
+    assert_has(&e, &["poses.csv:3: field qw,qx,qy,qz", "norm 0.0"]);
+
+    // Norm 1.004: normalized.
+    let (w, x) = (0.6 * 1.004, 0.8 * 1.004);
+    let dir = manifest_fixture(&format!("{HEADER}\nimages/a.png,train,0,0,0,{w},{x},0,0\n"));
+    let d = manifest::read(dir.path()).unwrap();
+    assert_wxyz(&d.frames[0].pose, [0.6, 0.8, 0.0, 0.0], 1e-12);
+    assert!((d.frames[0].pose.rotation.quaternion().norm() - 1.0).abs() < 1e-15);
+}
+
+#[test]
+fn manifest_missing_images_give_count_and_paths() {
+    let dir = manifest_fixture(&format!(
+        "{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\nimages/x.png,test,0,0,0,1,0,0,0\nimages/y.png,test,0,0,0,1,0,0,0\n"
+    ));
+    let e = error(manifest::read(dir.path()));
+    assert_has(
+        &e,
+        &[
+            "poses.csv",
+            "2 image file(s) missing",
+            "images/x.png",
+            "images/y.png",
+        ],
+    );
+}
+
+#[test]
+fn manifest_duplicates_splits_paths_header() {
+    let e = manifest_error("./images/a.png,test,0,0,0,1,0,0,0");
+    assert_has(
+        &e,
+        &["poses.csv:3: field image", "duplicate image", "line 2"],
+    );
+    assert_has(
+        &manifest_error("images/b.png,,0,0,0,1,0,0,0"),
+        &["poses.csv:3: field split", "empty split"],
+    );
+    assert_has(
+        &manifest_error("../b.png,test,0,0,0,1,0,0,0"),
+        &["poses.csv:3: field image", "relative"],
+    );
+    assert_has(
+        &manifest_error("/etc/b.png,test,0,0,0,1,0,0,0"),
+        &["poses.csv:3: field image", "relative"],
+    );
+
+    let dir = manifest_fixture("image,split,x,y,z,qx,qy,qz,qw\nimages/a.png,train,0,0,0,0,0,0,1\n");
+    assert_has(
+        &error(manifest::read(dir.path())),
+        &["poses.csv:1: ", "header"],
+    );
+    let dir = manifest_fixture(&format!("{HEADER}\n"));
+    assert_has(
+        &error(manifest::read(dir.path())),
+        &["poses.csv", "no frames"],
+    );
+    let dir = manifest_fixture(&format!("\n{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\n"));
+    assert_has(
+        &error(manifest::read(dir.path())),
+        &["poses.csv:1: ", "header"],
+    );
+
+    // Blank lines are skipped and do not shift the reported line.
+    let dir = manifest_fixture(&format!(
+        "{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\n\n\nimages/b.png,train,0,0,0,x,0,0,0\n"
+    ));
+    assert_has(
+        &error(manifest::read(dir.path())),
+        &["poses.csv:5: field qw"],
+    );
+}
+
+#[test]
+fn manifest_camera_errors() {
+    let poses = format!("{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\n");
+    let case = |camera: &str| {
+        let dir = manifest_fixture(&poses);
+        write(&dir.path().join("camera.toml"), camera);
+        error(manifest::read(dir.path()))
+    };
+    let e = case(&format!("{CAMERA_TOML}focal = 3.0\n"));
+    assert_has(&e, &["camera.toml:8: field focal", "unknown field"]);
+    let e = case("width = 4\nheight = 3\nfx = \"ten\"\nfy = 11.0\ncx = 2.0\ncy = 1.5\n");
+    assert_has(&e, &["camera.toml:3: field fx"]);
+    let e = case("width = 4\nheight = 3\nfx = 10.0\ncx = 2.0\ncy = 1.5\n");
+    assert_has(&e, &["camera.toml:", "field fy", "missing"]);
+    let e = case("width = 4\nheight = 3\nfx = 10.0\nfy = nan\ncx = 2.0\ncy = 1.5\n");
+    assert_has(&e, &["camera.toml:4: field fy", "positive"]);
+    let e = case("width = 0\nheight = 3\nfx = 10.0\nfy = 1.0\ncx = 2.0\ncy = 1.5\n");
+    assert_has(&e, &["camera.toml:1: field width"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Cambridge Landmarks
+
+const CAMBRIDGE_HEADER: &str = "Visual Landmark Dataset V1\nImageFile, Camera Position [X Y Z], Camera Orientation [W P Q R]\n\n";
+
+/// Train: two frames (line 4: a 90 degree world-to-camera turn about z), test: one.
+fn cambridge_fixture() -> TempDir {
+    let dir = TempDir::new().unwrap();
+    let root = dir.path();
+    write(
+        &root.join("dataset_train.txt"),
+        &format!(
+            "{CAMBRIDGE_HEADER}seq1/frame00001.png 1.0 2.0 3.0 {H} 0 0 {H}\nseq1/frame00002.png 0 0 0 1 0 0 0\n"
+        ),
+    );
+    write(
+        &root.join("dataset_test.txt"),
+        &format!("{CAMBRIDGE_HEADER}seq2/frame00001.png 5 6 7 0.5 0.5 0.5 0.5\n"),
+    );
+    for image in [
+        "seq1/frame00001.png",
+        "seq1/frame00002.png",
+        "seq2/frame00001.png",
+    ] {
+        png(&root.join(image), 8, 6);
+    }
+    dir
+}
+
+/// An nvm with focal lengths 100, 120, 110 and measurements reaching (`mx`, `my`).
+fn nvm(mx: f64, my: f64) -> String {
+    format!(
+        "NVM_V3\n\n3\n\
+         seq1/frame00001.jpg 100 1 0 0 0 0 0 0 0 0\n\
+         seq1/frame00002.jpg 120 1 0 0 0 0 0 0 0 0\n\
+         seq2/frame00001.jpg 110 1 0 0 0 0 0 0 0 0\n\n\
+         2\n\
+         0 0 0 255 255 255 1 0 0 1.5 -0.5\n\
+         1 1 1 0 0 0 2 0 1 {mx} 0.25 1 2 -1 -{my}\n\n0\n"
+    )
+}
+
+#[test]
+fn cambridge_with_nvm() {
+    let dir = cambridge_fixture();
+    write(&dir.path().join("reconstruction.nvm"), &nvm(3.9, 2.9));
+    let d = import(
+        Format::Cambridge,
+        dir.path(),
+        &ImportOptions { focal: Some(999.0) },
+    )
+    .unwrap();
+    // The nvm wins over the caller's value; median of 100, 120, 110; centre of 8x6.
+    assert_eq!(d.camera, Camera::pinhole(8, 6, 110.0));
+    assert_eq!(d.frames.len(), 3);
+    let f = &d.frames[0];
+    assert_eq!(
+        (f.image.as_path(), f.split.as_str()),
+        (Path::new("seq1/frame00001.png"), "train")
+    );
+    assert_position(&f.pose, [1.0, 2.0, 3.0]);
+    // World-to-camera (h, 0, 0, h) is R_wc = [[0,-1,0],[1,0,0],[0,0,1]] (90 degrees about z);
+    // camera-to-world is its transpose, -90 degrees about z: (h, 0, 0, -h).
+    assert_rotation(
+        &f.pose,
+        [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        1e-15,
+    );
+    assert_wxyz(&f.pose, [H, 0.0, 0.0, -H], 1e-15);
+    // So the camera's x axis points along world -y, and the world point c + (0, -1, 0) is at
+    // camera (1, 0, 0).
+    let p = f.pose.world_to_camera(&Vector3::new(1.0, 1.0, 3.0));
+    assert!((p - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-15, "{p}");
+    assert_eq!(d.frames[1].pose.wxyz(), [1.0, 0.0, 0.0, 0.0]);
+    // (0.5, 0.5, 0.5, 0.5) world-to-camera is R_wc = [[0,0,1],[1,0,0],[0,1,0]].
+    let t = &d.frames[2];
+    assert_eq!(t.split, "test");
+    assert_position(&t.pose, [5.0, 6.0, 7.0]);
+    assert_rotation(
+        &t.pose,
+        [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]],
+        1e-15,
+    );
+}
+
+#[test]
+fn cambridge_focal_without_nvm_or_downscaled() {
+    let dir = cambridge_fixture();
+    let d = cambridge_read(dir.path(), Some(50.0)).unwrap();
+    assert_eq!(d.camera, Camera::pinhole(8, 6, 50.0));
+    let e = error(cambridge_read(dir.path(), None));
+    assert_has(&e, &["reconstruction.nvm", "focal"]);
+    assert_has(
+        &error(cambridge_read(dir.path(), Some(-3.0))),
+        &["focal length must be a positive"],
+    );
+
+    // Measurements reaching 40 x 30 px from the centre: made from images larger than 8x6.
+    write(&dir.path().join("reconstruction.nvm"), &nvm(40.0, 30.0));
+    let e = error(cambridge_read(dir.path(), None));
+    assert_has(&e, &["reconstruction.nvm", "downscaled", "focal"]);
+    assert_eq!(
+        cambridge_read(dir.path(), Some(25.0)).unwrap().camera.fx,
+        25.0
+    );
+
+    // Only a test list.
+    fs::remove_file(dir.path().join("dataset_train.txt")).unwrap();
+    let d = cambridge_read(dir.path(), Some(25.0)).unwrap();
+    assert_eq!(
+        d.split_counts().into_iter().collect::<Vec<_>>(),
+        [("test", 1)]
+    );
+    fs::remove_file(dir.path().join("dataset_test.txt")).unwrap();
+    assert_has(
+        &error(cambridge_read(dir.path(), Some(25.0))),
+        &["dataset_train.txt", "dataset_test.txt"],
+    );
+}
+
+fn cambridge_read(root: &Path, focal: Option<f64>) -> Result<Dataset, DataError> {
+    locbench::data::cambridge::read(root, focal)
+}
+
+/// The fixture with `line` appended to dataset_train.txt (as line 6).
+fn cambridge_error(line: &str) -> String {
+    let dir = cambridge_fixture();
+    let path = dir.path().join("dataset_train.txt");
+    let text = fs::read_to_string(&path).unwrap();
+    write(&path, &format!("{text}{line}\n"));
+    png(&dir.path().join("seq3/frame00001.png"), 8, 6);
+    error(cambridge_read(dir.path(), Some(10.0)))
+}
+
+#[test]
+fn cambridge_bad_input() {
+    assert_has(
+        &cambridge_error("seq3/frame00001.png 1 2 3 1 0 0"),
+        &["dataset_train.txt:6: field R", "expected 8"],
+    );
+    assert_has(
+        &cambridge_error("seq3/frame00001.png 1 2 x 1 0 0 0"),
+        &["dataset_train.txt:6: field Z", "not a number"],
+    );
+    assert_has(
+        &cambridge_error("seq3/frame00001.png 1 2 3 nan 0 0 0"),
+        &["dataset_train.txt:6: field W", "NaN"],
+    );
+    assert_has(
+        &cambridge_error("seq3/frame00001.png inf 2 3 1 0 0 0"),
+        &["dataset_train.txt:6: field X", "infinite"],
+    );
+    assert_has(
+        &cambridge_error("seq3/frame00001.png 1 2 3 0 0 1.5 0"),
+        &["dataset_train.txt:6: field W,P,Q,R", "1.5"],
+    );
+    let e = cambridge_error("seq2/frame00001.png 1 2 3 1 0 0 0");
+    // Listed in train (line 6) and, read later, in test (line 4).
+    assert_has(
+        &e,
+        &[
+            "dataset_test.txt:4: field image",
+            "duplicate image",
+            "dataset_train.txt:6",
+        ],
+    );
+    let e = cambridge_error("seq1/frame00002.png 1 2 3 1 0 0 0");
+    assert_has(&e, &["dataset_train.txt:6: field image", "line 5"]);
+    let e = cambridge_error("seq9/frame00001.png 1 2 3 1 0 0 0");
+    assert_has(
+        &e,
+        &[
+            "dataset_train.txt",
+            "1 image file(s) missing",
+            "seq9/frame00001.png",
+        ],
+    );
+    // Normalized when close to unit.
+    let dir = cambridge_fixture();
+    write(
+        &dir.path().join("dataset_test.txt"),
+        &format!("{CAMBRIDGE_HEADER}seq2/frame00001.png 5 6 7 1.004 0 0 0\n"),
+    );
+    assert_eq!(
+        cambridge_read(dir.path(), Some(10.0)).unwrap().frames[2]
+            .pose
+            .wxyz(),
+        [1.0, 0.0, 0.0, 0.0]
+    );
+    // No frames.
+    write(&dir.path().join("dataset_test.txt"), CAMBRIDGE_HEADER);
+    assert_has(
+        &error(cambridge_read(dir.path(), Some(10.0))),
+        &["dataset_test.txt", "no frames"],
+    );
+}
+
+#[test]
+fn cambridge_bad_nvm() {
+    let dir = cambridge_fixture();
+    let bad = nvm(1.0, 1.0).replace("seq1/frame00002.jpg 120", "seq1/frame00002.jpg abc");
+    write(&dir.path().join("reconstruction.nvm"), &bad);
+    assert_has(
+        &error(cambridge_read(dir.path(), None)),
+        &["reconstruction.nvm:5: field focal", "not a number"],
+    );
+    let bad = nvm(1.0, 1.0).replace(
+        "seq1/frame00002.jpg 120 1 0 0 0 0 0 0 0 0",
+        "seq1/frame00002.jpg 120 1 0",
+    );
+    write(&dir.path().join("reconstruction.nvm"), &bad);
+    assert_has(
+        &error(cambridge_read(dir.path(), None)),
+        &["reconstruction.nvm:5: field qy", "found 4"],
+    );
+    write(&dir.path().join("reconstruction.nvm"), "NVM_V2\n");
+    assert_has(
+        &error(cambridge_read(dir.path(), None)),
+        &["reconstruction.nvm:1: ", "NVM_V3"],
+    );
+    // Without points the focal length still counts.
+    write(
+        &dir.path().join("reconstruction.nvm"),
+        "NVM_V3\n\n1\nx.jpg 321.5 1 0 0 0 0 0 0 0 0\n",
+    );
+    assert_eq!(cambridge_read(dir.path(), None).unwrap().camera.fx, 321.5);
+}
+
+// ---------------------------------------------------------------------------------------
+// 7-Scenes
+
+/// Camera-to-world: 90 degrees about x, centre (0.5, -0.25, 1.5).
+const POSE_X90: &str = "1.0000000e+00 0.0000000e+00 0.0000000e+00 5.0000000e-01\n\
+                        0.0000000e+00 0.0000000e+00 -1.0000000e+00 -2.5000000e-01\n\
+                        0.0000000e+00 1.0000000e+00 0.0000000e+00 1.5000000e+00\n\
+                        0.0000000e+00 0.0000000e+00 0.0000000e+00 1.0000000e+00\n";
+/// Camera-to-world Rz(90) Ry(45), written with 7 digits as 7-Scenes does, centre (1, 2, 3).
+const POSE_ZY: &str = "0.0000000 -1.0000000 0.0000000 1\n0.7071068 0 0.7071068 2\n-0.7071068 0.0 0.7071068 3\n0 0 0 1\n";
+const IDENTITY: &str = "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+
+/// seq-01 (train) with frames 0 and 1, seq-02 (test) with frame 0, images `size`.
+fn sevenscenes_fixture(size: (u32, u32)) -> TempDir {
+    let dir = TempDir::new().unwrap();
+    let root = dir.path();
+    write(&root.join("TrainSplit.txt"), "sequence1\n");
+    write(&root.join("TestSplit.txt"), "sequence2\n\n");
+    for (frame, pose) in [
+        ("seq-01/frame-000000", POSE_X90),
+        ("seq-01/frame-000001", POSE_ZY),
+        ("seq-02/frame-000000", IDENTITY),
+    ] {
+        write(&root.join(format!("{frame}.pose.txt")), pose);
+        png(&root.join(format!("{frame}.color.png")), size.0, size.1);
+        png16(&root.join(format!("{frame}.depth.png")), size.0, size.1);
+    }
+    dir
+}
+
+#[test]
+fn sevenscenes_imports_poses_and_camera() {
+    let dir = sevenscenes_fixture((640, 480));
+    let d = import(Format::SevenScenes, dir.path(), &ImportOptions::default()).unwrap();
+    assert_eq!(d.camera, Camera::pinhole(640, 480, 585.0));
+    assert_eq!((d.camera.cx, d.camera.cy), (320.0, 240.0));
+    let names: Vec<_> = d
+        .frames
+        .iter()
+        .map(|f| (f.image.to_str().unwrap(), f.split.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("seq-01/frame-000000.color.png", "train"),
+            ("seq-01/frame-000001.color.png", "train"),
+            ("seq-02/frame-000000.color.png", "test")
+        ]
+    );
+    assert_eq!(
+        d.frames[0].depth.as_deref(),
+        Some(Path::new("seq-01/frame-000000.depth.png"))
+    );
+    let p = &d.frames[0].pose;
+    assert_position(p, [0.5, -0.25, 1.5]);
+    assert_rotation(
+        p,
+        [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
+        1e-12,
+    );
+    assert_wxyz(p, [H, H, 0.0, 0.0], 1e-12);
+    let p = &d.frames[1].pose;
+    assert_position(p, [1.0, 2.0, 3.0]);
+    // Rz(90) Ry(45) = [[0,-1,0],[h,0,h],[-h,0,h]], re-orthonormalized from 7 digits.
+    let m = Matrix3::new(0.0, -1.0, 0.0, H, 0.0, H, -H, 0.0, H);
+    assert!(
+        (p.rotation_matrix() - m).abs().max() < 1e-6,
+        "{}",
+        p.rotation_matrix()
+    );
+    assert!((p.rotation.quaternion().norm() - 1.0).abs() < 1e-12);
+    assert_eq!(d.frames[2].pose.wxyz(), [1.0, 0.0, 0.0, 0.0]);
+}
+
+#[test]
+fn sevenscenes_resized_and_without_depth() {
+    let dir = sevenscenes_fixture((64, 48));
+    for frame in [
+        "seq-01/frame-000000",
+        "seq-01/frame-000001",
+        "seq-02/frame-000000",
+    ] {
+        fs::remove_file(dir.path().join(format!("{frame}.depth.png"))).unwrap();
+    }
+    let d = sevenscenes::read(dir.path()).unwrap();
+    assert_eq!(d.camera, Camera::pinhole(64, 48, 58.5));
+    assert!(d.frames.iter().all(|f| f.depth.is_none()));
+}
+
+use locbench::data::sevenscenes;
+
+fn sevenscenes_pose_error(pose: &str) -> String {
+    let dir = sevenscenes_fixture((8, 6));
+    write(&dir.path().join("seq-01/frame-000001.pose.txt"), pose);
+    error(sevenscenes::read(dir.path()))
+}
+
+#[test]
+fn sevenscenes_bad_poses() {
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0\n0 0 1 0\n0 0 0 1\n");
+    assert_has(
+        &e,
+        &["frame-000001.pose.txt:2: field m24", "expected 4 columns"],
+    );
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0 0\n0 x 1 0\n0 0 0 1\n");
+    assert_has(&e, &["frame-000001.pose.txt:3: field m32", "not a number"]);
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0 -inf\n0 0 1 0\n0 0 0 1\n");
+    assert_has(&e, &["frame-000001.pose.txt:2: field m24", "infinite"]);
+    let e = sevenscenes_pose_error("1 0 0 NaN\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+    assert_has(&e, &["frame-000001.pose.txt:1: field m14", "NaN"]);
+    let e = sevenscenes_pose_error("2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
+    assert_has(
+        &e,
+        &["frame-000001.pose.txt:1: field rotation", "not a rotation"],
+    );
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0 0\n0 0 -1 0\n0 0 0 1\n");
+    assert_has(
+        &e,
+        &["frame-000001.pose.txt:1: field rotation", "determinant"],
+    );
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0 0\n0 0 1 0\n");
+    assert_has(&e, &["frame-000001.pose.txt:4: field row 4", "found 3"]);
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n0 0 0 1\n");
+    assert_has(&e, &["frame-000001.pose.txt:5: ", "extra line"]);
+    let e = sevenscenes_pose_error("1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n");
+    assert_has(&e, &["frame-000001.pose.txt:4: field m41..m44", "0 0 0 1"]);
+}
+
+#[test]
+fn sevenscenes_bad_lists_and_files() {
+    let dir = sevenscenes_fixture((8, 6));
+    write(&dir.path().join("TestSplit.txt"), "sequence2\nsequence1\n");
+    assert_has(
+        &error(sevenscenes::read(dir.path())),
+        &[
+            "TestSplit.txt:2: field sequence",
+            "TrainSplit.txt:1",
+            "duplicate",
+        ],
+    );
+    write(&dir.path().join("TestSplit.txt"), "seq2\n");
+    assert_has(
+        &error(sevenscenes::read(dir.path())),
+        &["TestSplit.txt:1: field sequence", "sequenceN"],
+    );
+    write(&dir.path().join("TestSplit.txt"), "sequence7\n");
+    assert_has(
+        &error(sevenscenes::read(dir.path())),
+        &["TestSplit.txt:1: field sequence", "seq-07"],
+    );
+    write(&dir.path().join("TestSplit.txt"), "\n");
+    assert_has(
+        &error(sevenscenes::read(dir.path())),
+        &["TestSplit.txt", "no frames"],
+    );
+    write(&dir.path().join("TestSplit.txt"), "sequence2\n");
+    fs::remove_file(dir.path().join("seq-01/frame-000001.color.png")).unwrap();
+    fs::remove_file(dir.path().join("seq-01/frame-000000.depth.png")).unwrap();
+    let e = error(sevenscenes::read(dir.path()));
+    assert_has(
+        &e,
+        &[
+            "TrainSplit.txt",
+            "2 image file(s) missing",
+            "seq-01/frame-000000.depth.png",
+            "seq-01/frame-000001.color.png",
+        ],
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// KITTI odometry
+
+const CALIB: &str =
+    "P0: 7.0e+02 0 6.0e+02 0 0 701 180 0 0 0 1 0\nP1: 7.0e+02 0 6.0e+02 -386 0 701 180 0 0 0 1 0\n";
+const KITTI_IDENTITY: &str = "1 0 0 0 0 1 0 0 0 0 1 0";
+/// Camera-to-world 90 degrees about z, centre (1.5, -2, 3.25).
+const KITTI_Z90: &str = "0.000000e+00 -1.000000e+00 0.000000e+00 1.500000e+00 1.000000e+00 0.000000e+00 0.000000e+00 -2.000000e+00 0.000000e+00 0.000000e+00 1.000000e+00 3.250000e+00";
+
+/// Sequences 00 (2 frames) and 01 (1 frame) with poses, 11 without.
+fn kitti_fixture() -> TempDir {
+    let dir = TempDir::new().unwrap();
+    let root = dir.path();
+    write(
+        &root.join("poses/00.txt"),
+        &format!("{KITTI_IDENTITY}\n{KITTI_Z90}\n"),
+    );
+    write(&root.join("poses/01.txt"), &format!("{KITTI_Z90}\n\n"));
+    for (seq, frames) in [("00", 2), ("01", 1), ("11", 1)] {
+        write(&root.join(format!("sequences/{seq}/calib.txt")), CALIB);
+        for i in 0..frames {
+            png(
+                &root.join(format!("sequences/{seq}/image_0/{i:06}.png")),
+                12,
+                4,
+            );
+        }
+    }
+    dir
+}
+
+use locbench::data::kitti;
+
+#[test]
+fn kitti_root_and_sequence_folder() {
+    let dir = kitti_fixture();
+    let d = import(Format::Kitti, dir.path(), &ImportOptions::default()).unwrap();
+    let camera = Camera {
+        fy: 701.0,
+        cy: 180.0,
+        ..Camera::pinhole(12, 4, 700.0)
+    };
+    let camera = Camera {
+        cx: 600.0,
+        ..camera
+    };
+    assert_eq!(d.camera, camera);
+    let names: Vec<_> = d
+        .frames
+        .iter()
+        .map(|f| (f.image.to_str().unwrap(), f.split.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("sequences/00/image_0/000000.png", "00"),
+            ("sequences/00/image_0/000001.png", "00"),
+            ("sequences/01/image_0/000000.png", "01")
+        ]
+    );
+    assert_eq!(d.frames[0].pose.wxyz(), [1.0, 0.0, 0.0, 0.0]);
+    assert_position(&d.frames[0].pose, [0.0, 0.0, 0.0]);
+    let p = &d.frames[1].pose;
+    assert_position(p, [1.5, -2.0, 3.25]);
+    assert_rotation(
+        p,
+        [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        1e-12,
+    );
+    assert_wxyz(p, [H, 0.0, 0.0, H], 1e-12);
+
+    // One sequence folder: poses from ../../poses/01.txt, names relative to the folder.
+    let d = kitti::read(&dir.path().join("sequences/01")).unwrap();
+    assert_eq!(d.root, dir.path().join("sequences/01"));
+    assert_eq!(d.frames.len(), 1);
+    assert_eq!(
+        (
+            d.frames[0].image.to_str().unwrap(),
+            d.frames[0].split.as_str()
+        ),
+        ("image_0/000000.png", "01")
+    );
+    assert_eq!(d.frames[0].pose, *p);
+
+    // A standalone sequence folder with its own poses.txt and an unnamed calib line.
+    let solo = dir.path().join("solo/05");
+    write(&solo.join("poses.txt"), &format!("{KITTI_Z90}\n"));
+    write(&solo.join("calib.txt"), "700 0 600 0 0 701 180 0 0 0 1 0\n");
+    png(&solo.join("image_0/000000.png"), 12, 4);
+    let d = kitti::read(&solo).unwrap();
+    assert_eq!(
+        (d.camera.clone(), d.frames[0].split.as_str()),
+        (camera, "05")
+    );
+    fs::remove_file(solo.join("poses.txt")).unwrap();
+    assert_has(&error(kitti::read(&solo)), &["poses.txt", "not found"]);
+    assert_has(
+        &error(kitti::read(dir.path().join("poses").as_path())),
+        &["neither a KITTI odometry root"],
+    );
+}
+
+#[test]
+fn kitti_bad_input() {
+    let case = |file: &str, text: &str| {
+        let dir = kitti_fixture();
+        write(&dir.path().join(file), text);
+        error(kitti::read(dir.path()))
+    };
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n1 0 0 0 0 1 0 0 0 0 1\n"),
+    );
+    assert_has(&e, &["00.txt:2: field tz", "expected 12 columns"]);
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n1 0 0 0 0 1 0 ty 0 0 1 0\n"),
+    );
+    assert_has(&e, &["00.txt:2: field ty", "not a number"]);
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n1 0 0 0 0 1 0 0 0 0 1 nan\n"),
+    );
+    assert_has(&e, &["00.txt:2: field tz", "NaN"]);
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n1 0 0 inf 0 1 0 0 0 0 1 0\n"),
+    );
+    assert_has(&e, &["00.txt:2: field tx", "infinite"]);
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n1 0 0 0 0 1.5 0 0 0 0 1 0\n"),
+    );
+    assert_has(&e, &["00.txt:2: field rotation", "not a rotation"]);
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n\n{KITTI_IDENTITY}\n"),
+    );
+    assert_has(&e, &["00.txt:2: ", "blank line"]);
+    let e = case(
+        "poses/00.txt",
+        &format!("{KITTI_IDENTITY}\n{KITTI_IDENTITY}\n{KITTI_IDENTITY}\n{KITTI_IDENTITY}\n"),
+    );
+    assert_has(
+        &e,
+        &[
+            "00.txt",
+            "2 image file(s) missing",
+            "sequences/00/image_0/000002.png",
+        ],
+    );
+    let e = case("poses/01.txt", "\n");
+    assert_has(&e, &["01.txt", "no frames"]);
+    let e = case(
+        "sequences/01/calib.txt",
+        "P0: 718.856 0 607.1928 0 0 718.856 185.2157 0 0 0 1 0\n",
+    );
+    assert_has(
+        &e,
+        &["sequences/01/calib.txt", "share one camera", "sequence 00"],
+    );
+    let e = case(
+        "sequences/00/calib.txt",
+        "P0: 700 0 600 0 0 701 180 0 0 0 1\n",
+    );
+    assert_has(&e, &["calib.txt:1: field P[11]"]);
+    let e = case(
+        "sequences/00/calib.txt",
+        "P1: 700 0 600 0 0 701 180 0 0 0 1 0\n",
+    );
+    assert_has(&e, &["calib.txt", "P0:"]);
+}
+
+#[test]
+fn manifest_write_refuses_paths_outside_the_root() {
+    let dir = TempDir::new().unwrap();
+    let frame = Frame {
+        image: PathBuf::from("/etc/passwd"),
+        split: "train".into(),
+        pose: Pose::new(Vector3::zeros(), UnitQuaternion::identity()),
+        depth: None,
+    };
+    let dataset = Dataset {
+        name: "x".into(),
+        root: dir.path().join("a"),
+        camera: Camera::pinhole(2, 2, 1.0),
+        frames: vec![frame],
+    };
+    let e = manifest::write(&dataset, &dir.path().join("b")).unwrap_err();
+    assert!(e.to_string().contains("not a path relative"), "{e}");
+}
