@@ -12,7 +12,8 @@ use locbench::data::import::{Format, ImportOptions, import};
 use locbench::data::prepare::{PreparedData, prepare};
 use locbench::data::{Dataset, manifest};
 use locbench::geometry::Pose;
-use locbench::report::table1;
+use locbench::classical::{self, pipeline};
+use locbench::report::{accuracy, table1, table3};
 use locbench::suite::Suite;
 
 #[derive(Parser)]
@@ -77,12 +78,16 @@ fn main() {
 
 fn run(cli: Cli) -> Result<()> {
     let cache = Cache::from_env();
+    let full_run = matches!(cli.command, Command::Run { .. });
     match cli.command {
         Command::Run { suite } | Command::Data(DataCommand::Generate { suite }) => {
             let suite = Suite::load(&suite)?;
             let data = prepare_reporting(&suite, &cache, cli.quiet)?;
             println!("\nTable 1: {} ({} images)\n", suite.name, data.dataset.frames.len());
             println!("{}", table1::build(&suite, &data).to_markdown());
+            if full_run {
+                run_classical(&suite, &data, &cache, cli.quiet)?;
+            }
         }
         Command::Data(DataCommand::Import { format, path, focal }) => {
             let dataset = import(format, &path, &ImportOptions { focal })?;
@@ -115,6 +120,35 @@ fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<Prepar
         None => eprintln!("imported {} images from {}", data.dataset.frames.len(), data.dataset.root.display()),
     }
     Ok(data)
+}
+
+/// The classical pipeline for every feature type, training set and sequence: per-query
+/// logs under `reports/<suite>/`, Table 3 and the pose accuracy of each method.
+fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -> Result<()> {
+    let Some(config) = &suite.classical else { return Ok(()) };
+    let out = PathBuf::from("reports").join(&suite.name);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut runs = Vec::new();
+    for set in suite.classical_training_sets() {
+        for sequence in &suite.sequences {
+            for &feature in &config.features {
+                let start = Instant::now();
+                let run = pipeline::run(&data.dataset, feature, &set.name, &set.splits_for(sequence), sequence, config, suite.seed, cache, quiet)?;
+                let log = out.join(format!("classical-{}-{}-{sequence}.csv", feature.name().to_lowercase(), set.name));
+                classical::log::write_csv(&run, &log)?;
+                eprintln!("{} on {} / {sequence}: {} queries in {:.1} s, log {}", feature.name(), set.name, run.queries.len(), start.elapsed().as_secs_f64(), log.display());
+                runs.push(run);
+            }
+        }
+    }
+    for set in suite.classical_training_sets() {
+        let of_set: Vec<_> = runs.iter().filter(|r| r.training_set == set.name).collect();
+        println!("\nTable 3: matches and inliers with the top-{} images retrieved from {}\n", config.top_k, set.name);
+        println!("{}", table3::to_markdown(&of_set, &suite.sequences));
+    }
+    println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
+    println!("{}", accuracy::to_markdown(&runs, &config.methods));
+    Ok(())
 }
 
 /// Writes into a temporary sibling first, so that an interrupted export leaves no folder

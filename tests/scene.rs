@@ -22,7 +22,12 @@ fn atrium_7() -> &'static Scene {
 
 fn quadrotor_3() -> &'static Scene {
     static SCENE: OnceLock<Scene> = OnceLock::new();
-    SCENE.get_or_init(|| quadrotor::build(3))
+    SCENE.get_or_init(|| {
+        let t = Instant::now();
+        let s = quadrotor::build(3);
+        eprintln!("quadrotor::build(3): {:.2} s", t.elapsed().as_secs_f64());
+        s
+    })
 }
 
 /// The atrium's facades are its first four surfaces, the ground the fifth.
@@ -30,12 +35,23 @@ const FACADES: std::ops::Range<usize> = 0..4;
 const GROUND: usize = 4;
 
 fn corners(s: &Surface) -> [Vector3<f64>; 4] {
-    [s.origin, s.origin + s.u, s.origin + s.v, s.origin + s.u + s.v]
+    [
+        s.origin,
+        s.origin + s.u,
+        s.origin + s.v,
+        s.origin + s.u + s.v,
+    ]
 }
 
 fn same_surfaces(a: &Scene, b: &Scene) -> bool {
     a.surfaces.len() == b.surfaces.len()
-        && a.surfaces.iter().zip(&b.surfaces).all(|(x, y)| x.origin == y.origin && x.u == y.u && x.v == y.v && x.texture == y.texture && x.detail == y.detail)
+        && a.surfaces.iter().zip(&b.surfaces).all(|(x, y)| {
+            x.origin == y.origin
+                && x.u == y.u
+                && x.v == y.v
+                && x.texture == y.texture
+                && x.detail == y.detail
+        })
 }
 
 fn same_texels(a: &Texture, b: &Texture) -> bool {
@@ -45,20 +61,48 @@ fn same_texels(a: &Texture, b: &Texture) -> bool {
 #[test]
 fn atrium_is_deterministic_for_a_seed_and_differs_between_seeds() {
     let a = atrium_7();
-    let b = atrium::build(7);
+    // Built again on a single thread: the same surfaces and texels.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let b = one.install(|| atrium::build(7));
     assert!(same_surfaces(a, &b));
     assert_eq!(a.textures.len(), b.textures.len());
-    assert!(a.textures.iter().zip(&b.textures).all(|(x, y)| same_texels(x, y)));
+    assert!(
+        a.textures
+            .iter()
+            .zip(&b.textures)
+            .all(|(x, y)| same_texels(x, y))
+    );
     assert_eq!(a.sun, b.sun);
     let c = atrium::build(8);
     for i in FACADES.chain([GROUND]) {
-        let (ta, tc) = (&a.textures[a.surfaces[i].texture], &c.textures[c.surfaces[i].texture]);
-        assert!(!same_texels(ta, tc), "surface {i} has the same texture for seeds 7 and 8");
+        let (ta, tc) = (
+            &a.textures[a.surfaces[i].texture],
+            &c.textures[c.surfaces[i].texture],
+        );
+        assert!(
+            !same_texels(ta, tc),
+            "surface {i} has the same texture for seeds 7 and 8"
+        );
     }
     // The layout that `is_free` describes does not depend on the seed: the same
-    // non-relief geometry stands in both (relief follows each seed's window grid).
-    let fixed = |s: &Scene| s.surfaces.iter().filter(|x| !x.detail).count();
-    assert!(fixed(a) > 50 && fixed(&c) > 50);
+    // non-detail geometry (facades, ground, pillars, roof, fountain, kiosk) stands in both;
+    // only the relief follows each seed's window grid.
+    let fixed = |s: &Scene| -> Vec<[f64; 9]> {
+        s.surfaces
+            .iter()
+            .filter(|x| !x.detail)
+            .map(|x| {
+                [
+                    x.origin.x, x.origin.y, x.origin.z, x.u.x, x.u.y, x.u.z, x.v.x, x.v.y, x.v.z,
+                ]
+            })
+            .collect()
+    };
+    assert!(fixed(a).len() > 50);
+    assert_eq!(fixed(a), fixed(&c));
 }
 
 #[test]
@@ -82,7 +126,10 @@ fn facades_span_the_courtyard_exactly_and_the_ground_covers_it() {
         assert!((surface.v.z - 18.0).abs() < 1e-12 || (surface.u.z - 18.0).abs() < 1e-12);
         // Front faces point into the courtyard.
         let centre = surface.point(0.5, 0.5);
-        assert!((Vector3::new(19.5, 18.0, 9.0) - centre).dot(&n) > 0.0, "facade {f} faces outwards");
+        assert!(
+            (Vector3::new(19.5, 18.0, 9.0) - centre).dot(&n) > 0.0,
+            "facade {f} faces outwards"
+        );
     }
     assert_eq!(lo, Vector3::zeros());
     assert_eq!(hi, Vector3::new(39.0, 36.0, 18.0));
@@ -93,23 +140,54 @@ fn facades_span_the_courtyard_exactly_and_the_ground_covers_it() {
     // Everything else stands inside the courtyard, and there is no ceiling.
     for (i, surface) in s.surfaces.iter().enumerate() {
         for c in corners(surface) {
-            assert!(c.x >= -1e-9 && c.x <= 39.0 + 1e-9 && c.y >= -1e-9 && c.y <= 36.0 + 1e-9 && c.z >= -1e-9 && c.z <= 18.0 + 1e-9, "surface {i} at {c:?}");
+            assert!(
+                c.x >= -1e-9
+                    && c.x <= 39.0 + 1e-9
+                    && c.y >= -1e-9
+                    && c.y <= 36.0 + 1e-9
+                    && c.z >= -1e-9
+                    && c.z <= 18.0 + 1e-9,
+                "surface {i} at {c:?}"
+            );
         }
     }
-    assert!(!s.surfaces.iter().any(|x| x.normal().z.abs() > 0.99 && x.origin.z > 17.0 && x.u.norm() * x.v.norm() > 100.0));
+    assert!(!s.surfaces.iter().any(|x| x.normal().z.abs() > 0.99
+        && x.origin.z > 17.0
+        && x.u.norm() * x.v.norm() > 100.0));
 }
 
 fn check_scene_is_valid(s: &Scene) {
     assert!(!s.surfaces.is_empty());
     for (i, surface) in s.surfaces.iter().enumerate() {
-        let finite = surface.origin.iter().chain(surface.u.iter()).chain(surface.v.iter()).all(|x| x.is_finite());
+        let finite = surface
+            .origin
+            .iter()
+            .chain(surface.u.iter())
+            .chain(surface.v.iter())
+            .all(|x| x.is_finite());
         assert!(finite, "surface {i}");
-        assert!(surface.u.cross(&surface.v).norm() > 1e-6, "surface {i} is degenerate");
-        assert!(surface.texture < s.textures.len(), "surface {i} texture {}", surface.texture);
+        assert!(
+            surface.u.cross(&surface.v).norm() > 1e-6,
+            "surface {i} is degenerate"
+        );
+        assert!(
+            surface.texture < s.textures.len(),
+            "surface {i} texture {}",
+            surface.texture
+        );
     }
     for (i, t) in s.textures.iter().enumerate() {
-        assert!(t.width > 0 && t.height > 0 && t.texels.len() == (t.width * t.height) as usize, "texture {i}");
-        assert!(t.texels.iter().flatten().all(|v| v.is_finite() && (0.0..=1.0).contains(v)), "texture {i} out of [0, 1]");
+        assert!(
+            t.width > 0 && t.height > 0 && t.texels.len() == (t.width * t.height) as usize,
+            "texture {i}"
+        );
+        assert!(
+            t.texels
+                .iter()
+                .flatten()
+                .all(|v| v.is_finite() && (0.0..=1.0).contains(v)),
+            "texture {i} out of [0, 1]"
+        );
     }
     assert!((s.sun.norm() - 1.0).abs() < 1e-9 && s.sun.z > 0.0);
 }
@@ -119,7 +197,13 @@ fn atrium_geometry_is_finite_and_textures_are_valid_and_fit_in_memory() {
     let s = atrium_7();
     check_scene_is_valid(s);
     let bytes: usize = s.textures.iter().map(|t| t.texels.len() * 12).sum();
-    eprintln!("atrium: {} surfaces ({} detail), {} textures, {:.0} MB of texels", s.surfaces.len(), s.surfaces.iter().filter(|x| x.detail).count(), s.textures.len(), bytes as f64 / 1e6);
+    eprintln!(
+        "atrium: {} surfaces ({} detail), {} textures, {:.0} MB of texels",
+        s.surfaces.len(),
+        s.surfaces.iter().filter(|x| x.detail).count(),
+        s.textures.len(),
+        bytes as f64 / 1e6
+    );
     assert!(bytes < 300_000_000, "{bytes} bytes of textures");
     // Late-morning sun: elevation 45-55 degrees.
     let el = s.sun.z.asin().to_degrees();
@@ -132,7 +216,11 @@ fn atrium_geometry_is_finite_and_textures_are_valid_and_fit_in_memory() {
         assert!((1.5..=2.5).contains(&cm), "facade {f}: {cm} cm per texel");
     }
     assert!(s.surfaces.iter().filter(|x| x.detail).count() > 100);
-    let pillar_faces = s.surfaces.iter().filter(|x| !x.detail && x.normal().z.abs() < 1e-9 && (x.v.z - 4.2).abs() < 1e-9).count();
+    let pillar_faces = s
+        .surfaces
+        .iter()
+        .filter(|x| !x.detail && x.normal().z.abs() < 1e-9 && (x.v.z - 4.2).abs() < 1e-9)
+        .count();
     assert!(pillar_faces >= 24, "{pillar_faces} pillar faces");
 }
 
@@ -147,7 +235,9 @@ fn grey(t: &Texture, x: u32, y: u32) -> f64 {
 fn best_ncc(t: &Texture, a: (u32, u32), b: (u32, u32), n: u32, search: i64) -> f64 {
     let patch = |x0: u32, y0: u32| -> Vec<f64> {
         let n = n as usize;
-        let mut v: Vec<f64> = (0..n * n).map(|k| grey(t, x0 + (k % n) as u32, y0 + (k / n) as u32)).collect();
+        let mut v: Vec<f64> = (0..n * n)
+            .map(|k| grey(t, x0 + (k % n) as u32, y0 + (k / n) as u32))
+            .collect();
         // Double centring: without row and column means, straight bands and pipes (1-D
         // structure that matches anywhere along itself) do not count, 2-D structure does.
         for r in 0..n {
@@ -179,7 +269,9 @@ fn best_ncc(t: &Texture, a: (u32, u32), b: (u32, u32), n: u32, search: i64) -> f
 
 /// With `LOCBENCH_SCENE_DUMP` set, writes the patches that correlate too well.
 fn save_crops(t: &Texture, xs: &[u32], y: u32, n: u32, surface: usize) {
-    let Ok(dir) = std::env::var("LOCBENCH_SCENE_DUMP") else { return };
+    let Ok(dir) = std::env::var("LOCBENCH_SCENE_DUMP") else {
+        return;
+    };
     for &x in xs {
         let texels = (0..n * n).map(|k| t.at(x + k % n, y + k / n)).collect();
         let path = std::path::Path::new(&dir).join(format!("crop_{surface}_{x}_{y}.png"));
@@ -200,7 +292,10 @@ fn textures_are_not_one_repeated_tile() {
         let (mut worst, mut sum, mut count) = (0.0f64, 0.0, 0);
         for &fy in &[0.15, 0.3, 0.45, 0.6, 0.75, 0.9] {
             let y = ((t.height - n) as f64 * fy) as u32;
-            let xs: Vec<u32> = [0.05, 0.27, 0.5, 0.73, 0.95].iter().map(|f| ((t.width - n) as f64 * f) as u32).collect();
+            let xs: Vec<u32> = [0.05, 0.27, 0.5, 0.73, 0.95]
+                .iter()
+                .map(|f| ((t.width - n) as f64 * f) as u32)
+                .collect();
             for (k, &xa) in xs.iter().enumerate() {
                 for &xb in &xs[k + 1..] {
                     let v = best_ncc(t, (xa, y), (xb, y), n, 24);
@@ -216,37 +311,83 @@ fn textures_are_not_one_repeated_tile() {
         }
         let mean = sum / count as f64;
         eprintln!("surface {i}: best NCC between distant patches: max {worst:.3}, mean {mean:.3}");
-        assert!(worst < 0.95, "surface {i}: distant patches correlate at {worst}");
-        assert!(mean < 0.7, "surface {i}: distant patches correlate at {mean} on average");
+        assert!(
+            worst < 0.95,
+            "surface {i}: distant patches correlate at {worst}"
+        );
+        assert!(
+            mean < 0.7,
+            "surface {i}: distant patches correlate at {mean} on average"
+        );
     }
 }
 
 #[test]
 fn is_free_keeps_cameras_out_of_walls_pillars_and_objects() {
     // Open middle and open areas.
-    for p in [[10.0, 9.5, 1.6], [24.0, 10.0, 1.6], [17.0, 25.5, 1.5], [30.0, 18.0, 9.0], [6.5, 27.0, 1.6]] {
-        assert!(atrium::is_free(&Vector3::from(p), 0.3), "{p:?} should be free");
+    for p in [
+        [10.0, 9.5, 1.6],
+        [24.0, 10.0, 1.6],
+        [17.0, 25.5, 1.5],
+        [30.0, 18.0, 9.0],
+        [6.5, 27.0, 1.6],
+    ] {
+        assert!(
+            atrium::is_free(&Vector3::from(p), 0.3),
+            "{p:?} should be free"
+        );
     }
     // Walls and outside.
-    for p in [[0.2, 18.0, 1.6], [38.9, 18.0, 1.6], [19.5, 0.1, 1.6], [19.5, 35.95, 1.6], [-1.0, 18.0, 1.6], [19.5, 18.0, 18.5], [10.0, 10.0, -0.1]] {
-        assert!(!atrium::is_free(&Vector3::from(p), 0.3), "{p:?} should not be free");
+    for p in [
+        [0.2, 18.0, 1.6],
+        [38.9, 18.0, 1.6],
+        [19.5, 0.1, 1.6],
+        [19.5, 35.95, 1.6],
+        [-1.0, 18.0, 1.6],
+        [19.5, 18.0, 18.5],
+        [10.0, 10.0, -0.1],
+    ] {
+        assert!(
+            !atrium::is_free(&Vector3::from(p), 0.3),
+            "{p:?} should not be free"
+        );
     }
     // Relief: above the ground floor keep clear of the facades by RELIEF_DEPTH too.
     assert!(!atrium::is_free(&Vector3::new(19.5, 0.9, 8.0), 0.3));
     assert!(atrium::is_free(&Vector3::new(19.5, 2.0, 8.0), 0.3));
     // Pillars (west pergola at x = 2.6, east colonnade at x = 34.2), the fountain, the kiosk.
-    for p in [[2.6, 6.0, 1.0], [2.6, 31.0, 3.0], [34.2, 3.0, 1.0], [34.2, 18.0, 2.0], [17.0, 17.5, 0.3], [17.0, 17.5, 1.5], [21.9, 33.9, 1.5]] {
-        assert!(!atrium::is_free(&Vector3::from(p), 0.0), "{p:?} is inside geometry");
+    for p in [
+        [2.6, 6.0, 1.0],
+        [2.6, 31.0, 3.0],
+        [34.2, 3.0, 1.0],
+        [34.2, 18.0, 2.0],
+        [17.0, 17.5, 0.3],
+        [17.0, 17.5, 1.5],
+        [21.9, 33.9, 1.5],
+    ] {
+        assert!(
+            !atrium::is_free(&Vector3::from(p), 0.0),
+            "{p:?} is inside geometry"
+        );
     }
     // The footprint grown by the margin.
-    assert!(!atrium::is_free(&Vector3::new(2.6 + 0.25 + 0.2, 6.0, 1.0), 0.3));
-    assert!(atrium::is_free(&Vector3::new(2.6 + 0.25 + 0.4, 8.5, 1.0), 0.3));
+    assert!(!atrium::is_free(
+        &Vector3::new(2.6 + 0.25 + 0.2, 6.0, 1.0),
+        0.3
+    ));
+    assert!(atrium::is_free(
+        &Vector3::new(2.6 + 0.25 + 0.4, 8.5, 1.0),
+        0.3
+    ));
     // Every box surface of a pillar or object lies outside free space.
     let s = atrium_7();
     for surface in &s.surfaces[5..] {
         let c = surface.point(0.5, 0.5);
         if c.z > 0.05 {
-            assert!(!atrium::is_free(&c, 0.05), "surface centre {c:?} is in free space");
+            assert!(
+                !atrium::is_free(&c, 0.05),
+                "surface centre {c:?} is in free space"
+            );
         }
     }
 }
@@ -258,7 +399,11 @@ fn pedestrians_stand_on_the_ground_clear_of_the_camera() {
     let (mut people, mut ahead, mut views_with) = (0, 0, 0);
     for _ in 0..300 {
         let p = loop {
-            let p = Vector3::new(rng.gen_range(1.0..38.0), rng.gen_range(1.0..35.0), rng.gen_range(1.2..10.0));
+            let p = Vector3::new(
+                rng.gen_range(1.0..38.0),
+                rng.gen_range(1.0..35.0),
+                rng.gen_range(1.2..10.0),
+            );
             if atrium::is_free(&p, 0.5) {
                 break p;
             }
@@ -272,20 +417,38 @@ fn pedestrians_stand_on_the_ground_clear_of_the_camera() {
         views_with += (!peds.is_empty()) as usize;
         for person in peds.chunks(15) {
             people += 1;
-            let zmin = person.iter().flat_map(corners).map(|c| c.z).fold(f64::MAX, f64::min);
-            let zmax = person.iter().flat_map(corners).map(|c| c.z).fold(f64::MIN, f64::max);
+            let zmin = person
+                .iter()
+                .flat_map(corners)
+                .map(|c| c.z)
+                .fold(f64::MAX, f64::min);
+            let zmax = person
+                .iter()
+                .flat_map(corners)
+                .map(|c| c.z)
+                .fold(f64::MIN, f64::max);
             assert!(zmin.abs() < 1e-9, "feet on the ground: {zmin}");
             assert!((1.5..=1.95).contains(&zmax), "height {zmax}");
             for c in person.iter().flat_map(corners) {
-                assert!((c - p).norm() >= 1.5 - 0.3, "closer than 1.5 m to the camera");
+                assert!(
+                    (c - p).norm() >= 1.5 - 0.3,
+                    "closer than 1.5 m to the camera"
+                );
                 assert!(c.x > 0.0 && c.x < 39.0 && c.y > 0.0 && c.y < 36.0);
             }
             let foot = person[0].point(0.5, 0.0);
             let centre = Vector3::new(foot.x, foot.y, 0.0);
-            let mid: Vector3<f64> = person[..5].iter().map(|f| f.point(0.5, 0.5)).sum::<Vector3<f64>>() / 5.0;
+            let mid: Vector3<f64> = person[..5]
+                .iter()
+                .map(|f| f.point(0.5, 0.5))
+                .sum::<Vector3<f64>>()
+                / 5.0;
             let d = (mid.xy() - p.xy()).norm();
-            assert!(d >= 1.5 && d <= 25.5, "distance {d}");
-            assert!(atrium::is_free(&Vector3::new(mid.x, mid.y, 1.0), 0.3), "pedestrian inside geometry at {centre:?}");
+            assert!((1.5..=25.5).contains(&d), "distance {d}");
+            assert!(
+                atrium::is_free(&Vector3::new(mid.x, mid.y, 1.0), 0.3),
+                "pedestrian inside geometry at {centre:?}"
+            );
             assert!(person.iter().all(|f| f.detail));
             let forward = camera.rotation * Vector3::z();
             ahead += ((mid - p).xy().dot(&forward.xy()) > 0.0) as usize;
@@ -296,7 +459,10 @@ fn pedestrians_stand_on_the_ground_clear_of_the_camera() {
     }
     assert!(people > 200, "{people} pedestrians in 300 views");
     assert!(views_with > 150);
-    assert!(ahead as f64 > 0.75 * people as f64, "{ahead} of {people} in front");
+    assert!(
+        ahead as f64 > 0.75 * people as f64,
+        "{ahead} of {people} in front"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -308,15 +474,29 @@ fn quadrotor_scene_is_deterministic_and_valid() {
     check_scene_is_valid(a);
     let b = quadrotor::build(3);
     assert!(same_surfaces(a, &b));
-    assert!(a.textures.iter().zip(&b.textures).all(|(x, y)| same_texels(x, y)));
+    assert!(
+        a.textures
+            .iter()
+            .zip(&b.textures)
+            .all(|(x, y)| same_texels(x, y))
+    );
     let c = quadrotor::build(4);
-    assert!(!same_texels(&a.textures[a.surfaces[0].texture], &c.textures[c.surfaces[0].texture]));
+    assert!(!same_texels(
+        &a.textures[a.surfaces[0].texture],
+        &c.textures[c.surfaces[0].texture]
+    ));
     // The cuboid's textures are red.
     for t in quadrotor::CUBOID_TEXTURES {
         let tex = &a.textures[t];
-        let m = tex.texels.iter().fold([0.0f32; 3], |m, c| [m[0] + c[0], m[1] + c[1], m[2] + c[2]]);
+        let m = tex
+            .texels
+            .iter()
+            .fold([0.0f32; 3], |m, c| [m[0] + c[0], m[1] + c[1], m[2] + c[2]]);
         if t != 1 {
-            assert!(m[0] > 3.0 * m[1] && m[0] > 3.0 * m[2], "texture {t} is not red: {m:?}");
+            assert!(
+                m[0] > 3.0 * m[1] && m[0] > 3.0 * m[2],
+                "texture {t} is not red: {m:?}"
+            );
         }
     }
 }
@@ -326,8 +506,12 @@ fn cuboid_pose(dynamic: &[Surface]) -> (Vector3<f64>, Vector3<f64>) {
     let top = &dynamic[4];
     let centre = top.point(0.5, 0.5) - Vector3::new(0.0, 0.0, 0.5 * quadrotor::CUBOID[2]);
     let front = &dynamic[1];
-    let axis = (front.point(0.5, 0.5) - Vector3::new(centre.x, centre.y, front.point(0.5, 0.5).z)).normalize();
-    assert!((axis - top.u.normalize()).norm() < 1e-9, "the top's u points to the front end");
+    let axis = (front.point(0.5, 0.5) - Vector3::new(centre.x, centre.y, front.point(0.5, 0.5).z))
+        .normalize();
+    assert!(
+        (axis - top.u.normalize()).norm() < 1e-9,
+        "the top's u points to the front end"
+    );
     (centre, axis)
 }
 
@@ -342,23 +526,38 @@ fn quadrotor_labels_match_the_geometry() {
         let s = quadrotor::sample(scene, rotate, &mut rng);
         let (centre, axis) = cuboid_pose(&s.dynamic);
         // The cuboid stands on the ground with the documented size.
-        let zmin = s.dynamic[..5].iter().flat_map(corners).map(|c| c.z).fold(f64::MAX, f64::min);
+        let zmin = s.dynamic[..5]
+            .iter()
+            .flat_map(corners)
+            .map(|c| c.z)
+            .fold(f64::MAX, f64::min);
         assert!(zmin.abs() < 1e-9);
         assert!((s.dynamic[4].u.norm() - quadrotor::CUBOID[0]).abs() < 1e-9);
         // Position label = centre in the camera frame, recomputed by hand.
         let r = s.camera.rotation.to_rotation_matrix();
         let c = r.transpose() * (centre - s.camera.position);
-        assert!((c - Vector3::new(s.label.x, s.label.y, s.label.z)).norm() < 1e-9, "{c:?} vs {:?}", s.label);
+        assert!(
+            (c - Vector3::new(s.label.x, s.label.y, s.label.z)).norm() < 1e-9,
+            "{c:?} vs {:?}",
+            s.label
+        );
         assert!(s.label.z > 0.0, "object behind the camera");
         let (u, v) = camera.project(&c).unwrap();
-        assert!(u >= 0.0 && u < 640.0 && v >= 0.0 && v < 360.0, "object centre at pixel ({u}, {v})");
+        assert!(
+            (0.0..640.0).contains(&u) && (0.0..360.0).contains(&v),
+            "object centre at pixel ({u}, {v})"
+        );
         // Theta: from the camera's horizontal forward direction to the long axis.
         let f = r * Vector3::z();
         let heading = f.y.atan2(f.x);
         let yaw = axis.y.atan2(axis.x);
         let theta = (yaw - heading).to_degrees();
         let diff = (theta - s.label.theta_deg).rem_euclid(360.0);
-        assert!(diff.min(360.0 - diff) < 1e-6, "theta {theta} vs label {}", s.label.theta_deg);
+        assert!(
+            diff.min(360.0 - diff) < 1e-6,
+            "theta {theta} vs label {}",
+            s.label.theta_deg
+        );
         assert!((-180.0..180.0).contains(&s.label.theta_deg));
         if !rotate {
             assert_eq!(s.label.theta_deg, 0.0);
@@ -373,14 +572,24 @@ fn quadrotor_labels_match_the_geometry() {
                 assert!(p.z > -1e-9);
                 assert!((p.xy() - s.camera.position.xy()).norm() > 0.3);
             }
-            assert!(o.texture >= quadrotor::OCCLUDER_TEXTURES.start && o.texture < quadrotor::OCCLUDER_TEXTURES.end);
+            assert!(
+                o.texture >= quadrotor::OCCLUDER_TEXTURES.start
+                    && o.texture < quadrotor::OCCLUDER_TEXTURES.end
+            );
         }
         // No static surface stands within 12.5 m of the origin except the ground.
         assert!(s.camera.position.xy().norm() < 12.5);
     }
-    assert!(occluded > 150 && occluded < 400, "{occluded} of 600 views with occluders");
+    assert!(
+        occluded > 150 && occluded < 400,
+        "{occluded} of 600 views with occluders"
+    );
     let rot: Vec<f64> = thetas.iter().filter(|t| t.0).map(|t| t.1).collect();
-    assert!(rot.iter().any(|&t| t < -150.0) && rot.iter().any(|&t| t > 150.0) && rot.iter().any(|&t| t.abs() < 30.0));
+    assert!(
+        rot.iter().any(|&t| t < -150.0)
+            && rot.iter().any(|&t| t > 150.0)
+            && rot.iter().any(|&t| t.abs() < 30.0)
+    );
     for surface in &scene.surfaces {
         let c = surface.point(0.5, 0.5);
         if c.z > 0.01 {
@@ -403,17 +612,21 @@ fn theta_wraps_into_the_half_open_range() {
 #[test]
 #[ignore]
 fn dump_textures() {
-    let Ok(dir) = std::env::var("LOCBENCH_SCENE_DUMP") else { return };
+    let Ok(dir) = std::env::var("LOCBENCH_SCENE_DUMP") else {
+        return;
+    };
     let dir = std::path::PathBuf::from(dir);
     std::fs::create_dir_all(&dir).unwrap();
     let s = atrium_7();
     for (i, surface) in s.surfaces.iter().enumerate().take(5) {
         let t = &s.textures[surface.texture];
-        locbench::scene::texture::write_png(t, &dir.join(format!("atrium_{i}.png")), i < 4).unwrap();
+        locbench::scene::texture::write_png(t, &dir.join(format!("atrium_{i}.png")), i < 4)
+            .unwrap();
     }
     for (i, t) in s.textures.iter().enumerate().skip(35) {
         if t.width * t.height >= 4096 {
-            locbench::scene::texture::write_png(t, &dir.join(format!("atrium_tex{i}.png")), true).unwrap();
+            locbench::scene::texture::write_png(t, &dir.join(format!("atrium_tex{i}.png")), true)
+                .unwrap();
         }
     }
     for (i, t) in s.textures.iter().enumerate().take(30) {
@@ -444,8 +657,16 @@ fn dump_textures() {
     for (i, (eye, target)) in views.iter().enumerate() {
         let pose = Pose::look_at(Vector3::from(*eye), Vector3::from(*target), Vector3::z());
         let peds = atrium::pedestrians(s, &pose, &mut rng);
-        capture.render(&camera, &pose, &peds, i as u64).rgb.save(dir.join(format!("view_{i}_capture.png"))).unwrap();
-        model.render(&camera, &pose, &[], i as u64).rgb.save(dir.join(format!("view_{i}_model.png"))).unwrap();
+        capture
+            .render(&camera, &pose, &peds, i as u64)
+            .rgb
+            .save(dir.join(format!("view_{i}_capture.png")))
+            .unwrap();
+        model
+            .render(&camera, &pose, &[], i as u64)
+            .rgb
+            .save(dir.join(format!("view_{i}_model.png")))
+            .unwrap();
     }
     let q = quadrotor_3();
     let qr = Renderer::new(q, Mode::Capture);
@@ -462,11 +683,13 @@ fn dump_textures() {
                 }
             }
         }
-        img.save(dir.join(format!("quad_view_{i}_theta{:.0}.png", smp.label.theta_deg))).unwrap();
+        img.save(dir.join(format!("quad_view_{i}_theta{:.0}.png", smp.label.theta_deg)))
+            .unwrap();
     }
     for (i, t) in q.textures.iter().enumerate() {
         if t.width * t.height >= 4096 || i < 10 {
-            locbench::scene::texture::write_png(t, &dir.join(format!("quad_tex{i}.png")), true).unwrap();
+            locbench::scene::texture::write_png(t, &dir.join(format!("quad_tex{i}.png")), true)
+                .unwrap();
         }
     }
 }

@@ -5,10 +5,31 @@ use nalgebra::{Matrix3, Matrix4, Quaternion, Rotation3, UnitQuaternion, Vector3}
 
 /// A camera pose: `position` is the camera centre in world coordinates (metres),
 /// `rotation` rotates camera axes into world axes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "PoseRecord", from = "PoseRecord")]
 pub struct Pose {
     pub position: Vector3<f64>,
     pub rotation: UnitQuaternion<f64>,
+}
+
+/// How a pose is written in JSON and caches: position and (w, x, y, z).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct PoseRecord {
+    position: [f64; 3],
+    wxyz: [f64; 4],
+}
+
+impl From<Pose> for PoseRecord {
+    fn from(p: Pose) -> Self {
+        PoseRecord { position: p.position.into(), wxyz: p.wxyz() }
+    }
+}
+
+impl From<PoseRecord> for Pose {
+    fn from(r: PoseRecord) -> Self {
+        let [w, x, y, z] = r.wxyz;
+        Pose::new(Vector3::from(r.position), UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)))
+    }
 }
 
 impl Pose {

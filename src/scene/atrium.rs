@@ -16,7 +16,9 @@ use nalgebra::{Vector2, Vector3};
 use rand::Rng;
 use rayon::prelude::*;
 
-use super::texture::{self as tx, Ashlar, Bricks, Canvas, Glyphs, Rgb, lerp, pick, scale, srgb, vary};
+use super::texture::{
+    self as tx, Ashlar, Bricks, Canvas, Glyphs, Rgb, lerp, pick, scale, srgb, vary,
+};
 use super::{Scene, Surface, Texture};
 use crate::geometry::Pose;
 
@@ -50,15 +52,27 @@ pub struct BoxTextures {
 impl BoxTextures {
     /// The same texture on every face (top and bottom included).
     pub fn all(t: usize) -> Self {
-        BoxTextures { sides: [Some(t); 4], top: Some(t), bottom: Some(t) }
+        BoxTextures {
+            sides: [Some(t); 4],
+            top: Some(t),
+            bottom: Some(t),
+        }
     }
 }
 
 /// The faces of the box `o + i a + j b + k h z` (i, j, k in [0, 1]), with a and b
 /// horizontal, orthogonal and a x b pointing up. Every face's `u x v` points outwards;
 /// side faces have `v` = up (texture row 0 at the bottom), `u` running left to right as
-/// seen from outside. Faces in order: -b, +a, +b, -a, top (u = a, v = b), bottom.
-pub fn cuboid(o: Vector3<f64>, a: Vector3<f64>, b: Vector3<f64>, h: f64, t: &BoxTextures, detail: bool) -> Vec<Surface> {
+/// seen from outside. Faces in order: -b, +a, +b, -a, top (u = a, v = b), bottom (u = a,
+/// v = -b: the same texture orientation as the top, seen from below).
+pub fn cuboid(
+    o: Vector3<f64>,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    h: f64,
+    t: &BoxTextures,
+    detail: bool,
+) -> Vec<Surface> {
     let up = Vector3::new(0.0, 0.0, h);
     let faces = [
         (t.sides[0], o, a, up),
@@ -66,11 +80,19 @@ pub fn cuboid(o: Vector3<f64>, a: Vector3<f64>, b: Vector3<f64>, h: f64, t: &Box
         (t.sides[2], o + a + b, -a, up),
         (t.sides[3], o + b, -b, up),
         (t.top, o + up, a, b),
-        (t.bottom, o, b, a),
+        (t.bottom, o + b, a, -b),
     ];
     faces
         .into_iter()
-        .filter_map(|(tex, origin, u, v)| tex.map(|texture| Surface { origin, u, v, texture, detail }))
+        .filter_map(|(tex, origin, u, v)| {
+            tex.map(|texture| Surface {
+                origin,
+                u,
+                v,
+                texture,
+                detail,
+            })
+        })
         .collect()
 }
 
@@ -88,7 +110,14 @@ pub fn aabb(min: [f64; 3], max: [f64; 3], t: &BoxTextures, detail: bool) -> Vec<
 
 /// An upright box centred on (c.x, c.y) standing at height z0, its length `size[0]` along
 /// the horizontal direction `yaw` (radians from +x towards +y).
-pub fn yawed_box(c: Vector2<f64>, z0: f64, size: [f64; 3], yaw: f64, t: &BoxTextures, detail: bool) -> Vec<Surface> {
+pub fn yawed_box(
+    c: Vector2<f64>,
+    z0: f64,
+    size: [f64; 3],
+    yaw: f64,
+    t: &BoxTextures,
+    detail: bool,
+) -> Vec<Surface> {
     let ex = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
     let ey = Vector3::new(-yaw.sin(), yaw.cos(), 0.0);
     let o = Vector3::new(c.x, c.y, z0) - ex * (0.5 * size[0]) - ey * (0.5 * size[1]);
@@ -109,7 +138,9 @@ enum Kind {
     Sculpture,
     Kiosk,
     /// Some(true): a backrest on the south edge, Some(false): on the north edge.
-    Bench { back_south: Option<bool> },
+    Bench {
+        back_south: Option<bool>,
+    },
     Planter,
     Lamp,
     Bin,
@@ -139,7 +170,11 @@ fn layout() -> &'static [Item] {
         let mut v = Vec::new();
         let mut add = |kind, min: [f64; 3], max: [f64; 3]| v.push(Item { kind, min, max });
         for y in WEST_PILLARS_Y {
-            add(Kind::WestPillar, [2.35, y - 0.25, 0.0], [2.85, y + 0.25, 4.2]);
+            add(
+                Kind::WestPillar,
+                [2.35, y - 0.25, 0.0],
+                [2.85, y + 0.25, 4.2],
+            );
         }
         add(Kind::WestBeam, [2.35, 5.75, 4.2], [2.85, 31.25, 4.6]);
         for i in 0..9 {
@@ -148,25 +183,84 @@ fn layout() -> &'static [Item] {
         }
         add(Kind::Roof, [ROOF_X, 0.0, 4.4], [39.0, 36.0, 5.0]);
         let [fx, fy] = FOUNTAIN;
-        add(Kind::Basin, [fx - 2.0, fy - 2.0, 0.0], [fx + 2.0, fy + 2.0, 0.5]);
-        add(Kind::Plinth, [fx - 0.35, fy - 0.35, 0.5], [fx + 0.35, fy + 0.35, 1.9]);
-        add(Kind::Sculpture, [fx - 0.45, fy - 0.45, 1.9], [fx + 0.45, fy + 0.45, 2.8]);
+        add(
+            Kind::Basin,
+            [fx - 2.0, fy - 2.0, 0.0],
+            [fx + 2.0, fy + 2.0, 0.5],
+        );
+        add(
+            Kind::Plinth,
+            [fx - 0.35, fy - 0.35, 0.5],
+            [fx + 0.35, fy + 0.35, 1.9],
+        );
+        add(
+            Kind::Sculpture,
+            [fx - 0.45, fy - 0.45, 1.9],
+            [fx + 0.45, fy + 0.45, 2.8],
+        );
         // The kiosk with its overhanging roof.
-        add(Kind::Kiosk, [KIOSK[0] - 0.3, KIOSK[1] - 0.3, 0.0], [KIOSK[3] + 0.3, KIOSK[4] + 0.3, KIOSK[5] + 0.25]);
-        for (x, y, south) in [(8.0, 1.3, true), (16.0, 1.3, true), (24.0, 1.3, true), (10.0, 34.6, false), (28.0, 34.6, false)] {
-            add(Kind::Bench { back_south: Some(south) }, [x - 0.9, y - 0.3, 0.0], [x + 0.9, y + 0.3, 0.9]);
+        add(
+            Kind::Kiosk,
+            [KIOSK[0] - 0.3, KIOSK[1] - 0.3, 0.0],
+            [KIOSK[3] + 0.3, KIOSK[4] + 0.3, KIOSK[5] + 0.25],
+        );
+        for (x, y, south) in [
+            (8.0, 1.3, true),
+            (16.0, 1.3, true),
+            (24.0, 1.3, true),
+            (10.0, 34.6, false),
+            (28.0, 34.6, false),
+        ] {
+            add(
+                Kind::Bench {
+                    back_south: Some(south),
+                },
+                [x - 0.9, y - 0.3, 0.0],
+                [x + 0.9, y + 0.3, 0.9],
+            );
         }
         for (x, y) in [(17.0, 12.9), (17.0, 22.1)] {
-            add(Kind::Bench { back_south: None }, [x - 0.9, y - 0.25, 0.0], [x + 0.9, y + 0.25, 0.45]);
+            add(
+                Kind::Bench { back_south: None },
+                [x - 0.9, y - 0.25, 0.0],
+                [x + 0.9, y + 0.25, 0.45],
+            );
         }
-        for (x, y) in [(12.0, 1.3), (20.0, 1.3), (28.0, 1.3), (15.5, 34.3), (31.5, 34.3), (5.0, 34.3)] {
-            add(Kind::Planter, [x - 0.55, y - 0.55, 0.0], [x + 0.55, y + 0.55, 0.7]);
+        for (x, y) in [
+            (12.0, 1.3),
+            (20.0, 1.3),
+            (28.0, 1.3),
+            (15.5, 34.3),
+            (31.5, 34.3),
+            (5.0, 34.3),
+        ] {
+            add(
+                Kind::Planter,
+                [x - 0.55, y - 0.55, 0.0],
+                [x + 0.55, y + 0.55, 0.7],
+            );
         }
-        for (x, y) in [(14.0, 13.0), (20.0, 13.0), (14.0, 22.0), (19.6, 22.0), (31.5, 6.0), (31.5, 29.0), (4.5, 3.0)] {
-            add(Kind::Lamp, [x - 0.25, y - 0.25, 0.0], [x + 0.25, y + 0.25, 4.3]);
+        for (x, y) in [
+            (14.0, 13.0),
+            (20.0, 13.0),
+            (14.0, 22.0),
+            (19.6, 22.0),
+            (31.5, 6.0),
+            (31.5, 29.0),
+            (4.5, 3.0),
+        ] {
+            add(
+                Kind::Lamp,
+                [x - 0.25, y - 0.25, 0.0],
+                [x + 0.25, y + 0.25, 4.3],
+            );
         }
         for (x, y) in [(5.0, 4.5), (31.0, 31.5), (13.6, 17.5), (26.0, 33.0)] {
-            add(Kind::Bin, [x - 0.25, y - 0.25, 0.0], [x + 0.25, y + 0.25, 0.95]);
+            add(
+                Kind::Bin,
+                [x - 0.25, y - 0.25, 0.0],
+                [x + 0.25, y + 0.25, 0.95],
+            );
         }
         add(Kind::Board, [31.0, 16.0, 0.0], [31.15, 17.8, 2.3]);
         for x in [16.0, 17.3, 18.6] {
@@ -186,11 +280,17 @@ pub fn is_free(p: &Vector3<f64>, margin: f64) -> bool {
     if !(p.z > 0.0 && p.z < SIZE[2]) {
         return false;
     }
-    let wall = if p.z >= RELIEF_FROM_Z - margin { RELIEF_DEPTH + margin } else { margin };
+    let wall = if p.z >= RELIEF_FROM_Z - margin {
+        RELIEF_DEPTH + margin
+    } else {
+        margin
+    };
     if p.x < wall || p.x > SIZE[0] - wall || p.y < wall || p.y > SIZE[1] - wall {
         return false;
     }
-    !layout().iter().any(|it| (0..3).all(|k| p[k] > it.min[k] - margin && p[k] < it.max[k] + margin))
+    !layout()
+        .iter()
+        .any(|it| (0..3).all(|k| p[k] > it.min[k] - margin && p[k] < it.max[k] + margin))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -259,18 +359,35 @@ pub(crate) struct FacadeRelief {
     pub frame: Rgb,
 }
 
-const PLASTERS: [u32; 8] = [0xd8b27a, 0xd9a08b, 0xe6dcc2, 0xe5cf86, 0xb9c4c9, 0xc47a5a, 0xe9e4da, 0xa9b89a];
+const PLASTERS: [u32; 8] = [
+    0xd8b27a, 0xd9a08b, 0xe6dcc2, 0xe5cf86, 0xb9c4c9, 0xc47a5a, 0xe9e4da, 0xa9b89a,
+];
 const BRICKS: [u32; 5] = [0x9b4a35, 0x7a3b2b, 0xc2a06a, 0xb0603e, 0x8a5a48];
 const STONES: [u32; 5] = [0xc8a97e, 0xbdb7aa, 0xa8705a, 0x9a9890, 0xd6c7a4];
 const PANELS: [u32; 6] = [0x9fa3a3, 0x55595d, 0xb36a4c, 0xd8d8d2, 0x5f7f7a, 0x8c7a66];
-const FRAMES: [u32; 8] = [0xf2f2ee, 0x35383a, 0x5b3a22, 0x2f5a3e, 0x6a2424, 0x2e4a6e, 0xe8dcc0, 0x8a8f92];
-const SHUTTERS: [u32; 7] = [0x3d6b4a, 0x2f5577, 0x6e4a2c, 0x8b8f88, 0x9a3b2c, 0x5e7c8c, 0xc9b48a];
-const FABRICS: [u32; 12] = [0xf0ece0, 0xe8dcc0, 0xb23a3a, 0x3a5a9a, 0x4c7a4c, 0xd9b44a, 0x7a4a7a, 0xe0a0a0, 0x9aa0a8, 0x704030, 0xf2f2f2, 0x20a0a0];
+const FRAMES: [u32; 8] = [
+    0xf2f2ee, 0x35383a, 0x5b3a22, 0x2f5a3e, 0x6a2424, 0x2e4a6e, 0xe8dcc0, 0x8a8f92,
+];
+const SHUTTERS: [u32; 7] = [
+    0x3d6b4a, 0x2f5577, 0x6e4a2c, 0x8b8f88, 0x9a3b2c, 0x5e7c8c, 0xc9b48a,
+];
+const FABRICS: [u32; 12] = [
+    0xf0ece0, 0xe8dcc0, 0xb23a3a, 0x3a5a9a, 0x4c7a4c, 0xd9b44a, 0x7a4a7a, 0xe0a0a0, 0x9aa0a8,
+    0x704030, 0xf2f2f2, 0x20a0a0,
+];
 
 fn style(material: Material, r: &mut impl Rng) -> Style {
     let frame = tx::vpick(r, &FRAMES, 0.08);
     let shutter = tx::vpick(r, &SHUTTERS, 0.1);
-    let mullion = pick(r, &[Mullion::Cross, Mullion::Sash, Mullion::Single, Mullion::Tilt]);
+    let mullion = pick(
+        r,
+        &[
+            Mullion::Cross,
+            Mullion::Sash,
+            Mullion::Single,
+            Mullion::Tilt,
+        ],
+    );
     match material {
         Material::Plaster => {
             let wall = tx::vpick(r, &PLASTERS, 0.06);
@@ -295,7 +412,11 @@ fn style(material: Material, r: &mut impl Rng) -> Style {
             frame,
             shutter,
             plinth: vary(r, srgb(0x77736b), 0.1),
-            mullion: if r.gen_bool(0.5) { Mullion::Sash } else { mullion },
+            mullion: if r.gen_bool(0.5) {
+                Mullion::Sash
+            } else {
+                mullion
+            },
             shutters: false,
             surrounds: true,
             arches: r.gen_bool(0.65),
@@ -310,7 +431,11 @@ fn style(material: Material, r: &mut impl Rng) -> Style {
                 frame: tx::vpick(r, &[0x2f5a3e, 0x5b3a22, 0x222222, 0xf2f2ee], 0.08),
                 shutter,
                 plinth: scale(wall, 0.7),
-                mullion: if r.gen_bool(0.6) { Mullion::Sash } else { Mullion::Cross },
+                mullion: if r.gen_bool(0.6) {
+                    Mullion::Sash
+                } else {
+                    Mullion::Cross
+                },
                 shutters: r.gen_bool(0.25),
                 surrounds: true,
                 arches: r.gen_bool(0.8),
@@ -324,7 +449,11 @@ fn style(material: Material, r: &mut impl Rng) -> Style {
             frame: tx::vpick(r, &[0x35383a, 0x8a8f92, 0xd0d0cc, 0x202020], 0.05),
             shutter,
             plinth: vary(r, srgb(0x5a5c5e), 0.1),
-            mullion: if r.gen_bool(0.5) { Mullion::Single } else { Mullion::Tilt },
+            mullion: if r.gen_bool(0.5) {
+                Mullion::Single
+            } else {
+                Mullion::Tilt
+            },
             shutters: false,
             surrounds: false,
             arches: false,
@@ -379,12 +508,23 @@ impl<R: Rng> Painter<'_, R> {
                 let texel = self.c.texel();
                 self.c.shade(|x, y| {
                     let c = tx::brick(seed, x, y, &b, texel);
-                    scale(c, 1.0 + 0.12 * (tx::fbm(seed ^ 77, x * 0.15, y * 0.15, 3) - 0.5))
+                    scale(
+                        c,
+                        1.0 + 0.12 * (tx::fbm(seed ^ 77, x * 0.15, y * 0.15, 3) - 0.5),
+                    )
                 });
             }
             Material::Stone => {
                 let (w, h) = (self.c.width_m(), self.c.height_m());
-                let ash = Ashlar::new(&mut self.r, w, h, (0.32, 0.55), (0.5, 1.3), st.wall, scale(st.wall, 0.6));
+                let ash = Ashlar::new(
+                    &mut self.r,
+                    w,
+                    h,
+                    (0.32, 0.55),
+                    (0.5, 1.3),
+                    st.wall,
+                    scale(st.wall, 0.6),
+                );
                 let texel = self.c.texel();
                 self.c.shade(|x, y| ash.at(seed, x, y, texel));
             }
@@ -396,9 +536,15 @@ impl<R: Rng> Painter<'_, R> {
                 let texel = self.c.texel();
                 self.c.shade(|x, y| {
                     let fi = fl.partition_point(|&f| f <= y);
-                    let (f0, f1) = (if fi == 0 { 0.0 } else { fl[fi - 1] }, *fl.get(fi).unwrap_or(&18.0));
+                    let (f0, f1) = (
+                        if fi == 0 { 0.0 } else { fl[fi - 1] },
+                        *fl.get(fi).unwrap_or(&18.0),
+                    );
                     let bi = bx.partition_point(|&b| b <= x);
-                    let (b0, b1) = (if bi == 0 { 0.0 } else { bx[bi - 1] }, *bx.get(bi).unwrap_or(&(bx.last().unwrap() + 1.0)));
+                    let (b0, b1) = (
+                        if bi == 0 { 0.0 } else { bx[bi - 1] },
+                        *bx.get(bi).unwrap_or(&(bx.last().unwrap() + 1.0)),
+                    );
                     let (pw, ph) = ((b1 - b0) * 0.5, (f1 - f0) * 0.5);
                     let (px, py) = ((x - b0) / pw.max(0.1), (y - f0) / ph.max(0.1));
                     let (ix, iy) = (px.floor(), py.floor());
@@ -424,12 +570,15 @@ impl<R: Rng> Painter<'_, R> {
     fn band(&mut self, y0: f64, y1: f64, colour: Rgb, bevel: bool) {
         let w = self.c.width_m();
         let seed = self.seed ^ 0xb4;
-        self.c.region(0.0, y0, w, y1, |x, y, _| tx::plaster(seed, x, y, colour));
+        self.c
+            .region(0.0, y0, w, y1, |x, y, _| tx::plaster(seed, x, y, colour));
         if bevel {
             let e = ((y1 - y0) * 0.25).min(0.05);
             self.c.bevel(-1.0, y0, w + 1.0, y1, e, true);
             // Shadow under the projecting band.
-            self.c.region(0.0, y0 - 0.12, w, y0, |_, y, o| scale(o, 0.7 + 0.3 * ((y0 - y) / 0.12) as f32));
+            self.c.region(0.0, y0 - 0.12, w, y0, |_, y, o| {
+                scale(o, 0.7 + 0.3 * ((y0 - y) / 0.12) as f32)
+            });
         }
     }
 
@@ -447,17 +596,26 @@ impl<R: Rng> Painter<'_, R> {
         let wx: f64 = r.gen_range(0.3..0.6);
         let reflection = move |x: f64, y: f64| -> Rgb {
             let t = ((y - y0) / h) as f32;
-            let sl = skyline + 0.3 * ((tx::value(seed, x * 1.5, 0.0) * 4.0).floor() as f64 / 4.0 - 0.5);
+            let sl =
+                skyline + 0.3 * ((tx::value(seed, x * 1.5, 0.0) * 4.0).floor() as f64 / 4.0 - 0.5);
             let base = if y < sl {
                 let (fx, fy) = (((x + 7.0 * tilt) / wx).fract(), ((y + 3.0) / 0.55).fract());
                 let win = if fx > 0.35 && fy > 0.3 { 0.35 } else { 1.0 };
                 scale(reflect_building, 0.8 * win)
             } else {
                 let cloud = tx::fbm(seed ^ 3, x * 0.8, y * 1.6, 3);
-                lerp(lerp(sky_lo, sky_hi, t), [0.95, 0.95, 0.95], ((cloud - 0.5) * 2.0).clamp(0.0, 1.0))
+                lerp(
+                    lerp(sky_lo, sky_hi, t),
+                    [0.95, 0.95, 0.95],
+                    ((cloud - 0.5) * 2.0).clamp(0.0, 1.0),
+                )
             };
             let d = (((x - x0) / w + (y - y0) / h * tilt) - hl_pos).abs();
-            let highlight = if d < 0.08 { 0.35 * (1.0 - (d / 0.08) as f32) } else { 0.0 };
+            let highlight = if d < 0.08 {
+                0.35 * (1.0 - (d / 0.08) as f32)
+            } else {
+                0.0
+            };
             lerp(lerp(interior, base, 0.55), [1.0, 1.0, 1.0], highlight)
         };
         let sheen = move |x: f64, y: f64, o: Rgb| -> Rgb { lerp(o, reflection(x, y), 0.2) };
@@ -465,7 +623,11 @@ impl<R: Rng> Painter<'_, R> {
             Glass::Reflect => self.c.region(x0, y0, x1, y1, |x, y, _| reflection(x, y)),
             Glass::Curtains => {
                 let cc = tx::vpick(r, &FABRICS, 0.12);
-                let (a, b) = if r.gen_bool(0.2) { (0.5, 0.5) } else { (r.gen_range(0.1..0.45), r.gen_range(0.1..0.45)) };
+                let (a, b) = if r.gen_bool(0.2) {
+                    (0.5, 0.5)
+                } else {
+                    (r.gen_range(0.1..0.45), r.gen_range(0.1..0.45))
+                };
                 let fold = r.gen_range(0.06..0.12);
                 let net = r.gen_bool(0.45);
                 let stripes = r.gen_bool(0.2);
@@ -474,8 +636,14 @@ impl<R: Rng> Painter<'_, R> {
                     let lx = (x - x0) / w;
                     let o = if lx < a || lx > 1.0 - b {
                         let n = tx::value(seed ^ 5, x * 6.0, y * 2.0) as f64;
-                        let f = (0.72 + 0.28 * ((x - x0) / fold * std::f64::consts::TAU + 2.0 * n).cos()) as f32;
-                        let col = if stripes && (((y - y0) / 0.12).floor() as i64) & 1 == 0 { c2 } else { cc };
+                        let f = (0.72
+                            + 0.28 * ((x - x0) / fold * std::f64::consts::TAU + 2.0 * n).cos())
+                            as f32;
+                        let col = if stripes && (((y - y0) / 0.12).floor() as i64) & 1 == 0 {
+                            c2
+                        } else {
+                            cc
+                        };
                         scale(col, f)
                     } else if net {
                         let weave = 0.9 + 0.1 * ((x * 150.0).sin() * (y * 150.0).sin()) as f32;
@@ -494,7 +662,11 @@ impl<R: Rng> Painter<'_, R> {
                 self.c.region(x0, y0, x1, y1, |x, y, _| {
                     let o = if y > y_end {
                         let t = (((y1 - y) / slat).fract()) as f32;
-                        if y - y_end < 0.03 { scale(bc, 0.55) } else { scale(bc, 0.62 + 0.45 * t) }
+                        if y - y_end < 0.03 {
+                            scale(bc, 0.55)
+                        } else {
+                            scale(bc, 0.62 + 0.45 * t)
+                        }
                     } else {
                         scale(interior, 0.8 + 0.4 * tx::fbm(seed, x * 3.0, y * 3.0, 2))
                     };
@@ -502,7 +674,12 @@ impl<R: Rng> Painter<'_, R> {
                 });
             }
             Glass::Dark => {
-                let lamp = r.gen_bool(0.3).then(|| (x0 + r.gen_range(0.2..0.8) * w, y0 + r.gen_range(0.5..0.9) * h));
+                let lamp = r.gen_bool(0.3).then(|| {
+                    (
+                        x0 + r.gen_range(0.2..0.8) * w,
+                        y0 + r.gen_range(0.5..0.9) * h,
+                    )
+                });
                 let warm = vary(r, srgb(0xffd890), 0.1);
                 self.c.region(x0, y0, x1, y1, |x, y, _| {
                     let mut o = scale(interior, 0.6 + 0.8 * tx::fbm(seed, x * 2.0, y * 2.0, 3));
@@ -514,13 +691,19 @@ impl<R: Rng> Painter<'_, R> {
                 });
                 if r.gen_bool(0.35) {
                     // A picture or a shelf inside.
-                    let (px, py) = (x0 + r.gen_range(0.1..0.5) * w, y0 + r.gen_range(0.3..0.6) * h);
+                    let (px, py) = (
+                        x0 + r.gen_range(0.1..0.5) * w,
+                        y0 + r.gen_range(0.3..0.6) * h,
+                    );
                     let c = scale(tx::bright(r), 0.25);
                     self.c.fill(px, py, px + 0.3 * w, py + 0.25 * h, c);
                 }
                 if r.gen_bool(0.25) {
                     for _ in 0..r.gen_range(3..8) {
-                        let (px, py) = (x0 + r.gen_range(0.1..0.9) * w, y0 + r.gen_range(0.0..0.2) * h);
+                        let (px, py) = (
+                            x0 + r.gen_range(0.1..0.9) * w,
+                            y0 + r.gen_range(0.0..0.2) * h,
+                        );
                         let c = scale(tx::hsv(0.3, 0.6, 0.5), r.gen_range(0.5..1.0));
                         self.c.ellipse(px, py, 0.08, 0.1, c, 1.0);
                     }
@@ -562,7 +745,12 @@ impl<R: Rng> Painter<'_, R> {
             }
             Mullion::Single => {}
             Mullion::Tilt => {
-                bars.push([x0 + 0.5 * w - bar / 2.0, y0, x0 + 0.5 * w + bar / 2.0, y0 + 0.78 * h]);
+                bars.push([
+                    x0 + 0.5 * w - bar / 2.0,
+                    y0,
+                    x0 + 0.5 * w + bar / 2.0,
+                    y0 + 0.78 * h,
+                ]);
                 bars.push([x0, y0 + 0.78 * h - bar / 2.0, x1, y0 + 0.78 * h + bar / 2.0]);
             }
         }
@@ -577,7 +765,17 @@ impl<R: Rng> Painter<'_, R> {
     }
 
     /// One window with its surround, glass, frame, shutters and sill band.
-    fn window(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, floor: usize, relief: &mut FacadeRelief, french: bool) {
+    #[allow(clippy::too_many_arguments)]
+    fn window(
+        &mut self,
+        x0: f64,
+        y0: f64,
+        x1: f64,
+        y1: f64,
+        floor: usize,
+        relief: &mut FacadeRelief,
+        french: bool,
+    ) {
         let st = self.st.clone();
         let w = x1 - x0;
         let r = &mut self.r;
@@ -591,52 +789,99 @@ impl<R: Rng> Painter<'_, R> {
                     match r.gen_range(0..10) {
                         0..=6 => self.c.region(x0 - 0.1, y1, x1 + 0.1, y1 + 0.23, |x, y, _| {
                             let j = ((x / 0.08).fract() < 0.15) || (y - y1) < 0.012;
-                            if j { srgb(0xb0a898) } else { scale(lintel, 0.85 + 0.3 * tx::unit(seed, (x / 0.08) as i64, 0)) }
+                            if j {
+                                srgb(0xb0a898)
+                            } else {
+                                scale(lintel, 0.85 + 0.3 * tx::unit(seed, (x / 0.08) as i64, 0))
+                            }
                         }),
                         7 | 8 => {
                             let (cx, rad) = (0.5 * (x0 + x1), 0.5 * w + 0.12);
                             let cy = y1 - 1.2 * rad;
-                            self.c.region(x0 - 0.12, y1 - 0.05, x1 + 0.12, y1 + 0.35, |x, y, o| {
-                                let d = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt();
-                                if d > 1.2 * rad + 0.02 && d < 1.2 * rad + 0.24 && y > y1 - 0.04 {
-                                    let a = (y - cy).atan2(x - cx) * 1.2 * rad / 0.08;
-                                    if a.fract() < 0.15 { srgb(0xb0a898) } else { scale(lintel, 0.8 + 0.3 * tx::unit(seed, a as i64, 1)) }
-                                } else {
-                                    o
-                                }
-                            });
+                            self.c
+                                .region(x0 - 0.12, y1 - 0.05, x1 + 0.12, y1 + 0.35, |x, y, o| {
+                                    let d = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt();
+                                    if d > 1.2 * rad + 0.02 && d < 1.2 * rad + 0.24 && y > y1 - 0.04
+                                    {
+                                        let a = (y - cy).atan2(x - cx) * 1.2 * rad / 0.08;
+                                        if a.fract() < 0.15 {
+                                            srgb(0xb0a898)
+                                        } else {
+                                            scale(lintel, 0.8 + 0.3 * tx::unit(seed, a as i64, 1))
+                                        }
+                                    } else {
+                                        o
+                                    }
+                                });
                         }
                         _ => {
                             let trim = st.trim;
-                            self.c.region(x0 - 0.12, y1, x1 + 0.12, y1 + 0.2, |x, y, _| tx::plaster(seed, x, y, trim));
+                            self.c
+                                .region(x0 - 0.12, y1, x1 + 0.12, y1 + 0.2, |x, y, _| {
+                                    tx::plaster(seed, x, y, trim)
+                                });
                             self.c.bevel(x0 - 0.12, y1, x1 + 0.12, y1 + 0.2, 0.02, true);
                         }
                     }
                 }
                 _ => {
-                    let b = if st.material == Material::Stone { 0.16 } else { 0.11 };
+                    let b = if st.material == Material::Stone {
+                        0.16
+                    } else {
+                        0.11
+                    };
                     let trim = st.trim;
                     let seed = self.seed ^ 0x12;
-                    let trim = if r.gen_bool(0.15) { vary(r, trim, 0.12) } else { trim };
-                    self.c.region(x0 - b, y0 - 0.02, x1 + b, y1 + b, |x, y, _| tx::plaster(seed, x, y, trim));
+                    let trim = if r.gen_bool(0.15) {
+                        vary(r, trim, 0.12)
+                    } else {
+                        trim
+                    };
+                    self.c.region(x0 - b, y0 - 0.02, x1 + b, y1 + b, |x, y, _| {
+                        tx::plaster(seed, x, y, trim)
+                    });
                     self.c.bevel(x0 - b, y0 - 0.02, x1 + b, y1 + b, 0.025, true);
                     if r.gen_bool(0.3) {
                         // A keystone.
                         let cx = 0.5 * (x0 + x1);
-                        self.c.fill(cx - 0.09, y1 - 0.02, cx + 0.09, y1 + b + 0.06, scale(trim, 1.08));
-                        self.c.bevel(cx - 0.09, y1 - 0.02, cx + 0.09, y1 + b + 0.06, 0.02, true);
+                        self.c.fill(
+                            cx - 0.09,
+                            y1 - 0.02,
+                            cx + 0.09,
+                            y1 + b + 0.06,
+                            scale(trim, 1.08),
+                        );
+                        self.c
+                            .bevel(cx - 0.09, y1 - 0.02, cx + 0.09, y1 + b + 0.06, 0.02, true);
                     }
                     if floor == 1 || (floor == 2 && r.gen_bool(0.5)) {
                         // A cornice head over the window, sometimes a pediment.
                         let top = y1 + b;
-                        self.c.fill(x0 - b - 0.08, top, x1 + b + 0.08, top + 0.14, scale(trim, 1.05));
-                        self.c.bevel(x0 - b - 0.08, top, x1 + b + 0.08, top + 0.14, 0.03, true);
+                        self.c.fill(
+                            x0 - b - 0.08,
+                            top,
+                            x1 + b + 0.08,
+                            top + 0.14,
+                            scale(trim, 1.05),
+                        );
+                        self.c
+                            .bevel(x0 - b - 0.08, top, x1 + b + 0.08, top + 0.14, 0.03, true);
                         if st.material == Material::Stone && floor == 1 {
                             let (cx, hw) = (0.5 * (x0 + x1), 0.5 * w + b + 0.08);
                             let peak = 0.35;
-                            self.c.region(cx - hw, top + 0.14, cx + hw, top + 0.14 + peak, |x, y, o| {
-                                if (y - top - 0.14) < peak * (1.0 - (x - cx).abs() / hw) { scale(trim, 0.95) } else { o }
-                            });
+                            self.c.region(
+                                cx - hw,
+                                top + 0.14,
+                                cx + hw,
+                                top + 0.14 + peak,
+                                |x, y, o| {
+                                    if (y - top - 0.14) < peak * (1.0 - (x - cx).abs() / hw) {
+                                        scale(trim, 0.95)
+                                    } else {
+                                        o
+                                    }
+                                },
+                            );
                         }
                     }
                 }
@@ -646,18 +891,57 @@ impl<R: Rng> Painter<'_, R> {
         self.c.fill(x0, y0, x1, y1, scale(st.wall, 0.35));
         let (gx0, gy0, gx1, gy1) = (x0 + 0.05, y0 + 0.03, x1 - 0.03, y1 - 0.06);
         let state = if st.material == Material::Panels {
-            pick(r, &[Glass::Reflect, Glass::Reflect, Glass::Blinds, Glass::Blinds, Glass::Dark, Glass::Roller, Glass::Curtains])
+            pick(
+                r,
+                &[
+                    Glass::Reflect,
+                    Glass::Reflect,
+                    Glass::Blinds,
+                    Glass::Blinds,
+                    Glass::Dark,
+                    Glass::Roller,
+                    Glass::Curtains,
+                ],
+            )
         } else {
-            pick(r, &[Glass::Reflect, Glass::Reflect, Glass::Curtains, Glass::Curtains, Glass::Blinds, Glass::Dark, Glass::Dark, Glass::Roller])
+            pick(
+                r,
+                &[
+                    Glass::Reflect,
+                    Glass::Reflect,
+                    Glass::Curtains,
+                    Glass::Curtains,
+                    Glass::Blinds,
+                    Glass::Dark,
+                    Glass::Dark,
+                    Glass::Roller,
+                ],
+            )
         };
-        let state = if st.shutters && state == Glass::Roller { Glass::Curtains } else { state };
+        let state = if st.shutters && state == Glass::Roller {
+            Glass::Curtains
+        } else {
+            state
+        };
         self.glass(gx0, gy0, gx1, gy1, state);
         // Some windows were replaced: another frame colour, another division.
-        let frame = if self.r.gen_bool(0.2) { tx::vpick(&mut self.r, &FRAMES, 0.05) } else { vary(&mut self.r, st.frame, 0.04) };
+        let frame = if self.r.gen_bool(0.2) {
+            tx::vpick(&mut self.r, &FRAMES, 0.05)
+        } else {
+            vary(&mut self.r, st.frame, 0.04)
+        };
         let mullion = if french {
             Mullion::Cross
         } else if self.r.gen_bool(0.25) {
-            pick(&mut self.r, &[Mullion::Cross, Mullion::Sash, Mullion::Single, Mullion::Tilt])
+            pick(
+                &mut self.r,
+                &[
+                    Mullion::Cross,
+                    Mullion::Sash,
+                    Mullion::Single,
+                    Mullion::Tilt,
+                ],
+            )
         } else {
             st.mullion
         };
@@ -667,17 +951,41 @@ impl<R: Rng> Painter<'_, R> {
             // An open casement: a dark gap and the leaf seen edge-on.
             let gw = gx1 - gx0;
             let left = r.gen_bool(0.5);
-            let (a, b) = if left { (gx0 + 0.05, gx0 + 0.5 * gw) } else { (gx0 + 0.5 * gw, gx1 - 0.05) };
+            let (a, b) = if left {
+                (gx0 + 0.05, gx0 + 0.5 * gw)
+            } else {
+                (gx0 + 0.5 * gw, gx1 - 0.05)
+            };
             let dark = scale(st.wall, 0.12);
             self.c.fill(a, gy0 + 0.06, b, gy1 - 0.06, dark);
-            let leaf = if left { (a, a + 0.12 * gw) } else { (b - 0.12 * gw, b) };
-            self.c.fill(leaf.0, gy0 + 0.03, leaf.1, gy1 - 0.03, scale(frame, 0.85));
+            let leaf = if left {
+                (a, a + 0.12 * gw)
+            } else {
+                (b - 0.12 * gw, b)
+            };
+            self.c
+                .fill(leaf.0, gy0 + 0.03, leaf.1, gy1 - 0.03, scale(frame, 0.85));
             let seed: u64 = r.r#gen();
-            self.c.region(leaf.0 + 0.02, gy0 + 0.08, leaf.1 - 0.02, gy1 - 0.08, |x, y, _| scale(srgb(0x8a9aaa), 0.7 + 0.4 * tx::value(seed, x * 9.0, y * 3.0)));
+            self.c.region(
+                leaf.0 + 0.02,
+                gy0 + 0.08,
+                leaf.1 - 0.02,
+                gy1 - 0.08,
+                |x, y, _| {
+                    scale(
+                        srgb(0x8a9aaa),
+                        0.7 + 0.4 * tx::value(seed, x * 9.0, y * 3.0),
+                    )
+                },
+            );
         }
         // Shutters.
         if st.shutters && r.gen_bool(0.8) {
-            let sc = if r.gen_bool(0.1) { tx::vpick(r, &SHUTTERS, 0.1) } else { vary(r, st.shutter, 0.04) };
+            let sc = if r.gen_bool(0.1) {
+                tx::vpick(r, &SHUTTERS, 0.1)
+            } else {
+                vary(r, st.shutter, 0.04)
+            };
             let closed = r.gen_range(0..10);
             let sw = 0.5 * w;
             let seed = self.seed ^ 0x13;
@@ -708,27 +1016,47 @@ impl<R: Rng> Painter<'_, R> {
         let r = &mut self.r;
         // Sill band in the texture (the sill itself is relief geometry).
         if !french {
-            let sill = if st.material == Material::Panels { scale(st.frame, 0.9) } else { st.trim };
-            self.c.fill(x0 - 0.06, y0 - 0.07, x1 + 0.06, y0, scale(sill, 0.9));
+            let sill = if st.material == Material::Panels {
+                scale(st.frame, 0.9)
+            } else {
+                st.trim
+            };
+            self.c
+                .fill(x0 - 0.06, y0 - 0.07, x1 + 0.06, y0, scale(sill, 0.9));
             relief.sills.push((x0 - 0.06, x1 + 0.06, y0));
-            tx::streaks(&mut self.c, r.r#gen(), x0, x1, y0 - 0.07, r.gen_range(0.4..1.6), r.gen_range(0.1..0.35));
+            tx::streaks(
+                &mut self.c,
+                r.r#gen(),
+                x0,
+                x1,
+                y0 - 0.07,
+                r.gen_range(0.4..1.6),
+                r.gen_range(0.1..0.35),
+            );
             if r.gen_bool(0.1) {
                 // A flower box.
                 let seed: u64 = r.r#gen();
                 self.c.region(x0, y0, x1, y0 + 0.22, |x, y, _| {
                     let f = tx::foliage(seed, x, y, 0.5);
                     let flower = tx::unit(seed, (x * 25.0) as i64, (y * 25.0) as i64) > 0.8;
-                    if flower { tx::hsv(tx::unit(seed ^ 1, (x * 25.0) as i64, 0), 0.8, 0.9) } else { f }
+                    if flower {
+                        tx::hsv(tx::unit(seed ^ 1, (x * 25.0) as i64, 0), 0.8, 0.9)
+                    } else {
+                        f
+                    }
                 });
-                self.c.fill(x0, y0, x1, y0 + 0.08, vary(r, srgb(0x8a4a30), 0.1));
+                self.c
+                    .fill(x0, y0, x1, y0 + 0.08, vary(r, srgb(0x8a4a30), 0.1));
             } else if r.gen_bool(0.08) {
                 // An air-conditioning unit below the sill.
                 let (ax, ay) = (0.5 * (x0 + x1) - 0.4 + r.gen_range(-0.2..0.2), y0 - 0.75);
                 self.c.fill(ax, ay, ax + 0.8, ay + 0.55, srgb(0xc8c8c4));
-                self.c.ring(ax + 0.52, ay + 0.275, 0.1, 0.2, srgb(0x4a4a4a), 1.0);
+                self.c
+                    .ring(ax + 0.52, ay + 0.275, 0.1, 0.2, srgb(0x4a4a4a), 1.0);
                 for k in 0..6 {
                     let yy = ay + 0.08 + k as f64 * 0.075;
-                    self.c.fill(ax + 0.05, yy, ax + 0.28, yy + 0.02, srgb(0x5a5a5a));
+                    self.c
+                        .fill(ax + 0.05, yy, ax + 0.28, yy + 0.02, srgb(0x5a5a5a));
                 }
                 tx::streaks(&mut self.c, r.r#gen(), ax, ax + 0.8, ay, 1.2, 0.3);
             } else if r.gen_bool(0.1) {
@@ -738,8 +1066,12 @@ impl<R: Rng> Painter<'_, R> {
                     let pw = r.gen_range(0.1..0.18);
                     let pot = tx::vpick(r, &[0xb8603a, 0xe8e4dc, 0x3a5a7a, 0x6a6a66], 0.08);
                     self.c.fill(x, y0, x + pw, y0 + 0.14, pot);
-                    let leaf = scale(tx::hsv(r.gen_range(0.2..0.35), 0.6, 0.5), r.gen_range(0.5..1.0));
-                    self.c.ellipse(x + 0.5 * pw, y0 + 0.22, 0.6 * pw, 0.1, leaf, 1.0);
+                    let leaf = scale(
+                        tx::hsv(r.gen_range(0.2..0.35), 0.6, 0.5),
+                        r.gen_range(0.5..1.0),
+                    );
+                    self.c
+                        .ellipse(x + 0.5 * pw, y0 + 0.22, 0.6 * pw, 0.1, leaf, 1.0);
                     x += pw + r.gen_range(0.05..0.3);
                 }
             }
@@ -748,32 +1080,58 @@ impl<R: Rng> Painter<'_, R> {
         if r.gen_bool(0.08) {
             // A notice stuck inside the glass.
             let (nw, nh) = (r.gen_range(0.2..0.4), r.gen_range(0.25..0.4));
-            let (nx, ny) = (r.gen_range(gx0 + 0.06..(gx1 - nw - 0.06).max(gx0 + 0.07)), r.gen_range(gy0 + 0.06..(gy1 - nh - 0.06).max(gy0 + 0.07)));
+            let (nx, ny) = (
+                r.gen_range(gx0 + 0.06..(gx1 - nw - 0.06).max(gx0 + 0.07)),
+                r.gen_range(gy0 + 0.06..(gy1 - nh - 0.06).max(gy0 + 0.07)),
+            );
             let (bg, fg) = (tx::bright(r), srgb(0x141414));
             tx::sign(&mut self.c, r, self.g, nx, ny, nw, nh, bg, fg);
         }
         if r.gen_bool(0.1) {
             // A cable running down the wall from the window.
-            let cx = if r.gen_bool(0.5) { x0 - 0.08 } else { x1 + 0.08 };
+            let cx = if r.gen_bool(0.5) {
+                x0 - 0.08
+            } else {
+                x1 + 0.08
+            };
             let len = r.gen_range(1.0..4.0);
             let sway = r.gen_range(-0.2..0.2);
-            self.c.curve(&[(cx, y1), (cx + sway, y1 - 0.5 * len), (cx, y1 - len)], 0.012, srgb(0x1a1a1a), 1.0);
+            self.c.curve(
+                &[(cx, y1), (cx + sway, y1 - 0.5 * len), (cx, y1 - len)],
+                0.012,
+                srgb(0x1a1a1a),
+                1.0,
+            );
         }
         if r.gen_bool(0.04) {
             // A satellite dish beside the window.
-            let (cx, cy) = (if r.gen_bool(0.5) { x0 - 0.35 } else { x1 + 0.35 }, y0 + r.gen_range(0.2..0.9) * (y1 - y0));
+            let (cx, cy) = (
+                if r.gen_bool(0.5) {
+                    x0 - 0.35
+                } else {
+                    x1 + 0.35
+                },
+                y0 + r.gen_range(0.2..0.9) * (y1 - y0),
+            );
             self.c.ellipse(cx, cy, 0.25, 0.28, srgb(0xd8d8d4), 1.0);
-            self.c.ellipse(cx + 0.04, cy - 0.03, 0.2, 0.22, srgb(0xb8b8b4), 1.0);
-            self.c.segment((cx, cy), (cx + 0.2, cy - 0.25), 0.02, srgb(0x606060), 1.0);
+            self.c
+                .ellipse(cx + 0.04, cy - 0.03, 0.2, 0.22, srgb(0xb8b8b4), 1.0);
+            self.c
+                .segment((cx, cy), (cx + 0.2, cy - 0.25), 0.02, srgb(0x606060), 1.0);
         }
         if r.gen_bool(0.1) {
             // Bird droppings under the sill.
             let seed: u64 = r.r#gen();
             let cx = r.gen_range(x0..x1);
-            self.c.region(cx - 0.15, y0 - 0.6, cx + 0.15, y0 - 0.07, |x, y, o| {
-                let k = tx::fbm(seed, x * 40.0, y * 6.0, 2);
-                if k > 0.62 { lerp(o, srgb(0xe8e8e0), 0.7) } else { o }
-            });
+            self.c
+                .region(cx - 0.15, y0 - 0.6, cx + 0.15, y0 - 0.07, |x, y, o| {
+                    let k = tx::fbm(seed, x * 40.0, y * 6.0, 2);
+                    if k > 0.62 {
+                        lerp(o, srgb(0xe8e8e0), 0.7)
+                    } else {
+                        o
+                    }
+                });
         }
     }
 
@@ -782,10 +1140,20 @@ impl<R: Rng> Painter<'_, R> {
         if r.gen_bool(0.2) {
             // Closed with a roller shutter, often with graffiti on it.
             let sc = vary(r, srgb(0xa8aaa8), 0.1);
-            self.c.region(x0, y0, x1, y1, |_, y, _| scale(sc, 0.75 + 0.3 * ((y / 0.08).fract()) as f32));
+            self.c.region(x0, y0, x1, y1, |_, y, _| {
+                scale(sc, 0.75 + 0.3 * ((y / 0.08).fract()) as f32)
+            });
             if r.gen_bool(0.7) {
                 let (gw, gh) = ((x1 - x0) * 0.85, (y1 - y0) * 0.5);
-                tx::graffiti(&mut self.c, r, self.g, x0 + 0.05 * (x1 - x0), y0 + 0.2, gw, gh);
+                tx::graffiti(
+                    &mut self.c,
+                    r,
+                    self.g,
+                    x0 + 0.05 * (x1 - x0),
+                    y0 + 0.2,
+                    gw,
+                    gh,
+                );
             }
             return;
         }
@@ -795,28 +1163,53 @@ impl<R: Rng> Painter<'_, R> {
         if kind == 1 {
             // A café: a lit counter, tables and chairs, a menu board.
             let warm = vary(r, srgb(0x6a4a30), 0.1);
-            self.c.region(x0, y0, x1, y1, |_, y, _| lerp(warm, srgb(0x201810), ((y - y0) / (y1 - y0)) as f32));
-            self.c.fill(x0, y0 + 0.2, x1, y0 + 1.0, scale(vary(r, srgb(0x8a5a3a), 0.1), 0.8));
+            self.c.region(x0, y0, x1, y1, |_, y, _| {
+                lerp(warm, srgb(0x201810), ((y - y0) / (y1 - y0)) as f32)
+            });
+            self.c.fill(
+                x0,
+                y0 + 0.2,
+                x1,
+                y0 + 1.0,
+                scale(vary(r, srgb(0x8a5a3a), 0.1), 0.8),
+            );
             for _ in 0..r.gen_range(2..5) {
                 let cx = r.gen_range(x0 + 0.2..(x1 - 0.2).max(x0 + 0.21));
-                self.c.fill(cx - 0.3, y0 + 0.75, cx + 0.3, y0 + 0.8, srgb(0xd8d0c0));
-                self.c.fill(cx - 0.03, y0, cx + 0.03, y0 + 0.75, srgb(0x303030));
+                self.c
+                    .fill(cx - 0.3, y0 + 0.75, cx + 0.3, y0 + 0.8, srgb(0xd8d0c0));
+                self.c
+                    .fill(cx - 0.03, y0, cx + 0.03, y0 + 0.75, srgb(0x303030));
             }
             let (mx, my) = (r.gen_range(x0 + 0.1..(x1 - 0.7).max(x0 + 0.11)), y1 - 0.8);
             self.c.fill(mx, my, mx + 0.6, my + 0.6, srgb(0x1a2a1a));
             for l in 0..4 {
-                self.g.line(&mut self.c, r, mx + 0.05, mx + 0.55, my + 0.45 - l as f64 * 0.12, 0.07, 0.2, srgb(0xf0f0e0));
+                self.g.line(
+                    &mut self.c,
+                    r,
+                    mx + 0.05,
+                    mx + 0.55,
+                    my + 0.45 - l as f64 * 0.12,
+                    0.07,
+                    0.2,
+                    srgb(0xf0f0e0),
+                );
             }
         } else if kind == 2 {
             // Blinds down inside, a poster taped to the glass.
             let bc = tx::vpick(r, &[0xe8e4d8, 0xc8b898, 0x9aa0a6], 0.05);
-            self.c.region(x0, y0, x1, y1, |_, y, _| scale(bc, 0.7 + 0.35 * ((y / 0.07).fract()) as f32));
+            self.c.region(x0, y0, x1, y1, |_, y, _| {
+                scale(bc, 0.7 + 0.35 * ((y / 0.07).fract()) as f32)
+            });
             let (pw, ph) = (r.gen_range(0.4..0.7), r.gen_range(0.5..0.9));
             let px = r.gen_range(x0 + 0.05..(x1 - pw - 0.05).max(x0 + 0.06));
             tx::poster(&mut self.c, r, self.g, px, y0 + 0.6, pw, ph);
         }
         // Shelves with goods.
-        let shelves = if kind == 0 || kind == 3 { r.gen_range(2..5) } else { 0 };
+        let shelves = if kind == 0 || kind == 3 {
+            r.gen_range(2..5)
+        } else {
+            0
+        };
         for s in 0..shelves {
             let y = y0 + 0.2 + s as f64 * (y1 - y0 - 0.3) / shelves as f64;
             self.c.fill(x0, y, x1, y + 0.03, srgb(0x8a8580));
@@ -839,13 +1232,22 @@ impl<R: Rng> Painter<'_, R> {
             self.c.ellipse(cx, y0 + 1.6, 0.1, 0.12, srgb(0xd8c8b8), 1.0);
         }
         // Decal lettering and the reflection of the courtyard.
-        let ink = if r.gen_bool(0.5) { srgb(0xf2f2f2) } else { tx::bright(r) };
+        let ink = if r.gen_bool(0.5) {
+            srgb(0xf2f2f2)
+        } else {
+            tx::bright(r)
+        };
         let yy = y0 + (y1 - y0) * r.gen_range(0.55..0.75);
-        self.g.line(&mut self.c, r, x0 + 0.15, x1 - 0.15, yy, 0.11, 0.15, ink);
+        self.g
+            .line(&mut self.c, r, x0 + 0.15, x1 - 0.15, yy, 0.11, 0.15, ink);
         let seed: u64 = r.r#gen();
         self.c.region(x0, y0, x1, y1, |x, y, o| {
             let t = ((y - y0) / (y1 - y0)) as f32;
-            let refl = lerp(srgb(0x6a6a66), srgb(0xc8d4e0), t * (0.6 + 0.8 * tx::fbm(seed, x * 0.6, y * 2.0, 3)));
+            let refl = lerp(
+                srgb(0x6a6a66),
+                srgb(0xc8d4e0),
+                t * (0.6 + 0.8 * tx::fbm(seed, x * 0.6, y * 2.0, 3)),
+            );
             lerp(o, refl, 0.3)
         });
         let frame = scale(self.st.frame, 0.9);
@@ -858,37 +1260,51 @@ impl<R: Rng> Painter<'_, R> {
         // Surround.
         let trim = self.st.trim;
         self.c.fill(x0 - 0.15, 0.0, x1 + 0.15, y1 + 0.18, trim);
-        self.c.bevel(x0 - 0.15, 0.0, x1 + 0.15, y1 + 0.18, 0.03, true);
+        self.c
+            .bevel(x0 - 0.15, 0.0, x1 + 0.15, y1 + 0.18, 0.03, true);
         let kind = r.gen_range(0..3);
         match kind {
             0 => {
                 // Wooden double door with raised panels.
                 let wood = tx::vpick(r, &[0x5b3a22, 0x7a4e2c, 0x2f4a3a, 0x4a2a22, 0x2e3e5e], 0.08);
                 let seed: u64 = r.r#gen();
-                self.c.region(x0, y0, x1, y1, |x, y, _| tx::wood(seed, y, x, wood));
+                self.c
+                    .region(x0, y0, x1, y1, |x, y, _| tx::wood(seed, y, x, wood));
                 let half = 0.5 * w;
                 for leaf in 0..2 {
                     let lx = x0 + leaf as f64 * half;
                     for (a, b) in [(0.15, 0.45), (0.52, 0.92)] {
-                        let (px0, py0, px1, py1) = (lx + 0.1, y0 + a * h, lx + half - 0.1, y0 + b * h);
+                        let (px0, py0, px1, py1) =
+                            (lx + 0.1, y0 + a * h, lx + half - 0.1, y0 + b * h);
                         self.c.bevel(px0, py0, px1, py1, 0.03, true);
                     }
-                    self.c.fill(lx + half - 0.004, y0, lx + half + 0.004, y1, scale(wood, 0.4));
+                    self.c.fill(
+                        lx + half - 0.004,
+                        y0,
+                        lx + half + 0.004,
+                        y1,
+                        scale(wood, 0.4),
+                    );
                 }
-                self.c.disc(x0 + half - 0.08, y0 + 1.05, 0.025, srgb(0xc8a040));
-                self.c.disc(x0 + half + 0.08, y0 + 1.05, 0.025, srgb(0xc8a040));
+                self.c
+                    .disc(x0 + half - 0.08, y0 + 1.05, 0.025, srgb(0xc8a040));
+                self.c
+                    .disc(x0 + half + 0.08, y0 + 1.05, 0.025, srgb(0xc8a040));
             }
             1 => {
                 // Glass door in a metal frame.
                 self.glass(x0, y0, x1, y1, Glass::Reflect);
                 let f = scale(self.st.frame, 0.8);
                 self.frame(x0, y0, x1, y1, Mullion::Cross, f);
-                self.c.fill(x0 + 0.1, y0 + 0.95, x1 - 0.1, y0 + 1.0, srgb(0xb8b8b8));
+                self.c
+                    .fill(x0 + 0.1, y0 + 0.95, x1 - 0.1, y0 + 1.0, srgb(0xb8b8b8));
             }
             _ => {
                 // A roll-up door.
                 let sc = tx::vpick(r, &[0x8a8f92, 0x4a6a8a, 0x9a4a3a, 0xc8c8c0], 0.08);
-                self.c.region(x0, y0, x1, y1, |_, y, _| scale(sc, 0.75 + 0.3 * ((y / 0.1).fract()) as f32));
+                self.c.region(x0, y0, x1, y1, |_, y, _| {
+                    scale(sc, 0.75 + 0.3 * ((y / 0.1).fract()) as f32)
+                });
                 if r.gen_bool(0.6) {
                     tx::graffiti(&mut self.c, r, self.g, x0 + 0.1, 0.3, w - 0.2, 1.2);
                 }
@@ -897,18 +1313,48 @@ impl<R: Rng> Painter<'_, R> {
         // Transom sign, number plaque, lamps, canopy.
         let r = &mut self.r;
         if r.gen_bool(0.6) {
-            let (bg, fg) = (tx::bright(r), if r.gen_bool(0.5) { srgb(0xf8f8f4) } else { srgb(0x181818) });
+            let (bg, fg) = (
+                tx::bright(r),
+                if r.gen_bool(0.5) {
+                    srgb(0xf8f8f4)
+                } else {
+                    srgb(0x181818)
+                },
+            );
             let sw = (w + 0.6).min(3.0);
             let cx = 0.5 * (x0 + x1);
-            tx::sign(&mut self.c, r, self.g, cx - 0.5 * sw, y1 + 0.3, sw, 0.5, bg, fg);
-            self.taken.push([cx - 0.5 * sw, y1 + 0.3, cx + 0.5 * sw, y1 + 0.8]);
+            tx::sign(
+                &mut self.c,
+                r,
+                self.g,
+                cx - 0.5 * sw,
+                y1 + 0.3,
+                sw,
+                0.5,
+                bg,
+                fg,
+            );
+            self.taken
+                .push([cx - 0.5 * sw, y1 + 0.3, cx + 0.5 * sw, y1 + 0.8]);
         }
         let plaque = [x1 + 0.3, 1.5, x1 + 0.6, 1.75];
-        self.c.fill(plaque[0], plaque[1], plaque[2], plaque[3], srgb(0x20408a));
-        self.g.word_centred(&mut self.c, r, 2, 0.5 * (plaque[0] + plaque[2]), 1.54, 0.15, 0.18, srgb(0xf0f0f0));
+        self.c
+            .fill(plaque[0], plaque[1], plaque[2], plaque[3], srgb(0x20408a));
+        self.g.word_centred(
+            &mut self.c,
+            r,
+            2,
+            0.5 * (plaque[0] + plaque[2]),
+            1.54,
+            0.15,
+            0.18,
+            srgb(0xf0f0f0),
+        );
         for lx in [x0 - 0.45, x1 + 0.3] {
-            self.c.fill(lx, y1 - 0.2, lx + 0.15, y1 + 0.15, srgb(0x202020));
-            self.c.fill(lx + 0.03, y1 - 0.15, lx + 0.12, y1 + 0.1, srgb(0xf0e0b0));
+            self.c
+                .fill(lx, y1 - 0.2, lx + 0.15, y1 + 0.15, srgb(0x202020));
+            self.c
+                .fill(lx + 0.03, y1 - 0.15, lx + 0.12, y1 + 0.1, srgb(0xf0e0b0));
         }
         if r.gen_bool(0.5) {
             relief.canopies.push((x0 - 0.3, x1 + 0.3, y1 + 0.25));
@@ -927,7 +1373,11 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
     let (w, h) = (spec.width, spec.height);
     let ground_h = r.gen_range(4.2..5.0);
     let parapet = r.gen_range(1.0..1.6);
-    let floors = spec.floors.unwrap_or(if spec.material == Material::Stone { 3 } else { 4 });
+    let floors = spec.floors.unwrap_or(if spec.material == Material::Stone {
+        3
+    } else {
+        4
+    });
     let floor_h = (h - ground_h - parapet) / floors as f64;
     let margin = r.gen_range(0.6..1.4);
     let pitch = match spec.material {
@@ -938,23 +1388,60 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
     let nb = ((w - 2.0 * margin) / pitch).round().max(1.0) as usize;
     let bw = (w - 2.0 * margin) / nb as f64;
     let bay_edges: Vec<f64> = (0..=nb).map(|i| margin + i as f64 * bw).collect();
-    let floor_lines: Vec<f64> = (0..=floors).map(|f| ground_h + f as f64 * floor_h).collect();
-    let ww = bw * if spec.material == Material::Panels { r.gen_range(0.72..0.85) } else { r.gen_range(0.4..0.52) };
-    let wh = floor_h * if spec.material == Material::Stone { r.gen_range(0.55..0.62) } else { r.gen_range(0.48..0.58) };
-    let sill = if spec.material == Material::Panels { 0.75 } else { r.gen_range(0.85..1.0) };
+    let floor_lines: Vec<f64> = (0..=floors)
+        .map(|f| ground_h + f as f64 * floor_h)
+        .collect();
+    let ww = bw
+        * if spec.material == Material::Panels {
+            r.gen_range(0.72..0.85)
+        } else {
+            r.gen_range(0.4..0.52)
+        };
+    let wh = floor_h
+        * if spec.material == Material::Stone {
+            r.gen_range(0.55..0.62)
+        } else {
+            r.gen_range(0.48..0.58)
+        };
+    let sill = if spec.material == Material::Panels {
+        0.75
+    } else {
+        r.gen_range(0.85..1.0)
+    };
     // Special bays: a stair tower (staggered small windows) and a blank bay with a mural
     // or a banner.
-    let door_bay = spec.door_at.map(|d| (((d - margin) / bw).floor().clamp(0.0, nb as f64 - 1.0)) as usize);
-    let inner = |r: &mut rand_xoshiro::Xoshiro256PlusPlus| if nb > 2 { r.gen_range(1..nb - 1) } else { 0 };
-    let stair = r.gen_bool(0.6).then(|| inner(&mut r)).filter(|b| Some(*b) != door_bay);
-    let blank = r.gen_bool(0.6).then(|| inner(&mut r)).filter(|b| Some(*b) != stair);
+    let door_bay = spec
+        .door_at
+        .map(|d| (((d - margin) / bw).floor().clamp(0.0, nb as f64 - 1.0)) as usize);
+    let inner =
+        |r: &mut rand_xoshiro::Xoshiro256PlusPlus| if nb > 2 { r.gen_range(1..nb - 1) } else { 0 };
+    let stair = r
+        .gen_bool(0.6)
+        .then(|| inner(&mut r))
+        .filter(|b| Some(*b) != door_bay);
+    let blank = r
+        .gen_bool(0.6)
+        .then(|| inner(&mut r))
+        .filter(|b| Some(*b) != stair);
     let balcony_floor = st.balconies.then(|| r.gen_range(1..=floors.min(2)));
     let balcony_all = r.gen_bool(0.5);
 
     let canvas = Canvas::new(spec.tex_w, spec.tex_h, w, h);
-    let mut p = Painter { c: canvas, r, g: glyphs, st: st.clone(), seed: spec.seed, taken: Vec::new() };
-    let mut relief =
-        FacadeRelief { cornice: (h - parapet, 0.35), wall: st.wall, trim: st.trim, frame: st.frame, ..Default::default() };
+    let mut p = Painter {
+        c: canvas,
+        r,
+        g: glyphs,
+        st: st.clone(),
+        seed: spec.seed,
+        taken: Vec::new(),
+    };
+    let mut relief = FacadeRelief {
+        cornice: (h - parapet, 0.35),
+        wall: st.wall,
+        trim: st.trim,
+        frame: st.frame,
+        ..Default::default()
+    };
     p.base(&floor_lines, &bay_edges);
 
     // Plaster: rusticated ground floor, repaint patches, plaster fallen off.
@@ -963,7 +1450,11 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
         let rust = scale(st.wall, 0.92);
         p.c.region(0.0, 0.0, w, ground_h, |x, y, _| {
             let groove = (y / 0.42).fract() < 0.06;
-            if groove { scale(rust, 0.7) } else { tx::plaster(seed, x, y, rust) }
+            if groove {
+                scale(rust, 0.7)
+            } else {
+                tx::plaster(seed, x, y, rust)
+            }
         });
         for _ in 0..p.r.gen_range(1..4) {
             let (x0, y0) = (p.r.gen_range(0.0..w - 3.0), p.r.gen_range(0.5..h - 4.0));
@@ -971,7 +1462,14 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             let k = p.r.gen_range(0.9..1.1);
             p.c.darken(x0, y0, x0 + pw, y0 + ph, k);
         }
-        let b = Bricks { length: 0.24, course: 0.08, joint: 0.012, brick: srgb(0x9b4a35), mortar: srgb(0xb8b0a0), dark: 0.05 };
+        let b = Bricks {
+            length: 0.24,
+            course: 0.08,
+            joint: 0.012,
+            brick: srgb(0x9b4a35),
+            mortar: srgb(0xb8b0a0),
+            dark: 0.05,
+        };
         for _ in 0..p.r.gen_range(2..5) {
             let (cx, cy) = (p.r.gen_range(1.0..w - 1.0), p.r.gen_range(0.5..h - 2.0));
             let (rx, ry) = (p.r.gen_range(0.3..1.0), p.r.gen_range(0.2..0.7));
@@ -979,7 +1477,11 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             p.c.region(cx - rx, cy - ry, cx + rx, cy + ry, |x, y, o| {
                 let d = ((x - cx) / rx).powi(2) + ((y - cy) / ry).powi(2);
                 let n = tx::fbm(s, x * 3.0, y * 3.0, 3) as f64;
-                if d < 0.5 + 0.6 * n { tx::brick(s, x, y, &b, 0.02) } else { o }
+                if d < 0.5 + 0.6 * n {
+                    tx::brick(s, x, y, &b, 0.02)
+                } else {
+                    o
+                }
             });
         }
     }
@@ -993,10 +1495,16 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
         }
     }
     // Plinth.
-    let plinth_h = if st.material == Material::Panels { 0.3 } else { p.r.gen_range(0.35..0.6) };
+    let plinth_h = if st.material == Material::Panels {
+        0.3
+    } else {
+        p.r.gen_range(0.35..0.6)
+    };
     let plinth = st.plinth;
     let ps = spec.seed ^ 0x22;
-    p.c.region(0.0, 0.0, w, plinth_h, |x, y, _| tx::concrete(ps, x, y, plinth));
+    p.c.region(0.0, 0.0, w, plinth_h, |x, y, _| {
+        tx::concrete(ps, x, y, plinth)
+    });
     p.c.bevel(-1.0, 0.0, w + 1.0, plinth_h, 0.03, true);
     // String courses at the floor lines.
     if st.material != Material::Panels {
@@ -1012,7 +1520,9 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
     }
 
     // Ground floor.
-    let extra_doors: Vec<usize> = (0..p.r.gen_range(0..3)).map(|_| p.r.gen_range(0..nb)).collect();
+    let extra_doors: Vec<usize> = (0..p.r.gen_range(0..3))
+        .map(|_| p.r.gen_range(0..nb))
+        .collect();
     for b in 0..nb {
         let cx = margin + (b as f64 + 0.5) * bw;
         let is_door = Some(b) == door_bay || extra_doors.contains(&b);
@@ -1031,21 +1541,51 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             let spring = ground_h - 0.55 - rad;
             let bottom = p.r.gen_range(0.4..0.7);
             let ring = 0.26;
-            let voussoir = if st.material == Material::Brick { st.wall } else { st.trim };
+            let voussoir = if st.material == Material::Brick {
+                st.wall
+            } else {
+                st.trim
+            };
             let seed = spec.seed ^ b as u64;
-            p.c.region(cx - rad - ring, spring, cx + rad + ring, spring + rad + ring, |x, y, o| {
-                let d = ((x - cx).powi(2) + (y - spring).powi(2)).sqrt();
-                if d > rad && d < rad + ring {
-                    let a = (y - spring).atan2(x - cx);
-                    let seg = a * (rad + 0.13) / 0.22;
-                    let joint = (seg.fract() < 0.08) || (d - rad) > ring - 0.02;
-                    if joint { scale(voussoir, 0.6) } else { scale(tx::plaster(seed, x, y, voussoir), 0.95 + 0.1 * tx::unit(seed, seg as i64, 0)) }
-                } else {
-                    o
-                }
-            });
-            p.c.fill(cx - 0.14, spring + rad - 0.02, cx + 0.14, spring + rad + ring + 0.06, scale(voussoir, 1.1));
-            p.c.bevel(cx - 0.14, spring + rad - 0.02, cx + 0.14, spring + rad + ring + 0.06, 0.02, true);
+            p.c.region(
+                cx - rad - ring,
+                spring,
+                cx + rad + ring,
+                spring + rad + ring,
+                |x, y, o| {
+                    let d = ((x - cx).powi(2) + (y - spring).powi(2)).sqrt();
+                    if d > rad && d < rad + ring {
+                        let a = (y - spring).atan2(x - cx);
+                        let seg = a * (rad + 0.13) / 0.22;
+                        let joint = (seg.fract() < 0.08) || (d - rad) > ring - 0.02;
+                        if joint {
+                            scale(voussoir, 0.6)
+                        } else {
+                            scale(
+                                tx::plaster(seed, x, y, voussoir),
+                                0.95 + 0.1 * tx::unit(seed, seg as i64, 0),
+                            )
+                        }
+                    } else {
+                        o
+                    }
+                },
+            );
+            p.c.fill(
+                cx - 0.14,
+                spring + rad - 0.02,
+                cx + 0.14,
+                spring + rad + ring + 0.06,
+                scale(voussoir, 1.1),
+            );
+            p.c.bevel(
+                cx - 0.14,
+                spring + rad - 0.02,
+                cx + 0.14,
+                spring + rad + ring + 0.06,
+                0.02,
+                true,
+            );
             // The opening: shop window below, fanlight above.
             p.shop_window(cx - rad, bottom, cx + rad, spring);
             let frame = st.frame;
@@ -1061,33 +1601,75 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
                     frame
                 } else {
                     let t = (y - spring) / rad;
-                    scale(lerp(srgb(0x303438), srgb(0x98aabb), (t as f32) * tx::fbm(fan, x, y, 2) * 1.5), 0.8)
+                    scale(
+                        lerp(
+                            srgb(0x303438),
+                            srgb(0x98aabb),
+                            (t as f32) * tx::fbm(fan, x, y, 2) * 1.5,
+                        ),
+                        0.8,
+                    )
                 }
             });
-            p.taken.push([cx - rad - ring, 0.0, cx + rad + ring, spring + rad + ring]);
+            p.taken
+                .push([cx - rad - ring, 0.0, cx + rad + ring, spring + rad + ring]);
         } else {
             let sw = bw * p.r.gen_range(0.7..0.86);
             let (sy0, sy1) = (0.45, ground_h - 1.25);
             p.shop_window(cx - 0.5 * sw, sy0, cx + 0.5 * sw, sy1);
             // Fascia sign over the shop.
-            let (bg, fg) = (tx::bright(&mut p.r), if p.r.gen_bool(0.5) { srgb(0xf8f8f4) } else { srgb(0x141414) });
+            let (bg, fg) = (
+                tx::bright(&mut p.r),
+                if p.r.gen_bool(0.5) {
+                    srgb(0xf8f8f4)
+                } else {
+                    srgb(0x141414)
+                },
+            );
             if p.r.gen_bool(0.75) {
-                tx::sign(&mut p.c, &mut p.r, glyphs, cx - 0.5 * bw + 0.1, ground_h - 1.05, bw - 0.2, 0.6, bg, fg);
+                tx::sign(
+                    &mut p.c,
+                    &mut p.r,
+                    glyphs,
+                    cx - 0.5 * bw + 0.1,
+                    ground_h - 1.05,
+                    bw - 0.2,
+                    0.6,
+                    bg,
+                    fg,
+                );
             }
-            p.taken.push([cx - 0.5 * bw, 0.0, cx + 0.5 * bw, ground_h - 0.4]);
+            p.taken
+                .push([cx - 0.5 * bw, 0.0, cx + 0.5 * bw, ground_h - 0.4]);
         }
     }
     // The blank bay: a mural, a banner or a big sign down the upper floors.
     if let Some(b) = blank {
-        let (x0, x1) = (margin + b as f64 * bw + 0.2, margin + (b + 1) as f64 * bw - 0.2);
-        let (y0, y1) = (ground_h + 0.3, (ground_h + floor_h * floors.min(3) as f64) - 0.3);
+        let (x0, x1) = (
+            margin + b as f64 * bw + 0.2,
+            margin + (b + 1) as f64 * bw - 0.2,
+        );
+        let (y0, y1) = (
+            ground_h + 0.3,
+            (ground_h + floor_h * floors.min(3) as f64) - 0.3,
+        );
         if p.r.gen_bool(0.5) {
-            let (a, c, d) = (tx::bright(&mut p.r), tx::bright(&mut p.r), tx::bright(&mut p.r));
+            let (a, c, d) = (
+                tx::bright(&mut p.r),
+                tx::bright(&mut p.r),
+                tx::bright(&mut p.r),
+            );
             let s: u64 = p.r.r#gen();
             p.c.region(x0, y0, x1, y1, |x, y, _| {
                 let n = tx::fbm(s, x * 0.6, y * 0.6, 4);
                 let m = tx::fbm(s ^ 1, x * 2.0, y * 2.0, 3);
-                if n < 0.45 { lerp(a, c, m) } else if n < 0.55 { d } else { lerp(c, scale(d, 0.5), m) }
+                if n < 0.45 {
+                    lerp(a, c, m)
+                } else if n < 0.55 {
+                    d
+                } else {
+                    lerp(c, scale(d, 0.5), m)
+                }
             });
             for _ in 0..4 {
                 let (cx, cy) = (p.r.gen_range(x0..x1), p.r.gen_range(y0..y1));
@@ -1103,19 +1685,36 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             let mut y = y1 - size - 0.3;
             while y > y0 + 0.2 {
                 let gi = p.r.gen_range(0..glyphs.len());
-                glyphs.draw(&mut p.c, gi, 0.5 * (x0 + x1) - 0.35 * size, y, size, 0.17, 0.0, fg);
+                glyphs.draw(
+                    &mut p.c,
+                    gi,
+                    0.5 * (x0 + x1) - 0.35 * size,
+                    y,
+                    size,
+                    0.17,
+                    0.0,
+                    fg,
+                );
                 y -= size * 1.2;
             }
         }
         // Its ground floor: a wall with a plaque and posters (left to the poster pass).
         let cx = 0.5 * (x0 + x1);
         p.c.fill(cx - 0.35, 2.0, cx + 0.35, 2.5, srgb(0xb89a50));
-        glyphs.line(&mut p.c, &mut p.r, cx - 0.3, cx + 0.3, 2.1, 0.08, 0.2, srgb(0x302810));
+        glyphs.line(
+            &mut p.c,
+            &mut p.r,
+            cx - 0.3,
+            cx + 0.3,
+            2.1,
+            0.08,
+            0.2,
+            srgb(0x302810),
+        );
     }
 
     // Upper floors.
-    for f in 0..floors {
-        let fy = floor_lines[f];
+    for (f, &fy) in floor_lines[..floors].iter().enumerate() {
         for b in 0..nb {
             if Some(b) == blank && f < 3 {
                 continue;
@@ -1124,7 +1723,15 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             if Some(b) == stair {
                 let (sw, sh) = (0.6 * ww, 0.5 * wh);
                 let y0 = fy + 0.5 * floor_h + 0.2;
-                p.window(cx - 0.5 * sw, y0, cx + 0.5 * sw, y0 + sh, f + 1, &mut relief, false);
+                p.window(
+                    cx - 0.5 * sw,
+                    y0,
+                    cx + 0.5 * sw,
+                    y0 + sh,
+                    f + 1,
+                    &mut relief,
+                    false,
+                );
                 continue;
             }
             let roll: f64 = p.r.gen_range(0.0..1.0);
@@ -1143,12 +1750,26 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
                 let (x0, x1) = (cx - 0.5 * w_i, cx + 0.5 * w_i);
                 let y1 = fy + sill + h_i;
                 p.window(x0, fy + 0.12, x1, y1, f + 1, &mut relief, true);
-                relief.balconies.push((x0 - 0.35, x1 + 0.35, fy, p.r.gen_range(0.7..0.95)));
+                relief
+                    .balconies
+                    .push((x0 - 0.35, x1 + 0.35, fy, p.r.gen_range(0.7..0.95)));
             } else {
                 let small = roll > 0.95;
-                let (ww2, wh2) = if small { (0.6 * w_i, 0.6 * h_i) } else { (w_i, h_i) };
+                let (ww2, wh2) = if small {
+                    (0.6 * w_i, 0.6 * h_i)
+                } else {
+                    (w_i, h_i)
+                };
                 let y0 = fy + sill + p.r.gen_range(-0.02..0.02) + if small { 0.3 } else { 0.0 };
-                p.window(cx - 0.5 * ww2, y0, cx + 0.5 * ww2, y0 + wh2, f + 1, &mut relief, false);
+                p.window(
+                    cx - 0.5 * ww2,
+                    y0,
+                    cx + 0.5 * ww2,
+                    y0 + wh2,
+                    f + 1,
+                    &mut relief,
+                    false,
+                );
             }
         }
     }
@@ -1159,7 +1780,9 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
     let cs = spec.seed ^ 0x31;
     p.c.region(0.0, cy, w, h, |x, y, _| tx::plaster(cs, x, y, trim));
     p.c.bevel(-1.0, cy, w + 1.0, cy + 0.3, 0.05, true);
-    p.c.region(0.0, cy - 0.2, w, cy, |_, y, o| scale(o, 0.55 + 0.45 * ((cy - y) / 0.2) as f32));
+    p.c.region(0.0, cy - 0.2, w, cy, |_, y, o| {
+        scale(o, 0.55 + 0.45 * ((cy - y) / 0.2) as f32)
+    });
     if st.material != Material::Panels {
         // Dentils.
         let dy = cy + 0.35;
@@ -1193,13 +1816,24 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
     let pipe = tx::vpick(&mut p.r, &[0x6a6e70, 0x3a3a3a, 0x8a5a3a, 0xb8b8b0], 0.05);
     for _ in 0..p.r.gen_range(2..4) {
         let e = p.r.gen_range(0..=nb);
-        let px = (bay_edges[e] + if e == 0 { -0.3 } else if e == nb { 0.3 } else { 0.0 }).clamp(0.2, w - 0.2);
+        let px = (bay_edges[e]
+            + if e == 0 {
+                -0.3
+            } else if e == nb {
+                0.3
+            } else {
+                0.0
+            })
+        .clamp(0.2, w - 0.2);
         let top = cy;
         let seed: u64 = p.r.r#gen();
         p.c.region(px - 0.05, 0.0, px + 0.05, top, |x, y, _| {
             let t = ((x - px) / 0.05) as f32;
             let shade = 1.15 - 0.5 * (t + 0.3).powi(2);
-            scale(pipe, shade * (0.9 + 0.15 * tx::fbm(seed, x * 10.0, y * 0.5, 2)))
+            scale(
+                pipe,
+                shade * (0.9 + 0.15 * tx::fbm(seed, x * 10.0, y * 0.5, 2)),
+            )
         });
         p.c.fill(px - 0.13, top - 0.35, px + 0.13, top, scale(pipe, 0.9));
         let mut y = 1.0;
@@ -1208,7 +1842,15 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             y += p.r.gen_range(1.6..2.2);
         }
         p.c.fill(px - 0.09, 0.0, px + 0.09, 0.25, scale(pipe, 0.8));
-        tx::streaks(&mut p.c, seed ^ 1, px - 0.35, px + 0.35, top - 0.35, p.r.gen_range(1.0..4.0), 0.18);
+        tx::streaks(
+            &mut p.c,
+            seed ^ 1,
+            px - 0.35,
+            px + 0.35,
+            top - 0.35,
+            p.r.gen_range(1.0..4.0),
+            0.18,
+        );
         p.taken.push([px - 0.15, 0.0, px + 0.15, top]);
     }
 
@@ -1220,8 +1862,15 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             break;
         }
         let big = p.r.gen_bool(0.15);
-        let (pw, ph) = if big { (p.r.gen_range(1.4..2.4), p.r.gen_range(1.0..1.6)) } else { (p.r.gen_range(0.42..0.85), p.r.gen_range(0.6..1.2)) };
-        let (x0, y0) = (p.r.gen_range(0.1..w - pw - 0.1), p.r.gen_range(0.7..(ground_h - ph - 0.6).max(0.71)));
+        let (pw, ph) = if big {
+            (p.r.gen_range(1.4..2.4), p.r.gen_range(1.0..1.6))
+        } else {
+            (p.r.gen_range(0.42..0.85), p.r.gen_range(0.6..1.2))
+        };
+        let (x0, y0) = (
+            p.r.gen_range(0.1..w - pw - 0.1),
+            p.r.gen_range(0.7..(ground_h - ph - 0.6).max(0.71)),
+        );
         let rect = [x0, y0, x0 + pw, y0 + ph];
         if p.free(&rect) {
             tx::poster(&mut p.c, &mut p.r, glyphs, x0, y0, pw, ph);
@@ -1246,7 +1895,10 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
     for _ in 0..p.r.gen_range(2..6) {
         // Vents, meter boxes, CCTV.
         let (bw2, bh2) = (p.r.gen_range(0.2..0.6), p.r.gen_range(0.2..0.7));
-        let (x0, y0) = (p.r.gen_range(0.1..w - bw2 - 0.1), p.r.gen_range(0.4..ground_h - bh2 - 0.3));
+        let (x0, y0) = (
+            p.r.gen_range(0.1..w - bw2 - 0.1),
+            p.r.gen_range(0.4..ground_h - bh2 - 0.3),
+        );
         if p.free(&[x0, y0, x0 + bw2, y0 + bh2]) {
             let col = tx::vpick(&mut p.r, &[0xb8b8b0, 0x707478, 0xd8d0b8, 0x404448], 0.05);
             p.c.fill(x0, y0, x0 + bw2, y0 + bh2, col);
@@ -1269,11 +1921,32 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
         p.c.disc(cx, cyy, 0.5, srgb(0xf0ece0));
         for k in 0..12 {
             let a = k as f64 * std::f64::consts::TAU / 12.0;
-            p.c.segment((cx + 0.4 * a.cos(), cyy + 0.4 * a.sin()), (cx + 0.47 * a.cos(), cyy + 0.47 * a.sin()), 0.03, srgb(0x202020), 1.0);
+            p.c.segment(
+                (cx + 0.4 * a.cos(), cyy + 0.4 * a.sin()),
+                (cx + 0.47 * a.cos(), cyy + 0.47 * a.sin()),
+                0.03,
+                srgb(0x202020),
+                1.0,
+            );
         }
-        let (ha, ma) = (p.r.gen_range(0.0..std::f64::consts::TAU), p.r.gen_range(0.0..std::f64::consts::TAU));
-        p.c.segment((cx, cyy), (cx + 0.25 * ha.cos(), cyy + 0.25 * ha.sin()), 0.04, srgb(0x101010), 1.0);
-        p.c.segment((cx, cyy), (cx + 0.4 * ma.cos(), cyy + 0.4 * ma.sin()), 0.025, srgb(0x101010), 1.0);
+        let (ha, ma) = (
+            p.r.gen_range(0.0..std::f64::consts::TAU),
+            p.r.gen_range(0.0..std::f64::consts::TAU),
+        );
+        p.c.segment(
+            (cx, cyy),
+            (cx + 0.25 * ha.cos(), cyy + 0.25 * ha.sin()),
+            0.04,
+            srgb(0x101010),
+            1.0,
+        );
+        p.c.segment(
+            (cx, cyy),
+            (cx + 0.4 * ma.cos(), cyy + 0.4 * ma.sin()),
+            0.025,
+            srgb(0x101010),
+            1.0,
+        );
     }
 
     // Weathering: dirt and splashes at the foot, damp patches, moss on stone, grain.
@@ -1286,7 +1959,11 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
             let n = tx::fbm(seed, x * 3.0, y * 6.0, 3);
             o = scale(o, 1.0 - 0.35 * t * t * (0.5 + n));
             if moss {
-                o = lerp(o, srgb(0x4a5a30), 0.3 * t * ((n - 0.4) * 3.0).clamp(0.0, 1.0));
+                o = lerp(
+                    o,
+                    srgb(0x4a5a30),
+                    0.3 * t * ((n - 0.4) * 3.0).clamp(0.0, 1.0),
+                );
             }
         }
         let damp = tx::fbm(seed ^ 2, x * 0.25, y * 0.4, 4);
@@ -1307,7 +1984,15 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
     let mut r = tx::rng(seed, 0x6d);
     let mut c = Canvas::new(2048, 2048, SIZE[0], SIZE[1]);
     // Palettes.
-    let slab_tones: Vec<Rgb> = (0..3).map(|_| tx::vpick(&mut r, &[0xb8b4aa, 0xc9bfa8, 0xa8a49c, 0xc4b4a4, 0xb0a898], 0.05)).collect();
+    let slab_tones: Vec<Rgb> = (0..3)
+        .map(|_| {
+            tx::vpick(
+                &mut r,
+                &[0xb8b4aa, 0xc9bfa8, 0xa8a49c, 0xc4b4a4, 0xb0a898],
+                0.05,
+            )
+        })
+        .collect();
     let accent = tx::vpick(&mut r, &[0x6e6a66, 0x8a5a4a, 0x5a6470], 0.05);
     let accent_rows: Vec<i64> = {
         let mut v = Vec::new();
@@ -1320,7 +2005,11 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
     };
     let sett = vary(&mut r, srgb(0x5a5856), 0.1);
     let brick_path = tx::vpick(&mut r, &[0x9a5040, 0x8a6a5a, 0xa07050], 0.06);
-    let (tile_a, tile_b) = if r.gen_bool(0.5) { (srgb(0xa8704e), srgb(0xd0c4ac)) } else { (srgb(0x7a7a76), srgb(0xc8c6c0)) };
+    let (tile_a, tile_b) = if r.gen_bool(0.5) {
+        (srgb(0xa8704e), srgb(0xd0c4ac))
+    } else {
+        (srgb(0x7a7a76), srgb(0xc8c6c0))
+    };
     let tile_c = tx::vpick(&mut r, &[0x5a6a7a, 0x8a5a3a, 0xe8e0d0], 0.05);
     let plaza_dark = vary(&mut r, srgb(0x4a4a4c), 0.05);
     let plaza_light = vary(&mut r, srgb(0xbab4a8), 0.05);
@@ -1338,14 +2027,19 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
             let h = tx::hash2(s ^ 1, i, j);
             let base = if (i + j) & 1 == 0 { tile_a } else { tile_b };
             // A few tiles replaced by odd ones, some cracked.
-            let base = if h % 41 == 0 { tile_c } else { base };
+            let base = if h.is_multiple_of(41) { tile_c } else { base };
             let k = 0.82 + 0.3 * ((h >> 8 & 0xFFFF) as f32 / 65536.0);
             let wear = 1.0 - 0.15 * tx::fbm(s ^ 2, x * 0.4, y * 0.4, 3);
-            let c = scale(base, k * wear * (0.92 + 0.16 * tx::value(s ^ 3, x * 30.0, y * 30.0)));
+            let c = scale(
+                base,
+                k * wear * (0.92 + 0.16 * tx::value(s ^ 3, x * 30.0, y * 30.0)),
+            );
             return tx::joint(c, srgb(0x8a8680), sd, texel);
         }
         // Basketweave brick paths to the north, south and west doors.
-        let path = in_rect([16.0, fy + PLAZA_RADIUS - 0.3, 18.0, 34.8]) || in_rect([16.0, 1.2, 18.0, fy - PLAZA_RADIUS + 0.3]) || in_rect([1.2, 16.5, fx - PLAZA_RADIUS + 0.3, 18.5]);
+        let path = in_rect([16.0, fy + PLAZA_RADIUS - 0.3, 18.0, 34.8])
+            || in_rect([16.0, 1.2, 18.0, fy - PLAZA_RADIUS + 0.3])
+            || in_rect([1.2, 16.5, fx - PLAZA_RADIUS + 0.3, 18.5]);
         let dx = x - fx;
         let dy = y - fy;
         let d = (dx * dx + dy * dy).sqrt();
@@ -1364,12 +2058,25 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
             let circ = d * 0.14f64.recip();
             let q = a * circ / (0.16 / 0.14) + ring as f64 * 0.37;
             let seg = q.floor() as i64;
-            let sd = tx::band_sd((d / 0.14).fract() * 0.14, 0.011, 0.14).min(tx::band_sd(q.fract() * 0.16, 0.012, 0.16));
+            let sd = tx::band_sd((d / 0.14).fract() * 0.14, 0.011, 0.14).min(tx::band_sd(
+                q.fract() * 0.16,
+                0.012,
+                0.16,
+            ));
             let wedge = ((a / (std::f64::consts::PI / 8.0)).floor() as i64) & 1;
             let band = ring % 9;
-            let base = if band < 2 { plaza_dark } else if wedge == 0 && ring % 18 > 10 { plaza_red } else { plaza_light };
+            let base = if band < 2 {
+                plaza_dark
+            } else if wedge == 0 && ring % 18 > 10 {
+                plaza_red
+            } else {
+                plaza_light
+            };
             let k = 0.82 + 0.3 * tx::unit(s ^ 5, seg, ring);
-            let c = scale(base, k * (0.92 + 0.16 * tx::value(s ^ 6, x * 20.0, y * 20.0)));
+            let c = scale(
+                base,
+                k * (0.92 + 0.16 * tx::value(s ^ 6, x * 20.0, y * 20.0)),
+            );
             return tx::joint(c, srgb(0x4a4844), sd, texel);
         }
         if path {
@@ -1377,20 +2084,33 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
             let (u, v) = ((x / 0.2).fract(), (y / 0.2).fract());
             let (along, across) = if (i + j) & 1 == 0 { (u, v) } else { (v, u) };
             let half = (across * 2.0).floor() as i64;
-            let sd = tx::band_sd((across * 2.0).fract() * 0.1, 0.007, 0.1).min(tx::band_sd(along * 0.2, 0.007, 0.2));
+            let sd = tx::band_sd((across * 2.0).fract() * 0.1, 0.007, 0.1).min(tx::band_sd(
+                along * 0.2,
+                0.007,
+                0.2,
+            ));
             let k = 0.78 + 0.4 * tx::unit(s ^ 7, i * 2 + half, j);
-            let c = scale(brick_path, k * (0.92 + 0.16 * tx::value(s ^ 8, x * 25.0, y * 25.0)));
+            let c = scale(
+                brick_path,
+                k * (0.92 + 0.16 * tx::value(s ^ 8, x * 25.0, y * 25.0)),
+            );
             return tx::joint(c, srgb(0x6a645c), sd, texel);
         }
         if in_rect(LAWN) {
-            let e = (x - LAWN[0]).min(LAWN[2] - x).min(y - LAWN[1]).min(LAWN[3] - y);
+            let e = (x - LAWN[0])
+                .min(LAWN[2] - x)
+                .min(y - LAWN[1])
+                .min(LAWN[3] - y);
             if e < 0.12 {
                 return tx::concrete(s ^ 9, x, y, srgb(0xa8a6a0));
             }
             return tx::grass(s ^ 10, x, y);
         }
         if in_rect(GRAVEL) {
-            let e = (x - GRAVEL[0]).min(GRAVEL[2] - x).min(y - GRAVEL[1]).min(GRAVEL[3] - y);
+            let e = (x - GRAVEL[0])
+                .min(GRAVEL[2] - x)
+                .min(y - GRAVEL[1])
+                .min(GRAVEL[3] - y);
             if e < 0.03 {
                 return srgb(0x3a3430);
             }
@@ -1403,7 +2123,10 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
             let (u, v) = ((x / 0.1).fract() * 0.1, (y / 0.1).fract() * 0.1);
             let sd = tx::band_sd(u, 0.01, 0.1).min(tx::band_sd(v, 0.01, 0.1));
             let k = 0.7 + 0.6 * tx::unit(s ^ 12, i, j);
-            let c = scale(sett, k * (0.9 + 0.2 * tx::value(s ^ 13, x * 30.0, y * 30.0)));
+            let c = scale(
+                sett,
+                k * (0.9 + 0.2 * tx::value(s ^ 13, x * 30.0, y * 30.0)),
+            );
             return tx::joint(c, srgb(0x3c3a38), sd, texel);
         }
         // Large slabs in running bond.
@@ -1414,17 +2137,28 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
         let sd = tx::band_sd(u, 0.008, 0.6).min(tx::band_sd(v, 0.008, 0.4));
         let h = tx::hash2(s ^ 14, col, row);
         let mut base = slab_tones[(h % 3) as usize];
-        if accent_rows.contains(&row) || (h >> 8) % 53 == 0 {
+        if accent_rows.contains(&row) || (h >> 8).is_multiple_of(53) {
             base = accent;
         }
-        if (h >> 16) % 61 == 0 {
+        if (h >> 16).is_multiple_of(61) {
             base = scale(base, 1.25); // a replaced, newer slab
         }
         let k = 0.88 + 0.24 * (((h >> 24) & 0xFFFF) as f32 / 65536.0);
         let grain = tx::fbm(s ^ h, x * 5.0, y * 5.0, 3) - 0.5;
         let speck = tx::unit(s ^ 15, (x * 60.0) as i64, (y * 60.0) as i64);
-        let sp = if speck > 0.97 { 0.8 } else if speck < 0.03 { 1.15 } else { 1.0 };
-        tx::joint(scale(base, k * (1.0 + 0.2 * grain) * sp), srgb(0x6e6a64), sd, texel)
+        let sp = if speck > 0.97 {
+            0.8
+        } else if speck < 0.03 {
+            1.15
+        } else {
+            1.0
+        };
+        tx::joint(
+            scale(base, k * (1.0 + 0.2 * grain) * sp),
+            srgb(0x6e6a64),
+            sd,
+            texel,
+        )
     };
     c.shade(zone);
 
@@ -1433,16 +2167,39 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
         let (x0, y0, x1, y1) = (a.0 - 0.07, a.1 - 0.07, b.0 + 0.07, b.1 + 0.07);
         c.region(x0, y0, x1, y1, |x, y, _| {
             let along = if x1 - x0 > y1 - y0 { x } else { y };
-            if (along / 0.05).fract() < 0.45 { srgb(0x1a1a1a) } else { srgb(0x6a6864) }
+            if (along / 0.05).fract() < 0.45 {
+                srgb(0x1a1a1a)
+            } else {
+                srgb(0x6a6864)
+            }
         });
     }
-    for (gx, gy) in [(10.0, 10.0), (24.5, 24.5), (26.0, 10.5), (9.5, 26.0), (29.0, 20.0)] {
+    for (gx, gy) in [
+        (10.0, 10.0),
+        (24.5, 24.5),
+        (26.0, 10.5),
+        (9.5, 26.0),
+        (29.0, 20.0),
+    ] {
         c.region(gx - 0.2, gy - 0.2, gx + 0.2, gy + 0.2, |x, y, _| {
             let e = (x - gx).abs().max((y - gy).abs());
-            if e > 0.17 { srgb(0x5a5854) } else if ((x - gx + 0.2) / 0.04).fract() < 0.5 { srgb(0x141414) } else { srgb(0x4a4846) }
+            if e > 0.17 {
+                srgb(0x5a5854)
+            } else if ((x - gx + 0.2) / 0.04).fract() < 0.5 {
+                srgb(0x141414)
+            } else {
+                srgb(0x4a4846)
+            }
         });
     }
-    for (mx, my) in [(6.5, 6.5), (24.5, 8.0), (26.0, 27.5), (12.5, 31.0), (31.5, 20.0), (36.5, 12.0)] {
+    for (mx, my) in [
+        (6.5, 6.5),
+        (24.5, 8.0),
+        (26.0, 27.5),
+        (12.5, 31.0),
+        (31.5, 20.0),
+        (36.5, 12.0),
+    ] {
         let rad = r.gen_range(0.3..0.36);
         let (mx, my) = (mx + r.gen_range(-0.2..0.2), my + r.gen_range(-0.2..0.2));
         tx::manhole(&mut c, &mut r, glyphs, mx, my, rad);
@@ -1452,7 +2209,11 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
     let (hx0, hy0, hx1, hy1) = (24.5, 31.6, 29.5, 34.4);
     c.region(hx0, hy0, hx1, hy1, |x, y, o| {
         let e = (x - hx0).min(hx1 - x).min(y - hy0).min(hy1 - y);
-        if e < 0.1 || ((x + y) / 0.5).fract() < 0.25 { lerp(o, yellow, 0.85) } else { o }
+        if e < 0.1 || ((x + y) / 0.5).fract() < 0.25 {
+            lerp(o, yellow, 0.85)
+        } else {
+            o
+        }
     });
     // Tactile paving along the arcade's edge.
     c.region(ROOF_X - 0.7, 1.2, ROOF_X - 0.4, 34.8, |x, y, _| {
@@ -1467,8 +2228,16 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
     c.segment((16.4, 10.0), (16.7, 9.6), 0.08, white, 0.9);
     glyphs.line(&mut c, &mut r, 26.0, 29.0, 31.7, 0.5, 0.14, white);
     for k in 0..8 {
-        let (x0, y0) = (4.2 + if k % 3 == 1 { 0.45 } else { 0.0 }, 25.0 + k as f64 * 0.5);
-        for (a, b) in [((x0, y0), (x0 + 0.45, y0)), ((x0, y0), (x0, y0 + 0.45)), ((x0 + 0.45, y0), (x0 + 0.45, y0 + 0.45)), ((x0, y0 + 0.45), (x0 + 0.45, y0 + 0.45))] {
+        let (x0, y0) = (
+            4.2 + if k % 3 == 1 { 0.45 } else { 0.0 },
+            25.0 + k as f64 * 0.5,
+        );
+        for (a, b) in [
+            ((x0, y0), (x0 + 0.45, y0)),
+            ((x0, y0), (x0, y0 + 0.45)),
+            ((x0 + 0.45, y0), (x0 + 0.45, y0 + 0.45)),
+            ((x0, y0 + 0.45), (x0 + 0.45, y0 + 0.45)),
+        ] {
             c.segment(a, b, 0.03, white, 0.7);
         }
         let gi = r.gen_range(0..glyphs.len());
@@ -1480,7 +2249,13 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
     for k in 0..8 {
         let a = k as f64 * std::f64::consts::FRAC_PI_4;
         let len = if k % 2 == 0 { 0.95 } else { 0.55 };
-        c.segment((rx, ry), (rx + len * a.cos(), ry + len * a.sin()), if k % 2 == 0 { 0.12 } else { 0.07 }, srgb(0xa07c3c), 1.0);
+        c.segment(
+            (rx, ry),
+            (rx + len * a.cos(), ry + len * a.sin()),
+            if k % 2 == 0 { 0.12 } else { 0.07 },
+            srgb(0xa07c3c),
+            1.0,
+        );
     }
     // Stains, leaves, cracks and gum.
     for _ in 0..45 {
@@ -1491,15 +2266,32 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
         c.region(cx - ax, cy - ay, cx + ax, cy + ay, |x, y, o| {
             let d = ((x - cx) / ax).powi(2) + ((y - cy) / ay).powi(2);
             let n = tx::fbm(s2, x * 2.0, y * 2.0, 4) as f64;
-            if d < 0.4 + 0.8 * n { scale(o, 1.0 - k) } else { o }
+            if d < 0.4 + 0.8 * n {
+                scale(o, 1.0 - k)
+            } else {
+                o
+            }
         });
     }
     for _ in 0..400 {
-        let (cx, cy) = (r.gen_range(LAWN[0] - 2.5..LAWN[2] + 2.5), r.gen_range(LAWN[1] - 2.5..LAWN[3] + 2.5));
-        let col = tx::hsv(r.gen_range(0.04..0.14), r.gen_range(0.5..0.9), r.gen_range(0.35..0.8));
+        let (cx, cy) = (
+            r.gen_range(LAWN[0] - 2.5..LAWN[2] + 2.5),
+            r.gen_range(LAWN[1] - 2.5..LAWN[3] + 2.5),
+        );
+        let col = tx::hsv(
+            r.gen_range(0.04..0.14),
+            r.gen_range(0.5..0.9),
+            r.gen_range(0.35..0.8),
+        );
         let a: f64 = r.gen_range(0.0..std::f64::consts::PI);
         let l = r.gen_range(0.03..0.07);
-        c.segment((cx, cy), (cx + l * a.cos(), cy + l * a.sin()), 0.035, col, 1.0);
+        c.segment(
+            (cx, cy),
+            (cx + l * a.cos(), cy + l * a.sin()),
+            0.035,
+            col,
+            1.0,
+        );
     }
     for _ in 0..60 {
         let mut p = (r.gen_range(1.0..38.0), r.gen_range(1.0..35.0));
@@ -1516,7 +2308,13 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
     let gs = seed ^ 0x77;
     c.map(|x, y, o| {
         let g = tx::unit(gs, (x * 30.0) as i64, (y * 30.0) as i64);
-        let o = if g > 0.9992 { srgb(0x9a9a96) } else if g < 0.0006 { srgb(0x2a2a2a) } else { o };
+        let o = if g > 0.9992 {
+            srgb(0x9a9a96)
+        } else if g < 0.0006 {
+            srgb(0x2a2a2a)
+        } else {
+            o
+        };
         scale(o, 1.0 + 0.14 * (tx::fbm(gs ^ 1, x * 0.1, y * 0.1, 3) - 0.5))
     });
     c.into_texture()
@@ -1525,43 +2323,103 @@ fn ground(seed: u64, glyphs: &Glyphs) -> Texture {
 // ---------------------------------------------------------------------------------------
 // Pillars, beams, objects
 
-fn pillar_face(seed: u64, glyphs: &Glyphs, w: f64, h: f64, stone: Rgb, number: Option<usize>) -> Texture {
+fn pillar_face(
+    seed: u64,
+    glyphs: &Glyphs,
+    w: f64,
+    h: f64,
+    stone: Rgb,
+    number: Option<usize>,
+) -> Texture {
     let mut r = tx::rng(seed, 0x9a);
     let mut c = Canvas::new(64, (64.0 * h / w).round() as usize, w, h);
-    let ash = Ashlar { courses: courses_for(&mut r, h, w), stone, joint_colour: scale(stone, 0.55), joint: 0.01 };
+    let ash = Ashlar {
+        courses: courses_for(&mut r, h, w),
+        stone,
+        joint_colour: scale(stone, 0.55),
+        joint: 0.01,
+    };
     c.shade(|x, y| ash.at(seed, x, y, 0.01));
     // Base and capital.
     let base_h = 0.35;
-    c.region(0.0, 0.0, w, base_h, |x, y, _| tx::concrete(seed ^ 1, x, y, scale(stone, 0.75)));
+    c.region(0.0, 0.0, w, base_h, |x, y, _| {
+        tx::concrete(seed ^ 1, x, y, scale(stone, 0.75))
+    });
     c.bevel(0.0, 0.0, w, base_h, 0.03, true);
-    c.region(0.0, h - 0.35, w, h, |x, y, _| tx::plaster(seed ^ 2, x, y, lerp(stone, srgb(0xf0ece0), 0.3)));
+    c.region(0.0, h - 0.35, w, h, |x, y, _| {
+        tx::plaster(seed ^ 2, x, y, lerp(stone, srgb(0xf0ece0), 0.3))
+    });
     c.bevel(0.0, h - 0.35, w, h - 0.2, 0.02, true);
     c.bevel(0.0, h - 0.2, w, h, 0.02, true);
     if let Some(n) = number {
         c.fill(0.1 * w, 2.3, 0.9 * w, 2.3 + 0.7 * w, srgb(0x1e3a6a));
-        glyphs.draw(&mut c, n, 0.25 * w, 2.3 + 0.12 * w, 0.5 * w, 0.16, 0.0, srgb(0xf0f0f0));
+        glyphs.draw(
+            &mut c,
+            n,
+            0.25 * w,
+            2.3 + 0.12 * w,
+            0.5 * w,
+            0.16,
+            0.0,
+            srgb(0xf0f0f0),
+        );
     }
     match r.gen_range(0..6) {
-        0 => tx::poster(&mut c, &mut r, glyphs, 0.06 * w, 1.2, 0.88 * w, 1.1 * w * 1.4),
+        0 => tx::poster(
+            &mut c,
+            &mut r,
+            glyphs,
+            0.06 * w,
+            1.2,
+            0.88 * w,
+            1.1 * w * 1.4,
+        ),
         1 => tx::graffiti(&mut c, &mut r, glyphs, 0.0, 0.4, w, 0.9),
         2 => {
             for _ in 0..r.gen_range(3..9) {
                 let (sx, sy) = (r.gen_range(0.0..w - 0.1), r.gen_range(0.8..2.2));
                 let col = tx::bright(&mut r);
-                c.fill(sx, sy, sx + r.gen_range(0.05..0.12), sy + r.gen_range(0.04..0.1), col);
+                c.fill(
+                    sx,
+                    sy,
+                    sx + r.gen_range(0.05..0.12),
+                    sy + r.gen_range(0.04..0.1),
+                    col,
+                );
             }
         }
         3 => {
             c.fill(0.2 * w, 1.6, 0.8 * w, 1.6 + 0.6 * w, srgb(0xc02020));
             let gi = r.gen_range(0..glyphs.len());
-            glyphs.draw(&mut c, gi, 0.32 * w, 1.6 + 0.1 * w, 0.4 * w, 0.18, 0.0, srgb(0xf8f8f8));
+            glyphs.draw(
+                &mut c,
+                gi,
+                0.32 * w,
+                1.6 + 0.1 * w,
+                0.4 * w,
+                0.18,
+                0.0,
+                srgb(0xf8f8f8),
+            );
         }
         _ => {}
     }
-    tx::streaks(&mut c, seed ^ 3, 0.0, w, h - 0.35, r.gen_range(0.3..1.5), 0.25);
+    tx::streaks(
+        &mut c,
+        seed ^ 3,
+        0.0,
+        w,
+        h - 0.35,
+        r.gen_range(0.3..1.5),
+        0.25,
+    );
     c.map(|x, y, o| {
         let t = (1.0 - y / 0.6).max(0.0) as f32;
-        scale(o, (1.0 - 0.3 * t * tx::fbm(seed ^ 4, x * 5.0, y * 5.0, 2)) * (1.0 + 0.08 * (tx::value(seed ^ 5, x * 50.0, y * 50.0) - 0.5)))
+        scale(
+            o,
+            (1.0 - 0.3 * t * tx::fbm(seed ^ 4, x * 5.0, y * 5.0, 2))
+                * (1.0 + 0.08 * (tx::value(seed ^ 5, x * 50.0, y * 50.0) - 0.5)),
+        )
     });
     c.into_texture()
 }
@@ -1571,7 +2429,11 @@ fn courses_for(r: &mut impl Rng, h: f64, w: f64) -> Vec<(f64, f64, Vec<f64>)> {
     let mut y = 0.0;
     while y < h {
         let ch = r.gen_range(0.35..0.55);
-        let split = if r.gen_bool(0.3) { vec![-0.01, r.gen_range(0.3..0.7) * w, w + 0.01] } else { vec![-0.01, w + 0.01] };
+        let split = if r.gen_bool(0.3) {
+            vec![-0.01, r.gen_range(0.3..0.7) * w, w + 0.01]
+        } else {
+            vec![-0.01, w + 0.01]
+        };
         v.push((y, y + ch, split));
         y += ch;
     }
@@ -1579,7 +2441,13 @@ fn courses_for(r: &mut impl Rng, h: f64, w: f64) -> Vec<(f64, f64, Vec<f64>)> {
 }
 
 /// A plain material texture of the given size in metres.
-fn material(seed: u64, w: f64, h: f64, density: f64, f: impl Fn(u64, f64, f64) -> Rgb + Sync) -> Texture {
+fn material(
+    seed: u64,
+    w: f64,
+    h: f64,
+    density: f64,
+    f: impl Fn(u64, f64, f64) -> Rgb + Sync,
+) -> Texture {
     let mut c = Canvas::with_density(w, h, density);
     c.shade(|x, y| f(seed, x, y));
     c.into_texture()
@@ -1592,14 +2460,24 @@ fn torso_texture(seed: u64, glyphs: &Glyphs) -> Texture {
     let mut r = tx::rng(seed, 0x70);
     let (w, h) = (0.44, 0.62);
     let mut c = Canvas::new(48, 64, w, h);
-    let shirt = tx::hsv(r.gen_range(0.0..1.0), r.gen_range(0.1..0.85), r.gen_range(0.2..0.95));
-    let second = tx::hsv(r.gen_range(0.0..1.0), r.gen_range(0.1..0.85), r.gen_range(0.2..0.95));
+    let shirt = tx::hsv(
+        r.gen_range(0.0..1.0),
+        r.gen_range(0.1..0.85),
+        r.gen_range(0.2..0.95),
+    );
+    let second = tx::hsv(
+        r.gen_range(0.0..1.0),
+        r.gen_range(0.1..0.85),
+        r.gen_range(0.2..0.95),
+    );
     let pattern = r.gen_range(0..5);
     let s = seed;
     c.shade(|x, y| {
         let base = match pattern {
             0 if ((y / 0.06).floor() as i64) & 1 == 0 => second,
-            1 if (((x / 0.05).floor() as i64) + ((y / 0.05).floor() as i64)) & 1 == 0 => lerp(shirt, second, 0.5),
+            1 if (((x / 0.05).floor() as i64) + ((y / 0.05).floor() as i64)) & 1 == 0 => {
+                lerp(shirt, second, 0.5)
+            }
             _ => shirt,
         };
         let fold = 0.85 + 0.15 * tx::fbm(s, x * 12.0, y * 6.0, 2);
@@ -1624,7 +2502,12 @@ fn legs_texture(seed: u64) -> Texture {
     let mut r = tx::rng(seed, 0x71);
     let (w, h) = (0.34, 0.82);
     let mut c = Canvas::new(32, 80, w, h);
-    let cloth = pick(&mut r, &[0x2a3a5a, 0x1a1a1a, 0x5a5048, 0x3a4a3a, 0x8a7a60, 0x6a6a70, 0x2a4a7a, 0x7a2a2a]);
+    let cloth = pick(
+        &mut r,
+        &[
+            0x2a3a5a, 0x1a1a1a, 0x5a5048, 0x3a4a3a, 0x8a7a60, 0x6a6a70, 0x2a4a7a, 0x7a2a2a,
+        ],
+    );
     let cloth = vary(&mut r, srgb(cloth), 0.1);
     let skirt = r.gen_bool(0.2);
     let s = seed;
@@ -1646,8 +2529,16 @@ fn legs_texture(seed: u64) -> Texture {
 fn head_texture(seed: u64) -> Texture {
     let mut r = tx::rng(seed, 0x72);
     let mut c = Canvas::new(24, 32, 0.2, 0.26);
-    let skin = tx::vpick(&mut r, &[0xe8c0a0, 0xc89870, 0x8a5a3a, 0x5a3a2a, 0xf0d0b8], 0.05);
-    let hair = tx::vpick(&mut r, &[0x1a1410, 0x4a3020, 0x8a6a40, 0xc8b890, 0x6a6a6a], 0.1);
+    let skin = tx::vpick(
+        &mut r,
+        &[0xe8c0a0, 0xc89870, 0x8a5a3a, 0x5a3a2a, 0xf0d0b8],
+        0.05,
+    );
+    let hair = tx::vpick(
+        &mut r,
+        &[0x1a1410, 0x4a3020, 0x8a6a40, 0xc8b890, 0x6a6a6a],
+        0.1,
+    );
     let hat = r.gen_bool(0.15).then(|| tx::bright(&mut r));
     let line = r.gen_range(0.6..0.85) * 0.26;
     c.shade(|_, y| if y > line { hat.unwrap_or(hair) } else { skin });
@@ -1668,7 +2559,10 @@ pub(crate) struct Builder<'a> {
 
 impl<'a> Builder<'a> {
     pub(crate) fn new(offset: usize) -> Self {
-        Builder { offset, jobs: Vec::new() }
+        Builder {
+            offset,
+            jobs: Vec::new(),
+        }
     }
 
     pub(crate) fn add(&mut self, f: impl Fn() -> Texture + Send + Sync + 'a) -> usize {
@@ -1698,9 +2592,25 @@ impl Placement {
     /// A detail box on the facade: s in [s0, s1], z in [z0, z1], depth (distance out of
     /// the wall) in [d0, d1]. Side order as in `cuboid`: front, right end, back, left end.
     #[allow(clippy::too_many_arguments)]
-    fn relief(&self, s0: f64, s1: f64, z0: f64, z1: f64, d0: f64, d1: f64, t: &BoxTextures) -> Vec<Surface> {
+    fn relief(
+        &self,
+        s0: f64,
+        s1: f64,
+        z0: f64,
+        z1: f64,
+        d0: f64,
+        d1: f64,
+        t: &BoxTextures,
+    ) -> Vec<Surface> {
         let o = self.at(s0, z0, d1);
-        cuboid(o, self.along * (s1 - s0), -self.inward * (d1 - d0), z1 - z0, t, true)
+        cuboid(
+            o,
+            self.along * (s1 - s0),
+            -self.inward * (d1 - d0),
+            z1 - z0,
+            t,
+            true,
+        )
     }
 }
 
@@ -1708,13 +2618,33 @@ fn placements() -> [Placement; 4] {
     let (w, d) = (SIZE[0], SIZE[1]);
     [
         // South (y = 0), seen looking south: left is east.
-        Placement { origin: Vector3::new(w, 0.0, 0.0), along: -Vector3::x(), inward: Vector3::y(), width: w },
+        Placement {
+            origin: Vector3::new(w, 0.0, 0.0),
+            along: -Vector3::x(),
+            inward: Vector3::y(),
+            width: w,
+        },
         // East (x = 39), seen looking east: left is north.
-        Placement { origin: Vector3::new(w, d, 0.0), along: -Vector3::y(), inward: -Vector3::x(), width: d },
+        Placement {
+            origin: Vector3::new(w, d, 0.0),
+            along: -Vector3::y(),
+            inward: -Vector3::x(),
+            width: d,
+        },
         // North (y = 36), seen looking north: left is west.
-        Placement { origin: Vector3::new(0.0, d, 0.0), along: Vector3::x(), inward: -Vector3::y(), width: w },
+        Placement {
+            origin: Vector3::new(0.0, d, 0.0),
+            along: Vector3::x(),
+            inward: -Vector3::y(),
+            width: w,
+        },
         // West (x = 0), seen looking west: left is south.
-        Placement { origin: Vector3::new(0.0, 0.0, 0.0), along: Vector3::y(), inward: Vector3::x(), width: d },
+        Placement {
+            origin: Vector3::new(0.0, 0.0, 0.0),
+            along: Vector3::y(),
+            inward: Vector3::x(),
+            width: d,
+        },
     ]
 }
 
@@ -1729,7 +2659,12 @@ pub fn build(seed: u64) -> Scene {
 
     // Phase 1: pedestrians' textures, the facades (which also decide their relief) and the
     // ground.
-    let mut materials = [Material::Plaster, Material::Brick, Material::Stone, Material::Panels];
+    let mut materials = [
+        Material::Plaster,
+        Material::Brick,
+        Material::Stone,
+        Material::Panels,
+    ];
     for i in (1..4).rev() {
         materials.swap(i, r.gen_range(0..=i));
     }
@@ -1771,7 +2706,10 @@ pub fn build(seed: u64) -> Scene {
         .collect();
     let ground_tex = b.add(move || ground(tx::derive(seed, 0x3000), g));
     let mut textures = b.build();
-    let reliefs: Vec<FacadeRelief> = reliefs.into_iter().map(|m| m.into_inner().unwrap()).collect();
+    let reliefs: Vec<FacadeRelief> = reliefs
+        .into_iter()
+        .map(|m| m.into_inner().unwrap())
+        .collect();
 
     let mut surfaces = Vec::new();
     for (i, p) in places.iter().enumerate() {
@@ -1797,57 +2735,125 @@ pub fn build(seed: u64) -> Scene {
         let p = &places[i];
         let fs = tx::derive(seed, 0x4000 + i as u64);
         let (trim, wall, frame) = (rel.trim, rel.wall, rel.frame);
-        let sill_front = b.add(move || material(fs, 1.4, 0.06, 60.0, |s, x, y| tx::concrete(s, x, y, trim)));
-        let sill_top = b.add(move || material(fs ^ 1, 1.4, 0.1, 60.0, |s, x, y| scale(tx::concrete(s, x, y, trim), 1.08)));
-        let sill_t = BoxTextures { sides: [Some(sill_front), Some(sill_front), None, Some(sill_front)], top: Some(sill_top), bottom: Some(sill_front) };
+        let sill_front =
+            b.add(move || material(fs, 1.4, 0.06, 60.0, |s, x, y| tx::concrete(s, x, y, trim)));
+        let sill_top = b.add(move || {
+            material(fs ^ 1, 1.4, 0.1, 60.0, |s, x, y| {
+                scale(tx::concrete(s, x, y, trim), 1.08)
+            })
+        });
+        let sill_t = BoxTextures {
+            sides: [Some(sill_front), Some(sill_front), None, Some(sill_front)],
+            top: Some(sill_top),
+            bottom: Some(sill_front),
+        };
         for &(s0, s1, y) in &rel.sills {
             surfaces.extend(p.relief(s0, s1, y - 0.06, y, 0.0, 0.1, &sill_t));
         }
-        let slab = b.add(move || material(fs ^ 2, 2.0, 0.18, 60.0, |s, x, y| tx::concrete(s, x, y, trim)));
-        let floor = b.add(move || material(fs ^ 3, 2.0, 1.0, 40.0, |s, x, y| scale(tx::concrete(s, x, y, trim), 0.85)));
+        let slab = b.add(move || {
+            material(fs ^ 2, 2.0, 0.18, 60.0, |s, x, y| {
+                tx::concrete(s, x, y, trim)
+            })
+        });
+        let floor = b.add(move || {
+            material(fs ^ 3, 2.0, 1.0, 40.0, |s, x, y| {
+                scale(tx::concrete(s, x, y, trim), 0.85)
+            })
+        });
         let kind = r.gen_range(0..3);
         for (k, &(s0, s1, y, depth)) in rel.balconies.iter().enumerate() {
             let ps = tx::derive(fs, 0x100 + k as u64);
             let w = s1 - s0;
             let front = b.add(move || balcony_front(ps, w, kind, wall, frame));
             let side = b.add(move || balcony_front(ps ^ 1, depth, kind, wall, frame));
-            let t = BoxTextures { sides: [Some(slab), Some(slab), None, Some(slab)], top: Some(floor), bottom: Some(floor) };
+            let t = BoxTextures {
+                sides: [Some(slab), Some(slab), None, Some(slab)],
+                top: Some(floor),
+                bottom: Some(floor),
+            };
             surfaces.extend(p.relief(s0, s1, y - 0.18, y, 0.0, depth, &t));
             // The parapet: a thin front panel and two thin side panels, 1 m tall.
-            let ft = BoxTextures { sides: [Some(front), None, None, None], top: Some(slab), bottom: None };
+            let ft = BoxTextures {
+                sides: [Some(front), None, None, None],
+                top: Some(slab),
+                bottom: None,
+            };
             surfaces.extend(p.relief(s0, s1, y, y + 1.0, depth - 0.05, depth, &ft));
-            let lt = BoxTextures { sides: [None, None, None, Some(side)], top: Some(slab), bottom: None };
+            let lt = BoxTextures {
+                sides: [None, None, None, Some(side)],
+                top: Some(slab),
+                bottom: None,
+            };
             surfaces.extend(p.relief(s0, s0 + 0.05, y, y + 1.0, 0.0, depth - 0.05, &lt));
-            let rt = BoxTextures { sides: [None, Some(side), None, None], top: Some(slab), bottom: None };
+            let rt = BoxTextures {
+                sides: [None, Some(side), None, None],
+                top: Some(slab),
+                bottom: None,
+            };
             surfaces.extend(p.relief(s1 - 0.05, s1, y, y + 1.0, 0.0, depth - 0.05, &rt));
         }
-        let canopy = b.add(move || material(fs ^ 4, 2.5, 0.8, 50.0, |s, x, y| scale(tx::concrete(s, x, y, frame), 0.9)));
+        let canopy = b.add(move || {
+            material(fs ^ 4, 2.5, 0.8, 50.0, |s, x, y| {
+                scale(tx::concrete(s, x, y, frame), 0.9)
+            })
+        });
         for &(s0, s1, y) in &rel.canopies {
-            let t = BoxTextures { sides: [Some(canopy), Some(canopy), None, Some(canopy)], top: Some(canopy), bottom: Some(canopy) };
+            let t = BoxTextures {
+                sides: [Some(canopy), Some(canopy), None, Some(canopy)],
+                top: Some(canopy),
+                bottom: Some(canopy),
+            };
             surfaces.extend(p.relief(s0, s1, y, y + 0.12, 0.0, 0.7, &t));
         }
         for (k, &(s, y)) in rel.blades.iter().enumerate() {
             let bs = tx::derive(fs, 0x200 + k as u64);
             let tex = b.add(move || blade_sign(bs, g));
             // Perpendicular to the facade, from 0.1 to 0.8 m out.
-            surfaces.push(Surface { origin: p.at(s, y, 0.1), u: p.inward * 0.7, v: Vector3::new(0.0, 0.0, 0.9), texture: tex, detail: true });
+            surfaces.push(Surface {
+                origin: p.at(s, y, 0.1),
+                u: p.inward * 0.7,
+                v: Vector3::new(0.0, 0.0, 0.9),
+                texture: tex,
+                detail: true,
+            });
         }
         let (cy, ch) = rel.cornice;
         let width = p.width;
         let cornice_front = b.add(move || cornice_texture(fs ^ 5, width, ch, trim));
-        let cornice_under = b.add(move || material(fs ^ 6, 4.0, 0.35, 40.0, |s, x, y| scale(tx::concrete(s, x, y, trim), 0.8)));
-        let t = BoxTextures { sides: [Some(cornice_front), Some(cornice_under), None, Some(cornice_under)], top: Some(cornice_under), bottom: Some(cornice_under) };
+        let cornice_under = b.add(move || {
+            material(fs ^ 6, width, 0.35, 30.0, |s, x, y| {
+                scale(tx::concrete(s, x, y, trim), 0.8)
+            })
+        });
+        let t = BoxTextures {
+            sides: [
+                Some(cornice_front),
+                Some(cornice_under),
+                None,
+                Some(cornice_under),
+            ],
+            top: Some(cornice_under),
+            bottom: Some(cornice_under),
+        };
         surfaces.extend(p.relief(0.0, p.width, cy, cy + ch, 0.0, 0.35, &t));
     }
 
     // Pillars, beams and objects.
     let west_stone = tx::vpick(&mut r, &STONES, 0.05);
     let east_stone = tx::vpick(&mut r, &STONES, 0.05);
-    let pillar_top = b.add(move || material(tx::derive(seed, 0x5000), 0.6, 0.6, 60.0, |s, x, y| tx::concrete(s, x, y, west_stone)));
+    let pillar_top = b.add(move || {
+        material(tx::derive(seed, 0x5000), 0.6, 0.6, 60.0, |s, x, y| {
+            tx::concrete(s, x, y, west_stone)
+        })
+    });
     let mut west_i = 0;
     let mut east_i = 0;
     for (index, it) in layout().iter().enumerate() {
-        let size = [it.max[0] - it.min[0], it.max[1] - it.min[1], it.max[2] - it.min[2]];
+        let size = [
+            it.max[0] - it.min[0],
+            it.max[1] - it.min[1],
+            it.max[2] - it.min[2],
+        ];
         let ts = tx::derive(seed, 0x6000 + index as u64);
         match it.kind {
             Kind::WestPillar | Kind::EastPillar => {
@@ -1863,20 +2869,42 @@ pub fn build(seed: u64) -> Scene {
                     let (hh, num) = (size[2], (k % 2 == 1).then_some(n));
                     Some(b.add(move || pillar_face(tx::derive(ts, k as u64), g, w, hh, stone, num)))
                 });
-                surfaces.extend(aabb(it.min, it.max, &BoxTextures { sides, top: Some(pillar_top), bottom: None }, false));
+                surfaces.extend(aabb(
+                    it.min,
+                    it.max,
+                    &BoxTextures {
+                        sides,
+                        top: Some(pillar_top),
+                        bottom: None,
+                    },
+                    false,
+                ));
             }
             Kind::WestBeam => {
                 let long = b.add(move || beam_texture(ts, size[1], size[2], west_stone, g, false));
-                let long2 = b.add(move || beam_texture(ts ^ 1, size[1], size[2], west_stone, g, false));
-                let under = b.add(move || material(ts ^ 2, size[0], size[1], 40.0, |s, x, y| tx::concrete(s, x, y, west_stone)));
-                let t = BoxTextures { sides: [Some(pillar_top), Some(long), Some(pillar_top), Some(long2)], top: Some(under), bottom: Some(under) };
+                let long2 =
+                    b.add(move || beam_texture(ts ^ 1, size[1], size[2], west_stone, g, false));
+                let under = b.add(move || {
+                    material(ts ^ 2, size[0], size[1], 40.0, |s, x, y| {
+                        tx::concrete(s, x, y, west_stone)
+                    })
+                });
+                let t = BoxTextures {
+                    sides: [Some(pillar_top), Some(long), Some(pillar_top), Some(long2)],
+                    top: Some(under),
+                    bottom: Some(under),
+                };
                 surfaces.extend(aabb(it.min, it.max, &t, false));
             }
             Kind::Roof => {
                 let front = b.add(move || beam_texture(ts, size[1], size[2], east_stone, g, true));
                 let top = b.add(move || roof_top(ts ^ 1, size[0], size[1]));
                 let under = b.add(move || ceiling(ts ^ 2, size[0], size[1], east_stone));
-                let t = BoxTextures { sides: [None, None, None, Some(front)], top: Some(top), bottom: Some(under) };
+                let t = BoxTextures {
+                    sides: [None, None, None, Some(front)],
+                    top: Some(top),
+                    bottom: Some(under),
+                };
                 surfaces.extend(aabb(it.min, it.max, &t, false));
             }
             Kind::Basin => {
@@ -1885,19 +2913,42 @@ pub fn build(seed: u64) -> Scene {
                     Some(b.add(move || {
                         let mut c = Canvas::new(256, 32, size[0], size[2]);
                         let blocks = (0..10).map(|i| i as f64 * 0.5 - 0.1).collect();
-                        let ash = Ashlar { courses: vec![(0.0, size[2] + 0.01, blocks)], stone, joint_colour: scale(stone, 0.6), joint: 0.01 };
+                        let ash = Ashlar {
+                            courses: vec![(0.0, size[2] + 0.01, blocks)],
+                            stone,
+                            joint_colour: scale(stone, 0.6),
+                            joint: 0.01,
+                        };
                         let s = tx::derive(ts, k as u64);
                         c.shade(|x, y| ash.at(s, x, y, 0.016));
                         c.bevel(0.0, size[2] - 0.08, size[0], size[2], 0.02, true);
                         if k == 0 {
                             let mut rr = tx::rng(s, 1);
-                            g.line(&mut c, &mut rr, 0.6, size[0] - 0.6, 0.15, 0.16, 0.15, scale(stone, 0.5));
+                            g.line(
+                                &mut c,
+                                &mut rr,
+                                0.6,
+                                size[0] - 0.6,
+                                0.15,
+                                0.16,
+                                0.15,
+                                scale(stone, 0.5),
+                            );
                         }
                         c.into_texture()
                     }))
                 });
                 let water = b.add(move || water_texture(ts ^ 9, size[0], size[1], stone));
-                surfaces.extend(aabb(it.min, it.max, &BoxTextures { sides, top: Some(water), bottom: None }, false));
+                surfaces.extend(aabb(
+                    it.min,
+                    it.max,
+                    &BoxTextures {
+                        sides,
+                        top: Some(water),
+                        bottom: None,
+                    },
+                    false,
+                ));
             }
             Kind::Plinth => {
                 let stone = vary(&mut r, srgb(0x9a9890), 0.05);
@@ -1912,41 +2963,102 @@ pub fn build(seed: u64) -> Scene {
                             let mut rr = tx::rng(s, 1);
                             c.fill(0.1, 0.6, 0.6, 1.0, srgb(0x8a6a30));
                             for l in 0..3 {
-                                g.line(&mut c, &mut rr, 0.13, 0.57, 0.65 + l as f64 * 0.11, 0.06, 0.2, srgb(0x2a2010));
+                                g.line(
+                                    &mut c,
+                                    &mut rr,
+                                    0.13,
+                                    0.57,
+                                    0.65 + l as f64 * 0.11,
+                                    0.06,
+                                    0.2,
+                                    srgb(0x2a2010),
+                                );
                             }
                         }
                         c.into_texture()
                     }))
                 });
-                surfaces.extend(aabb(it.min, it.max, &BoxTextures { sides, top: Some(pillar_top), bottom: None }, false));
+                surfaces.extend(aabb(
+                    it.min,
+                    it.max,
+                    &BoxTextures {
+                        sides,
+                        top: Some(pillar_top),
+                        bottom: None,
+                    },
+                    false,
+                ));
             }
             Kind::Sculpture => {
                 let bronze = b.add(move || {
                     material(ts, 0.6, 0.9, 120.0, |s, x, y| {
                         let p = tx::fbm(s, x * 4.0, y * 4.0, 4);
                         let relief = ((x * 9.0 + (y * 5.0).sin() * 2.0).sin() * 0.5 + 0.5) as f32;
-                        scale(lerp(srgb(0x6a4a2a), srgb(0x4a8a70), ((p - 0.45) * 3.0).clamp(0.0, 1.0)), 0.7 + 0.5 * relief)
+                        scale(
+                            lerp(
+                                srgb(0x6a4a2a),
+                                srgb(0x4a8a70),
+                                ((p - 0.45) * 3.0).clamp(0.0, 1.0),
+                            ),
+                            0.7 + 0.5 * relief,
+                        )
                     })
                 });
                 let bronze2 = b.add(move || {
                     material(ts ^ 1, 0.6, 0.9, 120.0, |s, x, y| {
                         let p = tx::fbm(s, x * 3.0, y * 6.0, 4);
-                        let ring = (((x - 0.3).powi(2) + (y - 0.5).powi(2)).sqrt() * 30.0).sin() as f32 * 0.5 + 0.5;
-                        scale(lerp(srgb(0x7a5a34), srgb(0x3a7a60), ((p - 0.4) * 2.5).clamp(0.0, 1.0)), 0.7 + 0.4 * ring)
+                        let ring = (((x - 0.3).powi(2) + (y - 0.5).powi(2)).sqrt() * 30.0).sin()
+                            as f32
+                            * 0.5
+                            + 0.5;
+                        scale(
+                            lerp(
+                                srgb(0x7a5a34),
+                                srgb(0x3a7a60),
+                                ((p - 0.4) * 2.5).clamp(0.0, 1.0),
+                            ),
+                            0.7 + 0.4 * ring,
+                        )
                     })
                 });
                 let c = Vector2::new(FOUNTAIN[0], FOUNTAIN[1]);
-                let t = BoxTextures { sides: [Some(bronze), Some(bronze2), Some(bronze), Some(bronze2)], top: Some(bronze2), bottom: None };
-                surfaces.extend(yawed_box(c, it.min[2], [0.6, 0.6, 0.9], 30f64.to_radians(), &t, false));
+                let t = BoxTextures {
+                    sides: [Some(bronze), Some(bronze2), Some(bronze), Some(bronze2)],
+                    top: Some(bronze2),
+                    bottom: None,
+                };
+                surfaces.extend(yawed_box(
+                    c,
+                    it.min[2],
+                    [0.6, 0.6, 0.9],
+                    30f64.to_radians(),
+                    &t,
+                    false,
+                ));
             }
             Kind::Kiosk => {
                 let body_min = [KIOSK[0], KIOSK[1], KIOSK[2]];
                 let body_max = [KIOSK[3], KIOSK[4], KIOSK[5]];
                 let sides: [Option<usize>; 4] = std::array::from_fn(|k| {
-                    let w = if k % 2 == 0 { body_max[0] - body_min[0] } else { body_max[1] - body_min[1] };
-                    Some(b.add(move || kiosk_side(tx::derive(ts, k as u64), g, w, body_max[2], k == 0)))
+                    let w = if k % 2 == 0 {
+                        body_max[0] - body_min[0]
+                    } else {
+                        body_max[1] - body_min[1]
+                    };
+                    Some(b.add(move || {
+                        kiosk_side(tx::derive(ts, k as u64), g, w, body_max[2], k == 0)
+                    }))
                 });
-                surfaces.extend(aabb(body_min, body_max, &BoxTextures { sides, top: None, bottom: None }, false));
+                surfaces.extend(aabb(
+                    body_min,
+                    body_max,
+                    &BoxTextures {
+                        sides,
+                        top: None,
+                        bottom: None,
+                    },
+                    false,
+                ));
                 let fascia: [Option<usize>; 4] = std::array::from_fn(|k| {
                     let w = if k % 2 == 0 { size[0] } else { size[1] };
                     Some(b.add(move || {
@@ -1957,25 +3069,72 @@ pub fn build(seed: u64) -> Scene {
                         c.into_texture()
                     }))
                 });
-                let roof = b.add(move || material(ts ^ 5, size[0], size[1], 60.0, |s, x, y| scale(tx::concrete(s, x, y, srgb(0x6a6a68)), 0.9)));
-                surfaces.extend(aabb([it.min[0], it.min[1], KIOSK[5]], it.max, &BoxTextures { sides: fascia, top: Some(roof), bottom: Some(roof) }, false));
+                let roof = b.add(move || {
+                    material(ts ^ 5, size[0], size[1], 60.0, |s, x, y| {
+                        scale(tx::concrete(s, x, y, srgb(0x6a6a68)), 0.9)
+                    })
+                });
+                surfaces.extend(aabb(
+                    [it.min[0], it.min[1], KIOSK[5]],
+                    it.max,
+                    &BoxTextures {
+                        sides: fascia,
+                        top: Some(roof),
+                        bottom: Some(roof),
+                    },
+                    false,
+                ));
             }
             Kind::Bench { back_south } => {
-                let concrete = b.add(move || material(ts, 1.8, 0.45, 100.0, |s, x, y| tx::concrete(s, x, y, srgb(0xa8a49c))));
+                let concrete = b.add(move || {
+                    material(ts, 1.8, 0.45, 100.0, |s, x, y| {
+                        tx::concrete(s, x, y, srgb(0xa8a49c))
+                    })
+                });
                 let slats = b.add(move || {
                     material(ts ^ 1, 1.8, 0.5, 100.0, |s, x, y| {
                         let gap = (y / 0.1).fract() < 0.12;
-                        if gap { srgb(0x202020) } else { tx::wood(s, x, y, srgb(0x9a6a3a)) }
+                        if gap {
+                            srgb(0x202020)
+                        } else {
+                            tx::wood(s, x, y, srgb(0x9a6a3a))
+                        }
                     })
                 });
                 let seat_h = 0.45;
-                let (y0, y1) = if back_south.is_some() { (it.min[1] + 0.05, it.max[1] - 0.05) } else { (it.min[1], it.max[1]) };
-                let seat = BoxTextures { sides: [Some(concrete); 4], top: Some(slats), bottom: None };
-                surfaces.extend(aabb([it.min[0], y0, 0.0], [it.max[0], y1, seat_h], &seat, true));
+                let (y0, y1) = if back_south.is_some() {
+                    (it.min[1] + 0.05, it.max[1] - 0.05)
+                } else {
+                    (it.min[1], it.max[1])
+                };
+                let seat = BoxTextures {
+                    sides: [Some(concrete); 4],
+                    top: Some(slats),
+                    bottom: None,
+                };
+                surfaces.extend(aabb(
+                    [it.min[0], y0, 0.0],
+                    [it.max[0], y1, seat_h],
+                    &seat,
+                    true,
+                ));
                 if let Some(south) = back_south {
-                    let (by0, by1) = if south { (y0, y0 + 0.08) } else { (y1 - 0.08, y1) };
-                    let back = BoxTextures { sides: [Some(slats); 4], top: Some(slats), bottom: None };
-                    surfaces.extend(aabb([it.min[0], by0, seat_h], [it.max[0], by1, it.max[2]], &back, true));
+                    let (by0, by1) = if south {
+                        (y0, y0 + 0.08)
+                    } else {
+                        (y1 - 0.08, y1)
+                    };
+                    let back = BoxTextures {
+                        sides: [Some(slats); 4],
+                        top: Some(slats),
+                        bottom: None,
+                    };
+                    surfaces.extend(aabb(
+                        [it.min[0], by0, seat_h],
+                        [it.max[0], by1, it.max[2]],
+                        &back,
+                        true,
+                    ));
                 }
             }
             Kind::Planter => {
@@ -1994,34 +3153,74 @@ pub fn build(seed: u64) -> Scene {
                         }
                         let f = tx::fbm(s ^ 2, x * 3.0, y * 3.0, 3);
                         if f > 0.45 {
-                            let flower = tx::unit(s ^ 3, (x * 30.0) as i64, (y * 30.0) as i64) > 0.93;
-                            if flower { tx::hsv(tx::unit(s ^ 4, (x * 30.0) as i64, 1), 0.8, 0.9) } else { tx::foliage(s, x, y, 0.3) }
+                            let flower =
+                                tx::unit(s ^ 3, (x * 30.0) as i64, (y * 30.0) as i64) > 0.93;
+                            if flower {
+                                tx::hsv(tx::unit(s ^ 4, (x * 30.0) as i64, 1), 0.8, 0.9)
+                            } else {
+                                tx::foliage(s, x, y, 0.3)
+                            }
                         } else {
                             tx::soil(s, x, y)
                         }
                     })
                 });
-                surfaces.extend(aabb(it.min, it.max, &BoxTextures { sides: [Some(side); 4], top: Some(top), bottom: None }, true));
+                surfaces.extend(aabb(
+                    it.min,
+                    it.max,
+                    &BoxTextures {
+                        sides: [Some(side); 4],
+                        top: Some(top),
+                        bottom: None,
+                    },
+                    true,
+                ));
             }
             Kind::Lamp => {
                 let metal = b.add(move || {
                     material(ts, 0.14, 4.0, 100.0, |s, x, y| {
                         let c = scale(srgb(0x2a3a32), 0.8 + 0.4 * tx::fbm(s, x * 20.0, y * 3.0, 2));
-                        if (y - 0.5).abs() < 0.03 || (y - 2.5).abs() < 0.02 { scale(c, 1.6) } else { c }
+                        if (y - 0.5).abs() < 0.03 || (y - 2.5).abs() < 0.02 {
+                            scale(c, 1.6)
+                        } else {
+                            c
+                        }
                     })
                 });
                 let head = b.add(move || {
                     material(ts ^ 1, 0.5, 0.3, 100.0, |_, x, y| {
                         let e = x.min(0.5 - x).min(y).min(0.3 - y);
-                        if e < 0.03 { srgb(0x2a3a32) } else { srgb(0xe8e4d0) }
+                        if e < 0.03 {
+                            srgb(0x2a3a32)
+                        } else {
+                            srgb(0xe8e4d0)
+                        }
                     })
                 });
                 let light = b.add(|| Texture::filled(4, 4, [1.0, 0.95, 0.8]));
                 let [cx, cy] = [0.5 * (it.min[0] + it.max[0]), 0.5 * (it.min[1] + it.max[1])];
-                let pole = BoxTextures { sides: [Some(metal); 4], top: None, bottom: None };
-                surfaces.extend(aabb([cx - 0.07, cy - 0.07, 0.0], [cx + 0.07, cy + 0.07, 4.0], &pole, true));
-                let lamp = BoxTextures { sides: [Some(head); 4], top: Some(metal), bottom: Some(light) };
-                surfaces.extend(aabb([cx - 0.25, cy - 0.25, 4.0], [cx + 0.25, cy + 0.25, 4.3], &lamp, true));
+                let pole = BoxTextures {
+                    sides: [Some(metal); 4],
+                    top: None,
+                    bottom: None,
+                };
+                surfaces.extend(aabb(
+                    [cx - 0.07, cy - 0.07, 0.0],
+                    [cx + 0.07, cy + 0.07, 4.0],
+                    &pole,
+                    true,
+                ));
+                let lamp = BoxTextures {
+                    sides: [Some(head); 4],
+                    top: Some(metal),
+                    bottom: Some(light),
+                };
+                surfaces.extend(aabb(
+                    [cx - 0.25, cy - 0.25, 4.0],
+                    [cx + 0.25, cy + 0.25, 4.3],
+                    &lamp,
+                    true,
+                ));
             }
             Kind::Bin => {
                 let colour = tx::vpick(&mut r, &[0x2f5a3e, 0x5a5e62, 0x2e4a6e, 0x8a6a3a], 0.05);
@@ -2040,24 +3239,53 @@ pub fn build(seed: u64) -> Scene {
                         if e < 0.08 { colour } else { srgb(0x101010) }
                     })
                 });
-                surfaces.extend(aabb(it.min, it.max, &BoxTextures { sides: [Some(side); 4], top: Some(top), bottom: None }, true));
+                surfaces.extend(aabb(
+                    it.min,
+                    it.max,
+                    &BoxTextures {
+                        sides: [Some(side); 4],
+                        top: Some(top),
+                        bottom: None,
+                    },
+                    true,
+                ));
             }
             Kind::Board => {
                 let front = b.add(move || info_board(ts, g, size[1], size[2], true));
                 let back = b.add(move || info_board(ts ^ 1, g, size[1], size[2], false));
                 let edge = b.add(|| Texture::filled(4, 4, [0.05, 0.06, 0.07]));
                 // -a faces the courtyard (west).
-                let t = BoxTextures { sides: [Some(edge), Some(back), Some(edge), Some(front)], top: Some(edge), bottom: None };
+                let t = BoxTextures {
+                    sides: [Some(edge), Some(back), Some(edge), Some(front)],
+                    top: Some(edge),
+                    bottom: None,
+                };
                 surfaces.extend(aabb(it.min, it.max, &t, true));
             }
             Kind::Bollard => {
                 let tex = b.add(move || {
                     material(ts, 0.2, 0.9, 100.0, |s, x, y| {
                         let band = (y - 0.7).abs() < 0.05;
-                        if band { srgb(0xe8e8e0) } else { scale(srgb(0x4a4c4e), 0.85 + 0.3 * tx::fbm(s, x * 20.0, y * 5.0, 2)) }
+                        if band {
+                            srgb(0xe8e8e0)
+                        } else {
+                            scale(
+                                srgb(0x4a4c4e),
+                                0.85 + 0.3 * tx::fbm(s, x * 20.0, y * 5.0, 2),
+                            )
+                        }
                     })
                 });
-                surfaces.extend(aabb(it.min, it.max, &BoxTextures { sides: [Some(tex); 4], top: Some(tex), bottom: None }, true));
+                surfaces.extend(aabb(
+                    it.min,
+                    it.max,
+                    &BoxTextures {
+                        sides: [Some(tex); 4],
+                        top: Some(tex),
+                        bottom: None,
+                    },
+                    true,
+                ));
             }
         }
     }
@@ -2067,7 +3295,13 @@ pub fn build(seed: u64) -> Scene {
     let az = r.gen_range(125.0f64..155.0).to_radians();
     let el = r.gen_range(45.0f64..55.0).to_radians();
     let sun = Vector3::new(az.sin() * el.cos(), az.cos() * el.cos(), el.sin()).normalize();
-    Scene { textures, surfaces, sun, sky_horizon: srgb(0xc9d9ea), sky_zenith: srgb(0x5d8fd0) }
+    Scene {
+        textures,
+        surfaces,
+        sun,
+        sky_horizon: srgb(0xc9d9ea),
+        sky_zenith: srgb(0x5d8fd0),
+    }
 }
 
 fn balcony_front(seed: u64, w: f64, kind: u32, wall: Rgb, frame: Rgb) -> Texture {
@@ -2081,7 +3315,12 @@ fn balcony_front(seed: u64, w: f64, kind: u32, wall: Rgb, frame: Rgb) -> Texture
         }
         1 => {
             // Frosted glass in a metal frame.
-            c.shade(|x, y| scale(lerp(srgb(0x8aa0b0), srgb(0xd0dce4), y as f32), 0.8 + 0.3 * tx::fbm(seed, x * 2.0, y * 2.0, 2)));
+            c.shade(|x, y| {
+                scale(
+                    lerp(srgb(0x8aa0b0), srgb(0xd0dce4), y as f32),
+                    0.8 + 0.3 * tx::fbm(seed, x * 2.0, y * 2.0, 2),
+                )
+            });
             c.fill(0.0, 0.92, w, 1.0, frame);
             c.fill(0.0, 0.0, w, 0.05, frame);
             let mut x = 0.0;
@@ -2094,8 +3333,13 @@ fn balcony_front(seed: u64, w: f64, kind: u32, wall: Rgb, frame: Rgb) -> Texture
             // Painted metal sheet with perforations.
             let col = scale(frame, 0.9);
             c.shade(|x, y| {
-                let hole = ((x / 0.04).fract() - 0.5).powi(2) + ((y / 0.04).fract() - 0.5).powi(2) < 0.06;
-                if hole { scale(col, 0.3) } else { scale(col, 0.9 + 0.2 * tx::value(seed, x * 20.0, y * 20.0)) }
+                let hole =
+                    ((x / 0.04).fract() - 0.5).powi(2) + ((y / 0.04).fract() - 0.5).powi(2) < 0.06;
+                if hole {
+                    scale(col, 0.3)
+                } else {
+                    scale(col, 0.9 + 0.2 * tx::value(seed, x * 20.0, y * 20.0))
+                }
             });
             c.fill(0.0, 0.94, w, 1.0, scale(col, 0.7));
         }
@@ -2106,7 +3350,14 @@ fn balcony_front(seed: u64, w: f64, kind: u32, wall: Rgb, frame: Rgb) -> Texture
 fn blade_sign(seed: u64, g: &Glyphs) -> Texture {
     let mut r = tx::rng(seed, 1);
     let mut c = Canvas::new(64, 80, 0.7, 0.9);
-    let (bg, fg) = (tx::bright(&mut r), if r.gen_bool(0.5) { srgb(0xf8f8f4) } else { srgb(0x181818) });
+    let (bg, fg) = (
+        tx::bright(&mut r),
+        if r.gen_bool(0.5) {
+            srgb(0xf8f8f4)
+        } else {
+            srgb(0x181818)
+        },
+    );
     c.fill(0.0, 0.0, 0.7, 0.9, bg);
     c.ring(0.35, 0.5, 0.22, 0.27, fg, 1.0);
     let gi = r.gen_range(0..g.len());
@@ -2119,7 +3370,9 @@ fn cornice_texture(seed: u64, w: f64, h: f64, trim: Rgb) -> Texture {
     let mut c = Canvas::new(1024, 16, w, h);
     c.shade(|x, y| tx::plaster(seed, x, y, trim));
     c.bevel(0.0, 0.0, w, h, 0.05, true);
-    c.region(0.0, 0.0, w, 0.3, |x, y, o| scale(o, 1.0 - 0.2 * tx::fbm(seed ^ 1, x * 0.5, y, 3)));
+    c.region(0.0, 0.0, w, 0.3, |x, y, o| {
+        scale(o, 1.0 - 0.2 * tx::fbm(seed ^ 1, x * 0.5, y, 3))
+    });
     c.into_texture()
 }
 
@@ -2134,7 +3387,8 @@ fn beam_texture(seed: u64, w: f64, h: f64, stone: Rgb, g: &Glyphs, inscription: 
         let mut x = 1.0;
         while x < w - 6.0 {
             let n = r.gen_range(4..12);
-            let width = g.word_centred(&mut c, &mut r, n, x + n as f64 * 0.2, 0.17, 0.28, 0.14, ink);
+            let width =
+                g.word_centred(&mut c, &mut r, n, x + n as f64 * 0.2, 0.17, 0.28, 0.14, ink);
             x += width + r.gen_range(1.0..5.0);
         }
     }
@@ -2164,14 +3418,21 @@ fn ceiling(seed: u64, w: f64, h: f64, stone: Rgb) -> Texture {
     // Beams over the pillars, lamps between them.
     for i in 0..=9 {
         let y = 3.0 + i as f64 * 3.75 - 3.75;
-        c.region(0.0, y - 0.3, w, y + 0.3, |xx, yy, _| scale(tx::concrete(seed ^ 1, xx, yy, stone), 0.8));
+        c.region(0.0, y - 0.3, w, y + 0.3, |xx, yy, _| {
+            scale(tx::concrete(seed ^ 1, xx, yy, stone), 0.8)
+        });
         if i < 9 {
             let ly = y + 3.75 * 0.5 + 0.3;
             c.disc(2.6, ly, 0.22, srgb(0x303030));
             c.disc(2.6, ly, 0.17, [1.0, 0.97, 0.85]);
         }
     }
-    c.map(|x, y, o| scale(o, 1.0 - 0.25 * ((tx::fbm(seed ^ 2, x * 0.6, y * 0.6, 3) - 0.6) * 3.0).clamp(0.0, 1.0)));
+    c.map(|x, y, o| {
+        scale(
+            o,
+            1.0 - 0.25 * ((tx::fbm(seed ^ 2, x * 0.6, y * 0.6, 3) - 0.6) * 3.0).clamp(0.0, 1.0),
+        )
+    });
     c.into_texture()
 }
 
@@ -2184,8 +3445,13 @@ fn water_texture(seed: u64, w: f64, h: f64, stone: Rgb) -> Texture {
             return tx::concrete(seed, x, y, stone);
         }
         let d = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt();
-        let ripple = ((d * 14.0 - tx::fbm(seed ^ 1, x * 1.5, y * 1.5, 3) as f64 * 8.0).sin() * 0.5 + 0.5) as f32;
-        let deep = lerp(srgb(0x1a4a5a), srgb(0x4a8a9a), ripple * 0.6 + 0.4 * tx::fbm(seed ^ 2, x * 3.0, y * 3.0, 3));
+        let ripple = ((d * 14.0 - tx::fbm(seed ^ 1, x * 1.5, y * 1.5, 3) as f64 * 8.0).sin() * 0.5
+            + 0.5) as f32;
+        let deep = lerp(
+            srgb(0x1a4a5a),
+            srgb(0x4a8a9a),
+            ripple * 0.6 + 0.4 * tx::fbm(seed ^ 2, x * 3.0, y * 3.0, 3),
+        );
         let coin = tx::unit(seed ^ 3, (x * 40.0) as i64, (y * 40.0) as i64) > 0.995;
         if coin { srgb(0xb08a30) } else { deep }
     });
@@ -2198,7 +3464,14 @@ fn kiosk_side(seed: u64, g: &Glyphs, w: f64, h: f64, front: bool) -> Texture {
     let paint = tx::vpick(&mut r, &[0x2f5a3e, 0x6a2424, 0x2e4a6e, 0xd8c8a0], 0.05);
     c.shade(|x, y| {
         let plank = (x / 0.12).fract() < 0.06;
-        scale(paint, if plank { 0.6 } else { 0.9 + 0.2 * tx::fbm(seed, x * 4.0, y * 0.5, 2) })
+        scale(
+            paint,
+            if plank {
+                0.6
+            } else {
+                0.9 + 0.2 * tx::fbm(seed, x * 4.0, y * 0.5, 2)
+            },
+        )
     });
     if front {
         // Serving hatch with goods and an awning stripe.
@@ -2216,7 +3489,13 @@ fn kiosk_side(seed: u64, g: &Glyphs, w: f64, h: f64, front: bool) -> Texture {
         }
         c.fill(x0 - 0.05, y0 - 0.1, x1 + 0.05, y0, srgb(0xc0c0b8));
         let (a, bcol) = (tx::bright(&mut r), srgb(0xf4f4f0));
-        c.region(0.0, y1, w, y1 + 0.35, |x, _, _| if ((x / 0.25).floor() as i64) & 1 == 0 { a } else { bcol });
+        c.region(0.0, y1, w, y1 + 0.35, |x, _, _| {
+            if ((x / 0.25).floor() as i64) & 1 == 0 {
+                a
+            } else {
+                bcol
+            }
+        });
     } else if r.gen_bool(0.5) {
         tx::poster(&mut c, &mut r, g, 0.3, 0.6, w - 0.6, (w - 0.6) * 0.7);
     } else {
@@ -2230,17 +3509,30 @@ fn kiosk_side(seed: u64, g: &Glyphs, w: f64, h: f64, front: bool) -> Texture {
 fn info_board(seed: u64, g: &Glyphs, w: f64, h: f64, map: bool) -> Texture {
     let mut r = tx::rng(seed, 5);
     let mut c = Canvas::new(128, 160, w, h);
-    c.shade(|x, y| scale(srgb(0x1e2a36), 0.9 + 0.2 * tx::value(seed, x * 10.0, y * 10.0)));
+    c.shade(|x, y| {
+        scale(
+            srgb(0x1e2a36),
+            0.9 + 0.2 * tx::value(seed, x * 10.0, y * 10.0),
+        )
+    });
     if map {
         let (x0, y0, x1, y1) = (0.1, 0.7, w - 0.1, 2.1);
         c.fill(x0, y0, x1, y1, srgb(0xf0ece0));
         for _ in 0..14 {
             let (bx, by) = (r.gen_range(x0..x1 - 0.2), r.gen_range(y0..y1 - 0.2));
             let col = tx::vpick(&mut r, &[0xd8c8a8, 0xa8c898, 0x98b8d8, 0xe8b8a8], 0.05);
-            c.fill(bx, by, bx + r.gen_range(0.1..0.4), by + r.gen_range(0.1..0.3), col);
+            c.fill(
+                bx,
+                by,
+                bx + r.gen_range(0.1..0.4),
+                by + r.gen_range(0.1..0.3),
+                col,
+            );
         }
         for _ in 0..5 {
-            let pts: Vec<(f64, f64)> = (0..4).map(|_| (r.gen_range(x0..x1), r.gen_range(y0..y1))).collect();
+            let pts: Vec<(f64, f64)> = (0..4)
+                .map(|_| (r.gen_range(x0..x1), r.gen_range(y0..y1)))
+                .collect();
             c.polyline(&pts, 0.015, srgb(0xc03030), 1.0);
         }
         c.disc(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.04, srgb(0xe02020));
@@ -2261,20 +3553,38 @@ fn info_board(seed: u64, g: &Glyphs, w: f64, h: f64, map: bool) -> Texture {
 /// boxes (legs, torso, head) textured from `TORSO_TEXTURES`, `LEG_TEXTURES` and
 /// `HEAD_TEXTURES` of a scene from `build`, marked `detail = true`.
 pub fn pedestrians(scene: &Scene, camera: &Pose, rng: &mut impl Rng) -> Vec<Surface> {
-    assert!(scene.textures.len() >= HEAD_TEXTURES.end, "not an atrium scene: too few textures");
+    assert!(
+        scene.textures.len() >= HEAD_TEXTURES.end,
+        "not an atrium scene: too few textures"
+    );
     let forward = camera.rotation * Vector3::z();
-    let heading = if forward.x.hypot(forward.y) > 1e-6 { forward.y.atan2(forward.x) } else { rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI) };
+    let heading = if forward.x.hypot(forward.y) > 1e-6 {
+        forward.y.atan2(forward.x)
+    } else {
+        rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)
+    };
     let count = rng.gen_range(0..=4);
     let mut out = Vec::new();
     let mut placed: Vec<Vector2<f64>> = Vec::new();
     for _ in 0..count {
         for _try in 0..20 {
             let ahead = rng.gen_bool(0.85);
-            let a = heading + if ahead { rng.gen_range(-0.55..0.55) } else { rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI) };
+            let a = heading
+                + if ahead {
+                    rng.gen_range(-0.55..0.55)
+                } else {
+                    rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)
+                };
             let d = rng.gen_range(2.0..25.0);
-            let p = Vector2::new(camera.position.x + d * a.cos(), camera.position.y + d * a.sin());
+            let p = Vector2::new(
+                camera.position.x + d * a.cos(),
+                camera.position.y + d * a.sin(),
+            );
             let foot = Vector3::new(p.x, p.y, 1.0);
-            if !is_free(&foot, 0.35) || (foot.xy() - camera.position.xy()).norm() < 1.5 || (Vector3::new(p.x, p.y, 0.0) - camera.position).norm() < 1.5 {
+            if !is_free(&foot, 0.35)
+                || (foot.xy() - camera.position.xy()).norm() < 1.5
+                || (Vector3::new(p.x, p.y, 0.0) - camera.position).norm() < 1.5
+            {
                 continue;
             }
             if placed.iter().any(|q| (q - p).norm() < 0.7) {
@@ -2288,10 +3598,35 @@ pub fn pedestrians(scene: &Scene, camera: &Pose, rng: &mut impl Rng) -> Vec<Surf
             let head = HEAD_TEXTURES.start + rng.gen_range(0..HEAD_TEXTURES.len());
             let (lh, th, hh) = (0.47 * height, 0.37 * height, 0.16 * height);
             let girth = rng.gen_range(0.9..1.15);
-            let bt = |t: usize| BoxTextures { sides: [Some(t); 4], top: Some(t), bottom: None };
-            out.extend(yawed_box(p, 0.0, [0.22 * girth, 0.34 * girth, lh], yaw, &bt(legs), true));
-            out.extend(yawed_box(p, lh, [0.26 * girth, 0.44 * girth, th], yaw, &bt(torso), true));
-            out.extend(yawed_box(p, lh + th, [0.21, 0.19, hh], yaw, &bt(head), true));
+            let bt = |t: usize| BoxTextures {
+                sides: [Some(t); 4],
+                top: Some(t),
+                bottom: None,
+            };
+            out.extend(yawed_box(
+                p,
+                0.0,
+                [0.22 * girth, 0.34 * girth, lh],
+                yaw,
+                &bt(legs),
+                true,
+            ));
+            out.extend(yawed_box(
+                p,
+                lh,
+                [0.26 * girth, 0.44 * girth, th],
+                yaw,
+                &bt(torso),
+                true,
+            ));
+            out.extend(yawed_box(
+                p,
+                lh + th,
+                [0.21, 0.19, hh],
+                yaw,
+                &bt(head),
+                true,
+            ));
             break;
         }
     }

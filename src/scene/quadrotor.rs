@@ -88,26 +88,53 @@ pub fn heading(pose: &Pose) -> f64 {
 /// `rotate`); in 45% of the views one or two occluders (poles or boxes) stand partly
 /// between camera and cuboid.
 pub fn sample(scene: &Scene, rotate: bool, rng: &mut impl Rng) -> Sample {
-    assert!(scene.textures.len() >= OCCLUDER_TEXTURES.end, "not a quadrotor scene: too few textures");
-    let centre = Vector3::new(rng.gen_range(-OBJECT_AREA..OBJECT_AREA), rng.gen_range(-OBJECT_AREA..OBJECT_AREA), 0.5 * CUBOID[2]);
+    assert!(
+        scene.textures.len() >= OCCLUDER_TEXTURES.end,
+        "not a quadrotor scene: too few textures"
+    );
+    let centre = Vector3::new(
+        rng.gen_range(-OBJECT_AREA..OBJECT_AREA),
+        rng.gen_range(-OBJECT_AREA..OBJECT_AREA),
+        0.5 * CUBOID[2],
+    );
     let distance = rng.gen_range(1.8..8.0);
     let azimuth = rng.gen_range(0.0..std::f64::consts::TAU);
     let height = rng.gen_range(0.5..3.0);
-    let eye = Vector3::new(centre.x + distance * azimuth.cos(), centre.y + distance * azimuth.sin(), height);
+    let eye = Vector3::new(
+        centre.x + distance * azimuth.cos(),
+        centre.y + distance * azimuth.sin(),
+        height,
+    );
 
     // Aim so that the centre lands at a chosen pixel, then roll about that ray.
     let cam = camera();
-    let (px, py) = (rng.gen_range(0.08..0.92) * cam.width as f64, rng.gen_range(0.12..0.88) * cam.height as f64);
+    let (px, py) = (
+        rng.gen_range(0.08..0.92) * cam.width as f64,
+        rng.gen_range(0.12..0.88) * cam.height as f64,
+    );
     let ray = Vector3::new((px - cam.cx) / cam.fx, (py - cam.cy) / cam.fy, 1.0).normalize();
     let base = Pose::look_at(eye, centre, Vector3::z());
-    let to_axis = UnitQuaternion::rotation_between(&ray, &Vector3::z()).unwrap_or_else(UnitQuaternion::identity);
-    let roll = UnitQuaternion::from_axis_angle(&Unit::new_normalize(ray), rng.gen_range(-6.0f64..6.0).to_radians());
+    let to_axis = UnitQuaternion::rotation_between(&ray, &Vector3::z())
+        .unwrap_or_else(UnitQuaternion::identity);
+    let roll = UnitQuaternion::from_axis_angle(
+        &Unit::new_normalize(ray),
+        rng.gen_range(-6.0f64..6.0).to_radians(),
+    );
     let pose = Pose::new(eye, base.rotation * to_axis * roll);
 
-    let theta = if rotate { rng.gen_range(-180.0..180.0) } else { 0.0 };
+    let theta = if rotate {
+        rng.gen_range(-180.0..180.0)
+    } else {
+        0.0
+    };
     let yaw = heading(&pose) + f64::to_radians(theta);
-    let [side_minus, front, side_plus, back, top] = std::array::from_fn(|k| CUBOID_TEXTURES.start + k);
-    let t = BoxTextures { sides: [Some(side_minus), Some(front), Some(side_plus), Some(back)], top: Some(top), bottom: None };
+    let [side_minus, front, side_plus, back, top] =
+        std::array::from_fn(|k| CUBOID_TEXTURES.start + k);
+    let t = BoxTextures {
+        sides: [Some(side_minus), Some(front), Some(side_plus), Some(back)],
+        top: Some(top),
+        bottom: None,
+    };
     let mut dynamic = yawed_box(centre.xy(), 0.0, CUBOID, yaw, &t, true);
     debug_assert_eq!(dynamic.len(), CUBOID_FACES);
 
@@ -126,23 +153,53 @@ pub fn sample(scene: &Scene, rotate: bool, rng: &mut impl Rng) -> Sample {
                 let w = rng.gen_range(0.08..0.16);
                 [w, w, rng.gen_range(1.2..3.2)]
             } else {
-                [rng.gen_range(0.3..0.7), rng.gen_range(0.3..0.7), rng.gen_range(0.3..1.0)]
+                [
+                    rng.gen_range(0.3..0.7),
+                    rng.gen_range(0.3..0.7),
+                    rng.gen_range(0.3..1.0),
+                ]
             };
             let radius = 0.5 * size[0].hypot(size[1]);
             let f = rng.gen_range(0.3..0.75);
             let at = eye.xy() + line * f + across * rng.gen_range(-0.7..0.7);
-            if (at - centre.xy()).norm() < object_radius + radius + 0.05 || (at - eye.xy()).norm() < radius + 0.5 {
+            if (at - centre.xy()).norm() < object_radius + radius + 0.05
+                || (at - eye.xy()).norm() < radius + 0.5
+            {
                 continue;
             }
-            let tex = if pole { OCCLUDER_TEXTURES.start } else { OCCLUDER_TEXTURES.start + rng.gen_range(1..OCCLUDER_TEXTURES.len()) };
-            let bt = BoxTextures { sides: [Some(tex); 4], top: Some(tex), bottom: None };
-            dynamic.extend(yawed_box(at, 0.0, size, rng.gen_range(0.0..std::f64::consts::PI), &bt, true));
+            let tex = if pole {
+                OCCLUDER_TEXTURES.start
+            } else {
+                OCCLUDER_TEXTURES.start + rng.gen_range(1..OCCLUDER_TEXTURES.len())
+            };
+            let bt = BoxTextures {
+                sides: [Some(tex); 4],
+                top: Some(tex),
+                bottom: None,
+            };
+            dynamic.extend(yawed_box(
+                at,
+                0.0,
+                size,
+                rng.gen_range(0.0..std::f64::consts::PI),
+                &bt,
+                true,
+            ));
             placed += 1;
         }
     }
 
     let c = pose.world_to_camera(&centre);
-    Sample { camera: pose, dynamic, label: ObjectLabel { x: c.x, y: c.y, z: c.z, theta_deg: wrap_deg(theta) } }
+    Sample {
+        camera: pose,
+        dynamic,
+        label: ObjectLabel {
+            x: c.x,
+            y: c.y,
+            z: c.z,
+            theta_deg: wrap_deg(theta),
+        },
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -152,19 +209,37 @@ const RED: u32 = 0xc41c1c;
 const MARK: f64 = 0.18;
 
 /// A face of the cuboid, `w` x `h` metres; `mark` is the range of s (0..1) painted dark.
-fn cuboid_face(seed: u64, w: f64, h: f64, mark: Option<(f64, f64)>, arrow: bool, end: bool) -> Texture {
+fn cuboid_face(
+    seed: u64,
+    w: f64,
+    h: f64,
+    mark: Option<(f64, f64)>,
+    arrow: bool,
+    end: bool,
+) -> Texture {
     let mut c = Canvas::with_density(w, h, 200.0);
     let red = srgb(RED);
     let dark = srgb(0x1c1a1a);
     c.shade(|x, y| {
         let s = x / w;
         let edge = (x.min(w - x).min(y).min(h - y) / 0.02).min(1.0) as f32;
-        let base = if end { if x.min(w - x).min(y).min(h - y) < 0.05 { red } else { dark } } else { red };
+        let base = if end {
+            if x.min(w - x).min(y).min(h - y) < 0.05 {
+                red
+            } else {
+                dark
+            }
+        } else {
+            red
+        };
         let base = match mark {
             Some((a, b)) if s >= a && s <= b => dark,
             _ => base,
         };
-        scale(base, (0.8 + 0.2 * edge) * (0.94 + 0.12 * tx::fbm(seed, x * 8.0, y * 8.0, 3)))
+        scale(
+            base,
+            (0.8 + 0.2 * edge) * (0.94 + 0.12 * tx::fbm(seed, x * 8.0, y * 8.0, 3)),
+        )
     });
     if arrow {
         // Pointing to +s (the front), centred on the top.
@@ -172,8 +247,20 @@ fn cuboid_face(seed: u64, w: f64, h: f64, mark: Option<(f64, f64)>, arrow: bool,
         let (y0, len) = (0.5 * h, 0.45 * w);
         let x0 = 0.5 * w - 0.5 * len;
         c.segment((x0, y0), (x0 + len, y0), 0.05, white, 1.0);
-        c.segment((x0 + len, y0), (x0 + len - 0.12, y0 + 0.1), 0.05, white, 1.0);
-        c.segment((x0 + len, y0), (x0 + len - 0.12, y0 - 0.1), 0.05, white, 1.0);
+        c.segment(
+            (x0 + len, y0),
+            (x0 + len - 0.12, y0 + 0.1),
+            0.05,
+            white,
+            1.0,
+        );
+        c.segment(
+            (x0 + len, y0),
+            (x0 + len - 0.12, y0 - 0.1),
+            0.05,
+            white,
+            1.0,
+        );
     }
     c.into_texture()
 }
@@ -183,22 +270,39 @@ fn occluder_texture(kind: usize, seed: u64) -> Texture {
     match kind {
         0 => c.shade(|x, y| {
             let band = ((y / 0.25).floor() as i64) % 4 == 0;
-            if band { srgb(0xe8e8e0) } else { scale(srgb(0x8a8e90), 0.85 + 0.3 * tx::fbm(seed, x * 20.0, y * 4.0, 2)) }
+            if band {
+                srgb(0xe8e8e0)
+            } else {
+                scale(
+                    srgb(0x8a8e90),
+                    0.85 + 0.3 * tx::fbm(seed, x * 20.0, y * 4.0, 2),
+                )
+            }
         }),
         1 => c.shade(|x, y| {
-            let plank = (y / 0.12).fract() < 0.07 || x < 0.03 || x > 0.47;
+            let plank = (y / 0.12).fract() < 0.07 || !(0.03..=0.47).contains(&x);
             let w = tx::wood(seed, x, y, srgb(0xb08a5a));
             if plank { scale(w, 0.55) } else { w }
         }),
         2 => c.shade(|x, y| {
             let tape = (x - 0.25).abs() < 0.04;
-            let base = scale(srgb(0xb89a6a), 0.9 + 0.15 * tx::fbm(seed, x * 6.0, y * 6.0, 3));
+            let base = scale(
+                srgb(0xb89a6a),
+                0.9 + 0.15 * tx::fbm(seed, x * 6.0, y * 6.0, 3),
+            );
             if tape { scale(base, 1.2) } else { base }
         }),
         3 => c.shade(|x, y| tx::concrete(seed, x, y, srgb(0xa0a09a))),
         _ => c.shade(|x, y| {
             let stripe = (((x + y) / 0.2).floor() as i64) & 1 == 0;
-            scale(if stripe { srgb(0xd02020) } else { srgb(0xf0f0ea) }, 0.9 + 0.1 * tx::value(seed, x * 20.0, y * 20.0))
+            scale(
+                if stripe {
+                    srgb(0xd02020)
+                } else {
+                    srgb(0xf0f0ea)
+                },
+                0.9 + 0.1 * tx::value(seed, x * 20.0, y * 20.0),
+            )
         }),
     }
     c.into_texture()
@@ -223,17 +327,36 @@ fn centre_ground(seed: u64, glyphs: &Glyphs) -> Texture {
         if wy > 5.0 {
             // Sidewalk of square tiles.
             let (i, j) = ((wx / 0.3).floor() as i64, (wy / 0.3).floor() as i64);
-            let sd = tx::band_sd((wx / 0.3).rem_euclid(1.0) * 0.3, 0.009, 0.3).min(tx::band_sd((wy / 0.3).rem_euclid(1.0) * 0.3, 0.009, 0.3));
-            let base = if tx::hash2(s ^ 3, i, j) % 7 == 0 { tile2 } else { tile };
-            return tx::joint(scale(base, 0.85 + 0.3 * tx::unit(s ^ 4, i, j)), srgb(0x5a5856), sd, texel);
+            let sd = tx::band_sd((wx / 0.3).rem_euclid(1.0) * 0.3, 0.009, 0.3).min(tx::band_sd(
+                (wy / 0.3).rem_euclid(1.0) * 0.3,
+                0.009,
+                0.3,
+            ));
+            let base = if tx::hash2(s ^ 3, i, j).is_multiple_of(7) {
+                tile2
+            } else {
+                tile
+            };
+            return tx::joint(
+                scale(base, 0.85 + 0.3 * tx::unit(s ^ 4, i, j)),
+                srgb(0x5a5856),
+                sd,
+                texel,
+            );
         }
         if wx < -4.5 {
             // Herringbone-ish pavers.
             let j = (wy / 0.1).floor() as i64;
             let shift = if j & 1 == 0 { 0.0 } else { 0.1 };
             let i = ((wx + shift) / 0.2).floor() as i64;
-            let sd = tx::band_sd(((wx + shift) / 0.2).rem_euclid(1.0) * 0.2, 0.012, 0.2).min(tx::band_sd((wy / 0.1).rem_euclid(1.0) * 0.1, 0.01, 0.1));
-            return tx::joint(scale(tile2, 0.75 + 0.45 * tx::unit(s ^ 5, i, j)), srgb(0x4a4642), sd, texel);
+            let sd = tx::band_sd(((wx + shift) / 0.2).rem_euclid(1.0) * 0.2, 0.012, 0.2)
+                .min(tx::band_sd((wy / 0.1).rem_euclid(1.0) * 0.1, 0.01, 0.1));
+            return tx::joint(
+                scale(tile2, 0.75 + 0.45 * tx::unit(s ^ 5, i, j)),
+                srgb(0x4a4642),
+                sd,
+                texel,
+            );
         }
         let a = tx::asphalt(s ^ 6, wx, wy);
         let patch = tx::fbm(s ^ 7, wx * 0.3, wy * 0.3, 3);
@@ -246,15 +369,36 @@ fn centre_ground(seed: u64, glyphs: &Glyphs) -> Texture {
         let mut x = -4.0 + r.gen_range(0.0..1.0);
         while x < half - 0.5 {
             let fade = r.gen_range(0.5..0.95);
-            c.segment((x + half, row.0 + half), (x + half, row.1 + half), 0.1, white, fade);
+            c.segment(
+                (x + half, row.0 + half),
+                (x + half, row.1 + half),
+                0.1,
+                white,
+                fade,
+            );
             if r.gen_bool(0.25) {
                 let gi = r.gen_range(0..glyphs.len());
-                glyphs.draw(&mut c, gi, x + half + 0.8, row.0 + half + 0.6, 0.8, 0.12, 0.0, white);
+                glyphs.draw(
+                    &mut c,
+                    gi,
+                    x + half + 0.8,
+                    row.0 + half + 0.6,
+                    0.8,
+                    0.12,
+                    0.0,
+                    white,
+                );
             }
             x += r.gen_range(2.4..2.7);
         }
     }
-    c.segment((-4.5 + half, -2.5 + half), (half, -2.5 + half), 0.12, srgb(0xe0b020), 0.9);
+    c.segment(
+        (-4.5 + half, -2.5 + half),
+        (half, -2.5 + half),
+        0.12,
+        srgb(0xe0b020),
+        0.9,
+    );
     for _ in 0..6 {
         let (mx, my) = (r.gen_range(1.0..23.0), r.gen_range(1.0..17.0));
         let rad = r.gen_range(0.3..0.36);
@@ -267,7 +411,11 @@ fn centre_ground(seed: u64, glyphs: &Glyphs) -> Texture {
         let s2: u64 = r.r#gen();
         c.region(cx - ax, cy - ay, cx + ax, cy + ay, |x, y, o| {
             let d = ((x - cx) / ax).powi(2) + ((y - cy) / ay).powi(2);
-            if d < 0.4 + 0.8 * tx::fbm(s2, x * 2.0, y * 2.0, 4) as f64 { scale(o, 1.0 - k) } else { o }
+            if d < 0.4 + 0.8 * tx::fbm(s2, x * 2.0, y * 2.0, 4) as f64 {
+                scale(o, 1.0 - k)
+            } else {
+                o
+            }
         });
     }
     for _ in 0..70 {
@@ -291,14 +439,24 @@ fn outer_ground(seed: u64, w: f64, h: f64, x0: f64, y0: f64) -> Texture {
         let (wx, wy) = (x + x0, y + y0);
         let z = tx::fbm(seed, wx * 0.03, wy * 0.03, 3);
         let road = (wx.abs() - 16.0).abs() < 3.5 || (wy.abs() - 16.0).abs() < 3.5;
-        if road { tx::asphalt(seed ^ 1, wx, wy) } else if z > 0.5 { tx::grass(seed ^ 2, wx, wy) } else { scale(tx::soil(seed ^ 3, wx, wy), 1.3) }
+        if road {
+            tx::asphalt(seed ^ 1, wx, wy)
+        } else if z > 0.5 {
+            tx::grass(seed ^ 2, wx, wy)
+        } else {
+            scale(tx::soil(seed ^ 3, wx, wy), 1.3)
+        }
     });
     c.into_texture()
 }
 
 fn car_texture(seed: u64, w: f64, h: f64, side: bool) -> Texture {
     let mut r = tx::rng(seed, 2);
-    let paint = tx::hsv(r.gen_range(0.0..1.0), r.gen_range(0.0..0.8), r.gen_range(0.2..0.9));
+    let paint = tx::hsv(
+        r.gen_range(0.0..1.0),
+        r.gen_range(0.0..0.8),
+        r.gen_range(0.2..0.9),
+    );
     let mut c = Canvas::with_density(w, h, 60.0);
     c.shade(|x, y| scale(paint, 0.9 + 0.2 * tx::fbm(seed, x * 2.0, y * 2.0, 2)));
     let glass = srgb(0x2a3440);
@@ -347,24 +505,49 @@ pub fn build(seed: u64) -> Scene {
         detail: false,
     });
     let far = 60.0;
-    for (k, (x0, y0, x1, y1)) in [(-far, -far, far, -half), (-far, half, far, far), (-far, -half, -half, half), (half, -half, far, half)].into_iter().enumerate() {
+    for (k, (x0, y0, x1, y1)) in [
+        (-far, -far, far, -half),
+        (-far, half, far, far),
+        (-far, -half, -half, half),
+        (half, -half, far, half),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let os = tx::derive(seed, 30 + k as u64);
         let t = b.add(move || outer_ground(os, x1 - x0, y1 - y0, x0, y0));
-        surfaces.push(Surface { origin: Vector3::new(x0, y0, 0.0), u: Vector3::new(x1 - x0, 0.0, 0.0), v: Vector3::new(0.0, y1 - y0, 0.0), texture: t, detail: false });
+        surfaces.push(Surface {
+            origin: Vector3::new(x0, y0, 0.0),
+            u: Vector3::new(x1 - x0, 0.0, 0.0),
+            v: Vector3::new(0.0, y1 - y0, 0.0),
+            texture: t,
+            detail: false,
+        });
     }
 
     // Buildings facing the origin.
-    let materials = [Material::Plaster, Material::Brick, Material::Stone, Material::Panels];
+    let materials = [
+        Material::Plaster,
+        Material::Brick,
+        Material::Stone,
+        Material::Panels,
+    ];
     let n_buildings = 7;
     let start: f64 = r.gen_range(0.0..std::f64::consts::TAU);
     for k in 0..n_buildings {
-        let a = start + k as f64 * std::f64::consts::TAU / n_buildings as f64 + r.gen_range(-0.15..0.15);
+        let a = start
+            + k as f64 * std::f64::consts::TAU / n_buildings as f64
+            + r.gen_range(-0.15..0.15);
         let dist = r.gen_range(32.0..48.0);
-        let (bw, bd, bh) = (r.gen_range(14.0..24.0), r.gen_range(8.0..14.0), r.gen_range(9.0..19.0));
+        let (bw, bd, bh) = (
+            r.gen_range(14.0..24.0),
+            r.gen_range(8.0..14.0),
+            r.gen_range(9.0..19.0),
+        );
         let centre = Vector2::new((dist + 0.5 * bd) * a.cos(), (dist + 0.5 * bd) * a.sin());
         let yaw = a + std::f64::consts::FRAC_PI_2;
         let mut faces = [None; 4];
-        for (side, width, tex_w) in [(2usize, bw, 1024usize), (1, bd, 512), (3, bd, 512)] {
+        for (side, width, tex_w) in [(2usize, bw, 512usize), (1, bd, 256), (3, bd, 256)] {
             let spec = FacadeSpec {
                 width,
                 height: bh,
@@ -383,7 +566,11 @@ pub fn build(seed: u64) -> Scene {
             c.shade(|x, y| tx::concrete(roof_seed, x * 10.0, y * 10.0, srgb(0x5a5a58)));
             c.into_texture()
         });
-        let t = BoxTextures { sides: [faces[0].or(Some(roof)), faces[1], faces[2], faces[3]], top: Some(roof), bottom: None };
+        let t = BoxTextures {
+            sides: [faces[0].or(Some(roof)), faces[1], faces[2], faces[3]],
+            top: Some(roof),
+            bottom: None,
+        };
         surfaces.extend(yawed_box(centre, 0.0, [bw, bd, bh], yaw, &t, false));
     }
 
@@ -405,23 +592,43 @@ pub fn build(seed: u64) -> Scene {
         let yaw = r.gen_range(0.0..std::f64::consts::PI);
         match r.gen_range(0..5) {
             0 => {
-                let (cl, cw, ch) = (r.gen_range(3.8..4.6), r.gen_range(1.7..1.9), r.gen_range(1.35..1.6));
+                let (cl, cw, ch) = (
+                    r.gen_range(3.8..4.6),
+                    r.gen_range(1.7..1.9),
+                    r.gen_range(1.35..1.6),
+                );
                 let side = b.add(move || car_texture(ks, cl, ch, true));
                 let end = b.add(move || car_texture(ks, cw, ch, false));
                 let top = b.add(move || car_texture(ks ^ 1, cl, cw, false));
-                let t = BoxTextures { sides: [Some(side), Some(end), Some(side), Some(end)], top: Some(top), bottom: None };
+                let t = BoxTextures {
+                    sides: [Some(side), Some(end), Some(side), Some(end)],
+                    top: Some(top),
+                    bottom: None,
+                };
                 surfaces.extend(yawed_box(p, 0.0, [cl, cw, ch], yaw, &t, true));
             }
             1 => {
                 let kind = r.gen_range(1..4);
                 let t = b.add(move || occluder_texture(kind, ks));
                 let s = r.gen_range(0.6..1.4);
-                surfaces.extend(yawed_box(p, 0.0, [s, s, s], yaw, &BoxTextures::all(t), true));
+                surfaces.extend(yawed_box(
+                    p,
+                    0.0,
+                    [s, s, s],
+                    yaw,
+                    &BoxTextures::all(t),
+                    true,
+                ));
             }
             2 => {
                 let trunk = b.add(move || {
                     let mut c = Canvas::new(32, 128, 0.3, 3.0);
-                    c.shade(|x, y| scale(srgb(0x5a4030), 0.7 + 0.5 * tx::fbm(ks, x * 20.0, y * 3.0, 3)));
+                    c.shade(|x, y| {
+                        scale(
+                            srgb(0x5a4030),
+                            0.7 + 0.5 * tx::fbm(ks, x * 20.0, y * 3.0, 3),
+                        )
+                    });
                     c.into_texture()
                 });
                 let crown = b.add(move || {
@@ -429,9 +636,23 @@ pub fn build(seed: u64) -> Scene {
                     c.shade(|x, y| tx::foliage(ks, x, y, 0.4));
                     c.into_texture()
                 });
-                surfaces.extend(yawed_box(p, 0.0, [0.3, 0.3, 3.0], yaw, &BoxTextures::all(trunk), true));
+                surfaces.extend(yawed_box(
+                    p,
+                    0.0,
+                    [0.3, 0.3, 3.0],
+                    yaw,
+                    &BoxTextures::all(trunk),
+                    true,
+                ));
                 let cs = r.gen_range(2.5..4.0);
-                surfaces.extend(yawed_box(p, 2.5, [cs, cs, r.gen_range(2.5..4.0)], yaw, &BoxTextures::all(crown), true));
+                surfaces.extend(yawed_box(
+                    p,
+                    2.5,
+                    [cs, cs, r.gen_range(2.5..4.0)],
+                    yaw,
+                    &BoxTextures::all(crown),
+                    true,
+                ));
             }
             3 => {
                 let len = r.gen_range(4.0..9.0);
@@ -439,29 +660,71 @@ pub fn build(seed: u64) -> Scene {
                 let wall = b.add(move || {
                     let mut c = Canvas::with_density(len, wh, 50.0);
                     let mut rr = tx::rng(ks, 3);
-                    let b = tx::Bricks { length: 0.24, course: 0.08, joint: 0.012, brick: vary(&mut rr, srgb(0x9b4a35), 0.1), mortar: srgb(0xb8b0a0), dark: 0.05 };
+                    let b = tx::Bricks {
+                        length: 0.24,
+                        course: 0.08,
+                        joint: 0.012,
+                        brick: vary(&mut rr, srgb(0x9b4a35), 0.1),
+                        mortar: srgb(0xb8b0a0),
+                        dark: 0.05,
+                    };
                     c.shade(|x, y| tx::brick(ks, x, y, &b, 0.02));
                     if rr.gen_bool(0.6) {
-                        tx::graffiti(&mut c, &mut rr, g, 0.3, 0.2, (len - 0.6).min(3.5), (wh - 0.3).min(1.0));
+                        tx::graffiti(
+                            &mut c,
+                            &mut rr,
+                            g,
+                            0.3,
+                            0.2,
+                            (len - 0.6).min(3.5),
+                            (wh - 0.3).min(1.0),
+                        );
                     }
-                    tx::poster(&mut c, &mut rr, g, len - 1.2, 0.3, 0.6, 0.6_f64.min(wh - 0.4).max(0.2));
+                    tx::poster(
+                        &mut c,
+                        &mut rr,
+                        g,
+                        len - 1.2,
+                        0.3,
+                        0.6,
+                        0.6_f64.min(wh - 0.4).max(0.2),
+                    );
                     c.into_texture()
                 });
-                surfaces.extend(yawed_box(p, 0.0, [len, 0.3, wh], yaw, &BoxTextures::all(wall), true));
+                surfaces.extend(yawed_box(
+                    p,
+                    0.0,
+                    [len, 0.3, wh],
+                    yaw,
+                    &BoxTextures::all(wall),
+                    true,
+                ));
             }
             _ => {
-                let colour: Rgb = tx::vpick(&mut r, &[0x2f5a3e, 0x2e4a6e, 0x8a3a2a, 0x6a6a60], 0.08);
+                let colour: Rgb =
+                    tx::vpick(&mut r, &[0x2f5a3e, 0x2e4a6e, 0x8a3a2a, 0x6a6a60], 0.08);
                 let cont = b.add(move || {
                     let mut c = Canvas::new(256, 64, 6.0, 2.5);
                     c.shade(|x, y| {
                         let rib = ((x / 0.3).fract() - 0.5).abs() < 0.12;
-                        scale(colour, if rib { 0.75 } else { 0.95 } * (0.9 + 0.2 * tx::fbm(ks, x * 2.0, y * 2.0, 3)))
+                        scale(
+                            colour,
+                            if rib { 0.75 } else { 0.95 }
+                                * (0.9 + 0.2 * tx::fbm(ks, x * 2.0, y * 2.0, 3)),
+                        )
                     });
                     let mut rr = tx::rng(ks, 4);
                     g.line(&mut c, &mut rr, 0.3, 3.0, 1.9, 0.3, 0.16, srgb(0xf0f0f0));
                     c.into_texture()
                 });
-                surfaces.extend(yawed_box(p, 0.0, [6.0, 2.4, 2.5], yaw, &BoxTextures::all(cont), false));
+                surfaces.extend(yawed_box(
+                    p,
+                    0.0,
+                    [6.0, 2.4, 2.5],
+                    yaw,
+                    &BoxTextures::all(cont),
+                    false,
+                ));
             }
         }
     }
@@ -469,5 +732,11 @@ pub fn build(seed: u64) -> Scene {
     let az = r.gen_range(0.0f64..std::f64::consts::TAU);
     let el = r.gen_range(35.0f64..60.0).to_radians();
     let sun = Vector3::new(az.cos() * el.cos(), az.sin() * el.cos(), el.sin());
-    Scene { textures, surfaces, sun, sky_horizon: srgb(0xcfdbe6), sky_zenith: srgb(0x6a98d0) }
+    Scene {
+        textures,
+        surfaces,
+        sun,
+        sky_horizon: srgb(0xcfdbe6),
+        sky_zenith: srgb(0x6a98d0),
+    }
 }

@@ -43,14 +43,22 @@ pub fn hash2(seed: u64, x: i64, y: i64) -> u64 {
 #[inline]
 pub fn joint(stone: Rgb, joint: Rgb, sd: f64, texel: f64) -> Rgb {
     let cov = (0.5 - sd / texel).clamp(0.0, 1.0) as f32;
-    if cov <= 0.0 { stone } else { lerp(stone, joint, cov) }
+    if cov <= 0.0 {
+        stone
+    } else {
+        lerp(stone, joint, cov)
+    }
 }
 
 /// Signed distance from `f` in [0, period) to the joint band [0, width) that starts each
 /// period (negative inside it).
 #[inline]
 pub fn band_sd(f: f64, width: f64, period: f64) -> f64 {
-    if f < width { -(f.min(width - f)) } else { (f - width).min(period - f) }
+    if f < width {
+        -(f.min(width - f))
+    } else {
+        (f - width).min(period - f)
+    }
 }
 
 /// A new seed derived from `seed` and a tag (stable across runs).
@@ -137,19 +145,31 @@ pub fn cellular(seed: u64, x: f64, y: f64, jitter: f64) -> Cell {
             }
         }
     }
-    Cell { f1: f1.sqrt(), f2: f2.sqrt(), id }
+    Cell {
+        f1: f1.sqrt(),
+        f2: f2.sqrt(),
+        id,
+    }
 }
 
 // ---------------------------------------------------------------------------------------
 // Colour
 
 pub fn to_linear(c: f32) -> f32 {
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 pub fn to_srgb(c: f32) -> f32 {
     let c = c.clamp(0.0, 1.0);
-    if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// An sRGB colour written as 0xRRGGBB, in linear RGB.
@@ -177,7 +197,11 @@ pub fn hsv(h: f32, s: f32, v: f32) -> Rgb {
 
 #[inline]
 pub fn lerp(a: Rgb, b: Rgb, t: f32) -> Rgb {
-    [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t]
+    [
+        a[0] + (b[0] - a[0]) * t,
+        a[1] + (b[1] - a[1]) * t,
+        a[2] + (b[2] - a[2]) * t,
+    ]
 }
 
 #[inline]
@@ -187,7 +211,11 @@ pub fn scale(a: Rgb, k: f32) -> Rgb {
 
 #[inline]
 pub fn clamp(a: Rgb) -> Rgb {
-    [a[0].clamp(0.0, 1.0), a[1].clamp(0.0, 1.0), a[2].clamp(0.0, 1.0)]
+    [
+        a[0].clamp(0.0, 1.0),
+        a[1].clamp(0.0, 1.0),
+        a[2].clamp(0.0, 1.0),
+    ]
 }
 
 /// `c` with its brightness scaled by up to +-`amount` and each channel by a third of that.
@@ -232,8 +260,17 @@ pub struct Canvas {
 
 impl Canvas {
     pub fn new(w: usize, h: usize, width_m: f64, height_m: f64) -> Self {
-        assert!(w > 0 && h > 0 && width_m > 0.0 && height_m > 0.0, "canvas size");
-        Canvas { w, h, sx: w as f64 / width_m, sy: h as f64 / height_m, px: vec![[0.5; 3]; w * h] }
+        assert!(
+            w > 0 && h > 0 && width_m > 0.0 && height_m > 0.0,
+            "canvas size"
+        );
+        Canvas {
+            w,
+            h,
+            sx: w as f64 / width_m,
+            sy: h as f64 / height_m,
+            px: vec![[0.5; 3]; w * h],
+        }
     }
 
     /// A canvas with about `density` texels per metre (at least 4 texels a side).
@@ -307,7 +344,14 @@ impl Canvas {
     }
 
     /// Replaces the texels whose centres lie in [x0, x1) x [y0, y1) by `f(x, y, old)`.
-    pub fn region<F: FnMut(f64, f64, Rgb) -> Rgb>(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, mut f: F) {
+    pub fn region<F: FnMut(f64, f64, Rgb) -> Rgb>(
+        &mut self,
+        x0: f64,
+        y0: f64,
+        x1: f64,
+        y1: f64,
+        mut f: F,
+    ) {
         let (i0, i1) = Self::span(x0.min(x1), x0.max(x1), self.sx, self.w);
         let (j0, j1) = Self::span(y0.min(y1), y0.max(y1), self.sy, self.h);
         for j in j0..j1 {
@@ -337,11 +381,17 @@ impl Canvas {
     pub fn ellipse(&mut self, cx: f64, cy: f64, rx: f64, ry: f64, c: Rgb, a: f32) {
         let texel = 1.0 / self.sx.min(self.sy);
         let r = rx.min(ry).max(1e-6);
-        self.region(cx - rx - texel, cy - ry - texel, cx + rx + texel, cy + ry + texel, |x, y, o| {
-            let d = (((x - cx) / rx).powi(2) + ((y - cy) / ry).powi(2)).sqrt();
-            let cov = (((1.0 - d) * r / texel) + 0.5).clamp(0.0, 1.0) as f32;
-            lerp(o, c, cov * a)
-        });
+        self.region(
+            cx - rx - texel,
+            cy - ry - texel,
+            cx + rx + texel,
+            cy + ry + texel,
+            |x, y, o| {
+                let d = (((x - cx) / rx).powi(2) + ((y - cy) / ry).powi(2)).sqrt();
+                let cov = (((1.0 - d) * r / texel) + 0.5).clamp(0.0, 1.0) as f32;
+                lerp(o, c, cov * a)
+            },
+        );
     }
 
     pub fn disc(&mut self, cx: f64, cy: f64, r: f64, c: Rgb) {
@@ -351,11 +401,18 @@ impl Canvas {
     /// A ring between radii r0 < r1.
     pub fn ring(&mut self, cx: f64, cy: f64, r0: f64, r1: f64, c: Rgb, a: f32) {
         let texel = 1.0 / self.sx.min(self.sy);
-        self.region(cx - r1 - texel, cy - r1 - texel, cx + r1 + texel, cy + r1 + texel, |x, y, o| {
-            let d = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt();
-            let inside = ((r1 - d) / texel + 0.5).clamp(0.0, 1.0) * ((d - r0) / texel + 0.5).clamp(0.0, 1.0);
-            lerp(o, c, inside as f32 * a)
-        });
+        self.region(
+            cx - r1 - texel,
+            cy - r1 - texel,
+            cx + r1 + texel,
+            cy + r1 + texel,
+            |x, y, o| {
+                let d = ((x - cx).powi(2) + (y - cy).powi(2)).sqrt();
+                let inside = ((r1 - d) / texel + 0.5).clamp(0.0, 1.0)
+                    * ((d - r0) / texel + 0.5).clamp(0.0, 1.0);
+                lerp(o, c, inside as f32 * a)
+            },
+        );
     }
 
     /// A thick line segment with round caps and a soft edge.
@@ -365,12 +422,22 @@ impl Canvas {
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
         let len2 = (dx * dx + dy * dy).max(1e-12);
         let pad = hw + texel;
-        self.region(a.0.min(b.0) - pad, a.1.min(b.1) - pad, a.0.max(b.0) + pad, a.1.max(b.1) + pad, |x, y, o| {
-            let t = (((x - a.0) * dx + (y - a.1) * dy) / len2).clamp(0.0, 1.0);
-            let d = ((x - a.0 - t * dx).powi(2) + (y - a.1 - t * dy).powi(2)).sqrt();
-            let cov = ((hw - d) / texel + 0.5).clamp(0.0, 1.0) as f32;
-            if cov > 0.0 { lerp(o, c, cov * alpha) } else { o }
-        });
+        self.region(
+            a.0.min(b.0) - pad,
+            a.1.min(b.1) - pad,
+            a.0.max(b.0) + pad,
+            a.1.max(b.1) + pad,
+            |x, y, o| {
+                let t = (((x - a.0) * dx + (y - a.1) * dy) / len2).clamp(0.0, 1.0);
+                let d = ((x - a.0 - t * dx).powi(2) + (y - a.1 - t * dy).powi(2)).sqrt();
+                let cov = ((hw - d) / texel + 0.5).clamp(0.0, 1.0) as f32;
+                if cov > 0.0 {
+                    lerp(o, c, cov * alpha)
+                } else {
+                    o
+                }
+            },
+        );
     }
 
     pub fn polyline(&mut self, pts: &[(f64, f64)], width: f64, c: Rgb, alpha: f32) {
@@ -394,7 +461,10 @@ impl Canvas {
                 let t = k as f64 / 8.0;
                 let (t2, t3) = (t * t, t * t * t);
                 let f = |a: f64, b: f64, c: f64, d: f64| {
-                    0.5 * (2.0 * b + (-a + c) * t + (2.0 * a - 5.0 * b + 4.0 * c - d) * t2 + (-a + 3.0 * b - 3.0 * c + d) * t3)
+                    0.5 * (2.0 * b
+                        + (-a + c) * t
+                        + (2.0 * a - 5.0 * b + 4.0 * c - d) * t2
+                        + (-a + 3.0 * b - 3.0 * c + d) * t3)
                 };
                 pts.push((f(p0.0, p1.0, p2.0, p3.0), f(p0.1, p1.1, p2.1, p3.1)));
             }
@@ -411,8 +481,12 @@ impl Canvas {
         let (hi, lo) = if raised { (1.18, 0.72) } else { (0.72, 1.15) };
         self.region(x0, y1 - edge, x1, y1, |_, _, o| scale(o, hi));
         self.region(x0, y0, x1, y0 + edge, |_, _, o| scale(o, lo));
-        self.region(x0, y0 + edge, x0 + edge, y1 - edge, |_, _, o| scale(o, 0.5 * (hi + 1.0)));
-        self.region(x1 - edge, y0 + edge, x1, y1 - edge, |_, _, o| scale(o, 0.5 * (lo + 1.0)));
+        self.region(x0, y0 + edge, x0 + edge, y1 - edge, |_, _, o| {
+            scale(o, 0.5 * (hi + 1.0))
+        });
+        self.region(x1 - edge, y0 + edge, x1, y1 - edge, |_, _, o| {
+            scale(o, 0.5 * (lo + 1.0))
+        });
     }
 
     /// Adds per-texel grain (+-`amount`, multiplicative) and a mid-scale mottling.
@@ -450,10 +524,13 @@ pub fn write_png(texture: &Texture, path: &Path, flip: bool) -> image::ImageResu
 // Glyphs: a seeded pseudo-alphabet, so that signs and posters carry text-like structure
 // without being legible.
 
+/// A straight stroke of a glyph, from one point to another.
+type Stroke = ((f64, f64), (f64, f64));
+
 #[derive(Debug, Clone)]
 pub struct Glyphs {
     /// Per glyph, strokes between points of a unit box (x in [0, 0.7], y in [0, 1]).
-    strokes: Vec<Vec<((f64, f64), (f64, f64))>>,
+    strokes: Vec<Vec<Stroke>>,
 }
 
 impl Glyphs {
@@ -471,7 +548,10 @@ impl Glyphs {
                     }
                     let mut to = at;
                     while to == at {
-                        to = ((at.0 + r.gen_range(-2..=2)).clamp(0, 2), (at.1 + r.gen_range(-4..=4)).clamp(0, 4));
+                        to = (
+                            (at.0 + r.gen_range(-2..=2)).clamp(0, 2),
+                            (at.1 + r.gen_range(-4..=4)).clamp(0, 4),
+                        );
                     }
                     s.push((node(at.0, at.1), node(to.0, to.1)));
                     at = to;
@@ -493,7 +573,17 @@ impl Glyphs {
     /// Draws glyph `g` with its lower-left corner at (x, y) and height `size`; `italic`
     /// slants it. Returns the advance.
     #[allow(clippy::too_many_arguments)]
-    pub fn draw(&self, c: &mut Canvas, g: usize, x: f64, y: f64, size: f64, weight: f64, italic: f64, colour: Rgb) -> f64 {
+    pub fn draw(
+        &self,
+        c: &mut Canvas,
+        g: usize,
+        x: f64,
+        y: f64,
+        size: f64,
+        weight: f64,
+        italic: f64,
+        colour: Rgb,
+    ) -> f64 {
         for &((ax, ay), (bx, by)) in &self.strokes[g % self.strokes.len()] {
             let p = (x + (ax + italic * ay) * size, y + ay * size);
             let q = (x + (bx + italic * by) * size, y + by * size);
@@ -504,7 +594,17 @@ impl Glyphs {
 
     /// A line of random words from x0 to at most x1 at baseline y; returns the end x.
     #[allow(clippy::too_many_arguments)]
-    pub fn line(&self, c: &mut Canvas, r: &mut impl Rng, x0: f64, x1: f64, y: f64, size: f64, weight: f64, colour: Rgb) -> f64 {
+    pub fn line(
+        &self,
+        c: &mut Canvas,
+        r: &mut impl Rng,
+        x0: f64,
+        x1: f64,
+        y: f64,
+        size: f64,
+        weight: f64,
+        colour: Rgb,
+    ) -> f64 {
         let mut x = x0;
         loop {
             let word = r.gen_range(2..=7);
@@ -512,7 +612,16 @@ impl Glyphs {
                 return x;
             }
             for _ in 0..word {
-                x += self.draw(c, r.gen_range(0..self.len()), x, y, size, weight, 0.0, colour);
+                x += self.draw(
+                    c,
+                    r.gen_range(0..self.len()),
+                    x,
+                    y,
+                    size,
+                    weight,
+                    0.0,
+                    colour,
+                );
             }
             x += 0.6 * size;
         }
@@ -520,11 +629,30 @@ impl Glyphs {
 
     /// A word of `n` random glyphs centred on (cx, y); returns its width.
     #[allow(clippy::too_many_arguments)]
-    pub fn word_centred(&self, c: &mut Canvas, r: &mut impl Rng, n: usize, cx: f64, y: f64, size: f64, weight: f64, colour: Rgb) -> f64 {
+    pub fn word_centred(
+        &self,
+        c: &mut Canvas,
+        r: &mut impl Rng,
+        n: usize,
+        cx: f64,
+        y: f64,
+        size: f64,
+        weight: f64,
+        colour: Rgb,
+    ) -> f64 {
         let w = n as f64 * 0.95 * size;
         let mut x = cx - 0.5 * w;
         for _ in 0..n {
-            x += self.draw(c, r.gen_range(0..self.len()), x, y, size, weight, 0.0, colour);
+            x += self.draw(
+                c,
+                r.gen_range(0..self.len()),
+                x,
+                y,
+                size,
+                weight,
+                0.0,
+                colour,
+            );
         }
         w
     }
@@ -556,7 +684,11 @@ pub struct Bricks {
 /// Running-bond brickwork; `texel` is the texel size in metres (for anti-aliased joints).
 pub fn brick(seed: u64, x: f64, y: f64, b: &Bricks, texel: f64) -> Rgb {
     let row = (y / b.course).floor();
-    let shift = if (row as i64) & 1 == 0 { 0.0 } else { 0.5 * b.length };
+    let shift = if (row as i64) & 1 == 0 {
+        0.0
+    } else {
+        0.5 * b.length
+    };
     let xs = x + shift;
     let col = (xs / b.length).floor();
     let (fx, fy) = (xs - col * b.length, y - row * b.course);
@@ -594,7 +726,15 @@ pub struct Ashlar {
 }
 
 impl Ashlar {
-    pub fn new(r: &mut impl Rng, width: f64, height: f64, course: (f64, f64), block: (f64, f64), stone: Rgb, joint_colour: Rgb) -> Self {
+    pub fn new(
+        r: &mut impl Rng,
+        width: f64,
+        height: f64,
+        course: (f64, f64),
+        block: (f64, f64),
+        stone: Rgb,
+        joint_colour: Rgb,
+    ) -> Self {
         let mut courses = Vec::new();
         let mut y = 0.0;
         while y < height {
@@ -607,12 +747,20 @@ impl Ashlar {
             courses.push((y, y + h, xs));
             y += h;
         }
-        Ashlar { courses, stone, joint_colour, joint: 0.012 }
+        Ashlar {
+            courses,
+            stone,
+            joint_colour,
+            joint: 0.012,
+        }
     }
 
     /// The colour at (x, y); `texel` is the texel size in metres.
     pub fn at(&self, seed: u64, x: f64, y: f64, texel: f64) -> Rgb {
-        let ci = self.courses.partition_point(|c| c.1 <= y).min(self.courses.len() - 1);
+        let ci = self
+            .courses
+            .partition_point(|c| c.1 <= y)
+            .min(self.courses.len() - 1);
         let (y0, y1, xs) = &self.courses[ci];
         let bi = xs.partition_point(|&b| b <= x).max(1) - 1;
         let (x0, x1) = (xs[bi], xs[(bi + 1).min(xs.len() - 1)]);
@@ -626,13 +774,24 @@ impl Ashlar {
         let h = hash2(seed, bi as i64, ci as i64);
         let k = 0.82 + 0.32 * ((h & 0xFFFF) as f32 / 65536.0);
         let hue = ((h >> 16) & 0xFFFF) as f32 / 65536.0 - 0.5;
-        let stone = [self.stone[0] * (1.0 + 0.1 * hue), self.stone[1], self.stone[2] * (1.0 - 0.12 * hue)];
+        let stone = [
+            self.stone[0] * (1.0 + 0.1 * hue),
+            self.stone[1],
+            self.stone[2] * (1.0 - 0.12 * hue),
+        ];
         let within = fbm(seed ^ h, x * 2.5, y * 2.5, 3) - 0.5;
-        let pits = if unit(seed ^ 9, (x * 60.0) as i64, (y * 60.0) as i64) > 0.985 { 0.7 } else { 1.0 };
+        let pits = if unit(seed ^ 9, (x * 60.0) as i64, (y * 60.0) as i64) > 0.985 {
+            0.7
+        } else {
+            1.0
+        };
         let arris = (sd / 0.03).clamp(0.0, 1.0) as f32;
         // Weathering: darker towards the bottom of each block.
         let low = (1.0 - ((y - y0) / (y1 - y0)) as f32).powi(3) * 0.12;
-        let c = scale(stone, k * (1.0 + 0.25 * within + 0.1 * n) * (0.85 + 0.15 * arris) * (1.0 - low) * pits);
+        let c = scale(
+            stone,
+            k * (1.0 + 0.25 * within + 0.1 * n) * (0.85 + 0.15 * arris) * (1.0 - low) * pits,
+        );
         joint(c, jc, sd, texel)
     }
 }
@@ -641,7 +800,13 @@ impl Ashlar {
 pub fn concrete(seed: u64, x: f64, y: f64, base: Rgb) -> Rgb {
     let m = fbm(seed, x * 0.8, y * 0.8, 4) - 0.5;
     let s = unit(seed ^ 5, (x * 80.0) as i64, (y * 80.0) as i64);
-    let speck = if s > 0.93 { 0.82 } else if s < 0.05 { 1.12 } else { 1.0 };
+    let speck = if s > 0.93 {
+        0.82
+    } else if s < 0.05 {
+        1.12
+    } else {
+        1.0
+    };
     scale(base, (1.0 + 0.22 * m) * speck)
 }
 
@@ -676,7 +841,10 @@ pub fn gravel(seed: u64, x: f64, y: f64) -> Rgb {
     let base = lerp(srgb(0xb8ab94), srgb(0x8c8d8a), hue);
     let gap = ((cell.f2 - cell.f1) * 6.0).min(1.0) as f32;
     let shade = 1.0 - (cell.f1 as f32 * 0.6);
-    scale(base, tone * (0.45 + 0.55 * gap) * shade * (0.85 + 0.3 * fbm(seed ^ 3, x * 0.5, y * 0.5, 2)))
+    scale(
+        base,
+        tone * (0.45 + 0.55 * gap) * shade * (0.85 + 0.3 * fbm(seed ^ 3, x * 0.5, y * 0.5, 2)),
+    )
 }
 
 /// Asphalt: dark with light aggregate.
@@ -700,7 +868,11 @@ pub fn foliage(seed: u64, x: f64, y: f64, hue: f32) -> Rgb {
     let tone = ((cell.id & 0xFFFF) as f32 / 65536.0) * 0.5 + 0.5;
     let lit = 1.0 - cell.f1 as f32 * 0.8;
     let big = fbm(seed ^ 2, x * 1.5, y * 1.5, 3);
-    let leaf = hsv(0.22 + 0.08 * hue + 0.04 * (tone - 0.75), 0.6, 0.25 + 0.35 * tone);
+    let leaf = hsv(
+        0.22 + 0.08 * hue + 0.04 * (tone - 0.75),
+        0.6,
+        0.25 + 0.35 * tone,
+    );
     scale(leaf, lit * (0.5 + big))
 }
 
@@ -709,23 +881,35 @@ pub fn foliage(seed: u64, x: f64, y: f64, hue: f32) -> Rgb {
 
 /// A bright palette for signs, posters and graffiti.
 pub fn bright(r: &mut impl Rng) -> Rgb {
-    hsv(r.gen_range(0.0..1.0), r.gen_range(0.55..0.95), r.gen_range(0.6..0.98))
+    hsv(
+        r.gen_range(0.0..1.0),
+        r.gen_range(0.55..0.95),
+        r.gen_range(0.6..0.98),
+    )
 }
 
 /// A poster: coloured background, a picture (shapes), a title and lines of small text;
 /// sometimes faded, torn or stuck over.
 #[allow(clippy::too_many_arguments)]
 pub fn poster(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: f64, w: f64, h: f64) {
-    let bg = if r.gen_bool(0.4) { srgb(0xf0ede4) } else { bright(r) };
+    let bg = if r.gen_bool(0.4) {
+        srgb(0xf0ede4)
+    } else {
+        bright(r)
+    };
     let seed = r.r#gen::<u64>();
-    c.region(x0, y0, x0 + w, y0 + h, |x, y, _| scale(bg, 0.92 + 0.16 * fbm(seed, x * 3.0, y * 3.0, 2)));
+    c.region(x0, y0, x0 + w, y0 + h, |x, y, _| {
+        scale(bg, 0.92 + 0.16 * fbm(seed, x * 3.0, y * 3.0, 2))
+    });
     // Picture.
     let (px0, py0, px1, py1) = (x0 + 0.08 * w, y0 + 0.3 * h, x0 + 0.92 * w, y0 + 0.78 * h);
     match r.gen_range(0..4) {
         0 => {
             let (a, b) = (bright(r), bright(r));
             let s2 = r.r#gen::<u64>();
-            c.region(px0, py0, px1, py1, |x, y, _| lerp(a, b, fbm(s2, x * 2.5, y * 2.5, 4)));
+            c.region(px0, py0, px1, py1, |x, y, _| {
+                lerp(a, b, fbm(s2, x * 2.5, y * 2.5, 4))
+            });
         }
         1 => {
             c.fill(px0, py0, px1, py1, bright(r));
@@ -749,14 +933,34 @@ pub fn poster(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: f6
         _ => {
             // A face-like or figure-like silhouette on a gradient.
             let (a, b, s) = (bright(r), bright(r), scale(bright(r), 0.3));
-            c.region(px0, py0, px1, py1, |_, y, _| lerp(a, b, ((y - py0) / (py1 - py0)) as f32));
+            c.region(px0, py0, px1, py1, |_, y, _| {
+                lerp(a, b, ((y - py0) / (py1 - py0)) as f32)
+            });
             let cx = 0.5 * (px0 + px1) + r.gen_range(-0.15..0.15) * w;
-            c.ellipse(cx, py0 + 0.62 * (py1 - py0), 0.13 * w, 0.13 * w * 1.2, s, 1.0);
-            c.ellipse(cx, py0 + 0.12 * (py1 - py0), 0.3 * w, 0.35 * (py1 - py0), s, 1.0);
+            c.ellipse(
+                cx,
+                py0 + 0.62 * (py1 - py0),
+                0.13 * w,
+                0.13 * w * 1.2,
+                s,
+                1.0,
+            );
+            c.ellipse(
+                cx,
+                py0 + 0.12 * (py1 - py0),
+                0.3 * w,
+                0.35 * (py1 - py0),
+                s,
+                1.0,
+            );
             c.region(px0, py0 - 0.01, px1, py0, |_, _, _| bg);
         }
     }
-    let ink = if luma(bg) > 0.3 { srgb(0x1a1a1a) } else { srgb(0xf4f4f0) };
+    let ink = if luma(bg) > 0.3 {
+        srgb(0x1a1a1a)
+    } else {
+        srgb(0xf4f4f0)
+    };
     let title = 0.09 * h;
     let n = ((0.84 * w) / (0.95 * title)).floor().clamp(2.0, 9.0) as usize;
     let n = r.gen_range(2..=n);
@@ -769,33 +973,58 @@ pub fn poster(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: f6
     }
     if r.gen_bool(0.3) {
         // Faded by the sun.
-        c.region(x0, y0, x0 + w, y0 + h, |_, _, o| lerp(o, [0.75, 0.75, 0.72], 0.35));
+        c.region(x0, y0, x0 + w, y0 + h, |_, _, o| {
+            lerp(o, [0.75, 0.75, 0.72], 0.35)
+        });
     }
     if r.gen_bool(0.35) {
         // A torn corner showing what is beneath (darkened paper).
         let t = r.gen_range(0.15..0.4) * w.min(h);
-        let (cx, cy) = (if r.gen_bool(0.5) { x0 } else { x0 + w }, if r.gen_bool(0.5) { y0 } else { y0 + h });
+        let (cx, cy) = (
+            if r.gen_bool(0.5) { x0 } else { x0 + w },
+            if r.gen_bool(0.5) { y0 } else { y0 + h },
+        );
         let paper = srgb(0xd8d2c0);
         c.region(cx - t, cy - t, cx + t, cy + t, |x, y, o| {
-            if (x - cx).abs() + (y - cy).abs() < t * (0.8 + 0.4 * value(seed, x * 40.0, y * 40.0) as f64) { paper } else { o }
+            if (x - cx).abs() + (y - cy).abs()
+                < t * (0.8 + 0.4 * value(seed, x * 40.0, y * 40.0) as f64)
+            {
+                paper
+            } else {
+                o
+            }
         });
     }
 }
 
 /// A sign board: background, a border and one or two lines of large glyphs.
 #[allow(clippy::too_many_arguments)]
-pub fn sign(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: f64, w: f64, h: f64, bg: Rgb, fg: Rgb) {
+pub fn sign(
+    c: &mut Canvas,
+    r: &mut impl Rng,
+    glyphs: &Glyphs,
+    x0: f64,
+    y0: f64,
+    w: f64,
+    h: f64,
+    bg: Rgb,
+    fg: Rgb,
+) {
     c.fill(x0, y0, x0 + w, y0 + h, bg);
     let b = 0.06 * h.min(w);
     c.fill(x0, y0, x0 + w, y0 + b, fg);
     c.fill(x0, y0 + h - b, x0 + w, y0 + h, fg);
     c.fill(x0, y0, x0 + b, y0 + h, fg);
     c.fill(x0 + w - b, y0, x0 + w, y0 + h, fg);
-    let lines = if h > 0.35 * w && r.gen_bool(0.6) { 2 } else { 1 };
+    let lines = if h > 0.35 * w && r.gen_bool(0.6) {
+        2
+    } else {
+        1
+    };
     let size = (0.62 * h / lines as f64).min(0.9 * w / 3.0);
     for l in 0..lines {
         let max = ((w - 4.0 * b) / (0.95 * size)).floor().max(1.0) as usize;
-        let n = r.gen_range(max.min(2).max(1)..=max.max(1));
+        let n = r.gen_range(max.clamp(1, 2)..=max.max(1));
         let y = y0 + h - (l as f64 + 1.0) * h / lines as f64 + 0.5 * (h / lines as f64 - size);
         glyphs.word_centred(c, r, n, x0 + 0.5 * w, y, size, 0.17, fg);
     }
@@ -806,14 +1035,28 @@ pub fn sign(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: f64,
 }
 
 /// Graffiti: a couple of fat outlined tags and some thin scribbles.
-pub fn graffiti(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: f64, w: f64, h: f64) {
+pub fn graffiti(
+    c: &mut Canvas,
+    r: &mut impl Rng,
+    glyphs: &Glyphs,
+    x0: f64,
+    y0: f64,
+    w: f64,
+    h: f64,
+) {
     let fill = bright(r);
-    let outline = if r.gen_bool(0.5) { srgb(0x101010) } else { bright(r) };
+    let outline = if r.gen_bool(0.5) {
+        srgb(0x101010)
+    } else {
+        bright(r)
+    };
     let size = r.gen_range(0.45..0.85) * h;
     let mut x = x0;
     let italic = r.gen_range(-0.2..0.35);
     let y = y0 + r.gen_range(0.0..(h - size).max(0.01));
-    let ids: Vec<usize> = (0..r.gen_range(3..7)).map(|_| r.gen_range(0..glyphs.len())).collect();
+    let ids: Vec<usize> = (0..r.gen_range(3..7))
+        .map(|_| r.gen_range(0..glyphs.len()))
+        .collect();
     for &g in &ids {
         if x + size > x0 + w {
             break;
@@ -831,13 +1074,23 @@ pub fn graffiti(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, x0: f64, y0: 
     }
     for _ in 0..r.gen_range(1..4) {
         let col = bright(r);
-        let pts: Vec<(f64, f64)> = (0..r.gen_range(3..7)).map(|_| (x0 + r.gen_range(0.0..w), y0 + r.gen_range(0.0..h))).collect();
+        let pts: Vec<(f64, f64)> = (0..r.gen_range(3..7))
+            .map(|_| (x0 + r.gen_range(0.0..w), y0 + r.gen_range(0.0..h)))
+            .collect();
         c.curve(&pts, r.gen_range(0.01..0.03), col, 0.9);
     }
 }
 
 /// Dark streaks running down from y_top (rain washing dirt from a sill or cornice).
-pub fn streaks(c: &mut Canvas, seed: u64, x0: f64, x1: f64, y_top: f64, length: f64, strength: f32) {
+pub fn streaks(
+    c: &mut Canvas,
+    seed: u64,
+    x0: f64,
+    x1: f64,
+    y_top: f64,
+    length: f64,
+    strength: f32,
+) {
     c.region(x0, y_top - length, x1, y_top, |x, y, o| {
         let along = ((y_top - y) / length) as f32;
         let s = fbm(seed, x * 18.0, y * 0.8, 3);
@@ -862,7 +1115,13 @@ pub fn crack(c: &mut Canvas, r: &mut impl Rng, x: f64, y: f64, length: f64, colo
             pts.push((px, py));
             done += step;
             if r.gen_bool(0.04) && stack.len() < 4 {
-                stack.push((px, py, a + r.gen_range(-1.2..1.2), (len - done) * 0.5, width * 0.7));
+                stack.push((
+                    px,
+                    py,
+                    a + r.gen_range(-1.2..1.2),
+                    (len - done) * 0.5,
+                    width * 0.7,
+                ));
             }
         }
         c.polyline(&pts, width, colour, 0.75);
@@ -888,7 +1147,8 @@ pub fn manhole(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, cx: f64, cy: f
             1 => ((d / 0.035).floor() as i64) & 1 == 0,
             _ => {
                 let a = dy.atan2(dx);
-                ((a * 8.0 / std::f64::consts::PI).floor() as i64 + (d / 0.06).floor() as i64) & 1 == 0
+                ((a * 8.0 / std::f64::consts::PI).floor() as i64 + (d / 0.06).floor() as i64) & 1
+                    == 0
             }
         };
         if raised {
@@ -905,6 +1165,15 @@ pub fn manhole(c: &mut Canvas, r: &mut impl Rng, glyphs: &Glyphs, cx: f64, cy: f
     for i in 0..n {
         let a = std::f64::consts::PI * (0.3 + 0.4 * i as f64 / (n - 1) as f64);
         let (x, y) = (cx + 0.72 * rad * a.cos(), cy + 0.72 * rad * a.sin());
-        glyphs.draw(c, r.gen_range(0..glyphs.len()), x - 0.35 * size, y - 0.5 * size, size, 0.2, 0.0, ink);
+        glyphs.draw(
+            c,
+            r.gen_range(0..glyphs.len()),
+            x - 0.35 * size,
+            y - 0.5 * size,
+            size,
+            0.2,
+            0.0,
+            ink,
+        );
     }
 }

@@ -9,6 +9,7 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
+use crate::classical::pipeline::ClassicalConfig;
 use crate::data::import::Format;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -23,6 +24,8 @@ pub struct Suite {
     pub sequences: Vec<String>,
     /// Training sets, in the order tables list them.
     pub training_sets: Vec<TrainingSet>,
+    /// The classical pipeline (features, vocabulary, retrieval, matching, pose).
+    pub classical: Option<ClassicalConfig>,
 }
 
 /// Where a suite's data comes from: one table under `[data]`, `[data.atrium]`,
@@ -77,6 +80,15 @@ impl Suite {
         Ok(suite)
     }
 
+    /// The training sets the classical methods use: those named, else the first.
+    pub fn classical_training_sets(&self) -> Vec<&TrainingSet> {
+        let Some(c) = &self.classical else { return Vec::new() };
+        if c.training_sets.is_empty() {
+            return self.training_sets.iter().take(1).collect();
+        }
+        c.training_sets.iter().filter_map(|n| self.training_sets.iter().find(|t| &t.name == n)).collect()
+    }
+
     /// The hash of everything in the suite: results carry it so that only runs of the same
     /// suite are compared.
     pub fn hash(&self) -> String {
@@ -107,6 +119,20 @@ impl Suite {
         }
         if self.training_sets.is_empty() {
             bail!("field training_sets: name at least one training set");
+        }
+        if let Some(c) = &self.classical {
+            for name in &c.training_sets {
+                if !self.training_sets.iter().any(|t| &t.name == name) {
+                    let known: Vec<&str> = self.training_sets.iter().map(|t| t.name.as_str()).collect();
+                    bail!("field classical.training_sets: unknown training set {name:?}; the suite has {}", known.join(", "));
+                }
+            }
+            if c.features.is_empty() || c.methods.is_empty() {
+                bail!("field classical: name at least one feature type and one method");
+            }
+            if c.words == 0 || c.top_k == 0 {
+                bail!("field classical: words and top_k must be positive");
+            }
         }
         if let Some(splits) = self.known_splits() {
             self.check_splits(&splits)?;

@@ -1,0 +1,49 @@
+//! The per-query log a reviewer opens: one row per query and pose method, with the
+//! retrieved images and their similarity, matches and inliers per retrieved image, the
+//! estimate (empty when not localized), its errors, and the time of each stage.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use super::pipeline::ClassicalRun;
+use crate::geometry::{position_error, rotation_error_deg};
+
+pub fn write_csv(run: &ClassicalRun, path: &Path) -> Result<()> {
+    let tmp = path.with_extension("csv.tmp");
+    let mut w = csv::Writer::from_path(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    w.write_record([
+        "query", "method", "localized", "fallback", "support", "x", "y", "z", "qw", "qx", "qy", "qz", "position_error_m",
+        "rotation_error_deg", "retrieved", "similarity", "matches", "inliers", "extract_ms", "assign_ms", "retrieve_ms",
+        "match_ms", "ransac_ms", "pose_ms",
+    ])?;
+    let join = |v: Vec<String>| v.join(";");
+    for q in &run.queries {
+        let retrieved = join(q.retrieved.iter().map(|(i, _)| run.training_images[*i].clone()).collect());
+        let similarity = join(q.retrieved.iter().map(|(_, s)| format!("{s:.4}")).collect());
+        let matches = join(q.matches.iter().map(|m| m.to_string()).collect());
+        let inliers = join(q.inliers.iter().map(|m| m.to_string()).collect());
+        let t = &q.times;
+        for e in &q.estimates {
+            let mut row = vec![q.image.clone(), e.method.name().to_string()];
+            row.push((e.pose.is_some() && !e.fallback).to_string());
+            row.push(e.fallback.to_string());
+            row.push(e.support.to_string());
+            match &e.pose {
+                Some(p) => {
+                    row.extend(p.position.iter().map(|v| format!("{v:.4}")));
+                    row.extend(p.wxyz().iter().map(|v| format!("{v:.6}")));
+                    row.push(format!("{:.4}", position_error(&q.ground_truth, p)));
+                    row.push(format!("{:.3}", rotation_error_deg(&q.ground_truth, p)));
+                }
+                None => row.extend(std::iter::repeat_n(String::new(), 9)),
+            }
+            row.extend([retrieved.clone(), similarity.clone(), matches.clone(), inliers.clone()]);
+            row.extend([t.extract_ms, t.assign_ms, t.retrieve_ms, t.match_ms, t.ransac_ms, t.pose_ms].map(|v| format!("{v:.2}")));
+            w.write_record(&row)?;
+        }
+    }
+    w.flush()?;
+    drop(w);
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,158 @@
+//! The sparse 3D map for PnP: a world point for training keypoints, from the data set's
+//! depth where it has depth, else triangulated between covisible training images with their
+//! known poses and kept when the reprojection error is low.
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::cv::{self, Geometry, RansacConfig};
+use super::features::Features;
+use crate::data::{Dataset, Frame};
+use crate::geometry::rotation_error_deg;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MapConfig {
+    /// Use depth images when the data set has them.
+    pub use_depth: bool,
+    /// Covisible training images to triangulate each image with (nearest cameras).
+    pub covisible: usize,
+    /// Only pair cameras whose viewing directions differ by less than this.
+    pub max_view_angle_deg: f64,
+    /// Keep triangulated points whose reprojection error is below this.
+    pub max_reprojection_px: f64,
+    /// Depth samples whose 3x3 neighbourhood spans more than this fraction of the depth
+    /// lie on an occluding edge and are skipped.
+    pub max_depth_step: f64,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        MapConfig { use_depth: true, covisible: 4, max_view_angle_deg: 40.0, max_reprojection_px: 2.0, max_depth_step: 0.03 }
+    }
+}
+
+/// For each training image, for each of its keypoints, the world point it sees (if known).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SparseMap {
+    pub points: Vec<Vec<Option<[f64; 3]>>>,
+}
+
+impl SparseMap {
+    pub fn len(&self) -> usize {
+        self.points.iter().flatten().filter(|p| p.is_some()).count()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+pub fn build(
+    dataset: &Dataset,
+    frames: &[&Frame],
+    features: &[Features],
+    ratio: f32,
+    ransac: &RansacConfig,
+    config: &MapConfig,
+) -> Result<SparseMap> {
+    let has_depth = frames.iter().all(|f| f.depth.is_some());
+    let points = if config.use_depth && has_depth {
+        frames.par_iter().zip(features).map(|(f, feat)| from_depth(dataset, f, feat, config)).collect::<Result<_>>()?
+    } else {
+        triangulated(dataset, frames, features, ratio, ransac, config)?
+    };
+    Ok(SparseMap { points })
+}
+
+fn from_depth(dataset: &Dataset, frame: &Frame, features: &Features, config: &MapConfig) -> Result<Vec<Option<[f64; 3]>>> {
+    let path = dataset.depth_path(frame).expect("depth present");
+    let depth = image::open(&path).with_context(|| format!("reading depth {}", path.display()))?.to_luma16();
+    let (w, h) = depth.dimensions();
+    let at = |x: i64, y: i64| -> Option<f64> {
+        if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
+            return None;
+        }
+        let v = depth.get_pixel(x as u32, y as u32).0[0];
+        (v > 0 && v < u16::MAX).then_some(v as f64 / 1000.0)
+    };
+    Ok(features
+        .keypoints
+        .iter()
+        .map(|k| {
+            let (x, y) = (k.x.round() as i64, k.y.round() as i64);
+            let mut window = Vec::with_capacity(9);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    window.push(at(x + dx, y + dy)?);
+                }
+            }
+            let (lo, hi) = window.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+            let d = window[4];
+            if hi - lo > config.max_depth_step * d {
+                return None;
+            }
+            let p = frame.pose.camera_to_world(&dataset.camera.back_project(k.x as f64, k.y as f64, d));
+            Some(p.into())
+        })
+        .collect())
+}
+
+/// Triangulates each image with its nearest covisible training cameras.
+fn triangulated(
+    dataset: &Dataset,
+    frames: &[&Frame],
+    features: &[Features],
+    ratio: f32,
+    ransac: &RansacConfig,
+    config: &MapConfig,
+) -> Result<Vec<Vec<Option<[f64; 3]>>>> {
+    let camera = &dataset.camera;
+    let per_image: Vec<Vec<(usize, [f64; 3], f64)>> = (0..frames.len())
+        .into_par_iter()
+        .map(|i| -> Result<Vec<(usize, [f64; 3], f64)>> {
+            let pi = &frames[i].pose;
+            let mut neighbours: Vec<(f64, usize)> = (0..frames.len())
+                .filter(|&j| j != i && rotation_error_deg(pi, &frames[j].pose) < config.max_view_angle_deg)
+                .map(|j| ((frames[j].pose.position - pi.position).norm(), j))
+                .filter(|(d, _)| *d > 0.05)
+                .collect();
+            neighbours.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut out = Vec::new();
+            for &(_, j) in neighbours.iter().take(config.covisible) {
+                let m = cv::match_ratio(&features[i].descriptors, &features[j].descriptors, ratio)?;
+                let p1: Vec<[f64; 2]> = m.iter().map(|m| kp(&features[i], m.query)).collect();
+                let p2: Vec<[f64; 2]> = m.iter().map(|m| kp(&features[j], m.train)).collect();
+                let Some(model) = cv::two_view(&p1, &p2, Geometry::Fundamental, camera, ransac)? else { continue };
+                let keep: Vec<usize> = (0..m.len()).filter(|&k| model.inliers[k]).collect();
+                let a: Vec<[f64; 2]> = keep.iter().map(|&k| p1[k]).collect();
+                let b: Vec<[f64; 2]> = keep.iter().map(|&k| p2[k]).collect();
+                for (&k, (x, err, front)) in keep.iter().zip(cv::triangulate(pi, &frames[j].pose, camera, &a, &b)?) {
+                    if front && err < config.max_reprojection_px {
+                        out.push((m[k].query, x, err));
+                    }
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<_>>()?;
+    Ok(per_image
+        .into_iter()
+        .zip(features)
+        .map(|(found, f)| {
+            let mut points: Vec<Option<([f64; 3], f64)>> = vec![None; f.keypoints.len()];
+            // Keep the triangulation with the lowest reprojection error per keypoint.
+            for (k, x, err) in found {
+                if points[k].is_none_or(|(_, e)| err < e) {
+                    points[k] = Some((x, err));
+                }
+            }
+            points.into_iter().map(|p| p.map(|(x, _)| x)).collect()
+        })
+        .collect())
+}
+
+fn kp(f: &Features, i: usize) -> [f64; 2] {
+    [f.keypoints[i].x as f64, f.keypoints[i].y as f64]
+}

@@ -1,0 +1,12 @@
+//! The classical pipeline of seed 001 section 3.3, extended to a pose per query: local
+//! features, a bag of visual words with histogram-intersection retrieval, matching with
+//! Lowe's ratio test and RANSAC, and a pose from retrieval, essential matrices or PnP.
+
+pub mod cv;
+pub mod features;
+pub mod log;
+pub mod map;
+pub mod pipeline;
+pub mod pose;
+pub mod surf;
+pub mod vocabulary;

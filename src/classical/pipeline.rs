@@ -1,0 +1,493 @@
+//! The classical pipeline end to end, per feature type, training set and evaluation
+//! sequence: extract features (cached per split), build the vocabulary (cached), retrieve
+//! the top-k training images per query, match and verify them with RANSAC, and estimate a
+//! pose with each method the suite names. Failures are recorded, never dropped.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::cv::{self, Geometry, OrbConfig, PnpConfig, RansacConfig, SiftConfig};
+use super::features::Features;
+use super::map::{self, MapConfig, SparseMap};
+use super::pose::{average_rotation, intersect_rays, weighted_mean};
+use super::surf::{self, SurfConfig};
+use super::vocabulary::{Vocabulary, top_k};
+use crate::cache::{Cache, key_of};
+use crate::data::generate::progress_bar;
+use crate::data::{Dataset, Frame};
+use crate::geometry::{Pose, position_error, rotation_error_deg};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeatureKind {
+    Surf,
+    Orb,
+    Sift,
+}
+
+impl FeatureKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FeatureKind::Surf => "SURF",
+            FeatureKind::Orb => "ORB",
+            FeatureKind::Sift => "SIFT",
+        }
+    }
+}
+
+/// How a query's pose is estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PoseMethod {
+    /// The pose of the top-1 retrieved image.
+    Retrieval,
+    /// The similarity-weighted mean of the top-k retrieved poses.
+    RetrievalWeighted,
+    /// Relative poses from essential matrices; centre from intersecting rays.
+    Essential,
+    /// 2D-3D matches against the sparse map, PnP with RANSAC.
+    Pnp,
+}
+
+impl PoseMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            PoseMethod::Retrieval => "retrieval",
+            PoseMethod::RetrievalWeighted => "retrieval-weighted",
+            PoseMethod::Essential => "essential",
+            PoseMethod::Pnp => "pnp",
+        }
+    }
+}
+
+/// What a method does with a query it cannot localize.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Fallback {
+    /// Use the top-1 retrieved pose (recorded as a fallback).
+    Retrieval,
+    /// Leave the query unlocalized.
+    None,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClassicalConfig {
+    pub features: Vec<FeatureKind>,
+    /// Training sets (by name) the classical methods use as their database.
+    pub training_sets: Vec<String>,
+    pub methods: Vec<PoseMethod>,
+    /// Visual words (seed 001: 50).
+    pub words: usize,
+    /// Descriptors sampled from the training images for k-means.
+    pub vocabulary_samples: usize,
+    pub kmeans_iterations: u64,
+    /// Retrieved training images per query (seed 001: 3).
+    pub top_k: usize,
+    /// Lowe's ratio test.
+    pub ratio: f32,
+    /// RANSAC model for counting inliers (seed 001: fundamental).
+    pub geometry: Geometry,
+    /// Essential-matrix inliers needed for a retrieved image to count in `essential`.
+    pub min_inliers: usize,
+    pub fallback: Fallback,
+    pub ransac: RansacConfig,
+    pub pnp: PnpConfig,
+    pub map: MapConfig,
+    pub surf: SurfConfig,
+    pub orb: OrbConfig,
+    pub sift: SiftConfig,
+}
+
+impl Default for ClassicalConfig {
+    fn default() -> Self {
+        ClassicalConfig {
+            features: vec![FeatureKind::Surf, FeatureKind::Orb, FeatureKind::Sift],
+            training_sets: Vec::new(),
+            methods: vec![PoseMethod::Retrieval, PoseMethod::RetrievalWeighted, PoseMethod::Essential, PoseMethod::Pnp],
+            words: 50,
+            vocabulary_samples: 100_000,
+            kmeans_iterations: 100,
+            top_k: 3,
+            ratio: 0.8,
+            geometry: Geometry::Fundamental,
+            min_inliers: 15,
+            fallback: Fallback::Retrieval,
+            ransac: RansacConfig::default(),
+            pnp: PnpConfig::default(),
+            map: MapConfig::default(),
+            surf: SurfConfig::default(),
+            orb: OrbConfig::default(),
+            sift: SiftConfig::default(),
+        }
+    }
+}
+
+impl ClassicalConfig {
+    pub fn extract(&self, kind: FeatureKind, image: &image::GrayImage) -> Result<Features> {
+        match kind {
+            FeatureKind::Surf => Ok(surf::detect_and_describe(image, &self.surf)),
+            FeatureKind::Orb => cv::orb(image, &self.orb),
+            FeatureKind::Sift => cv::sift(image, &self.sift),
+        }
+    }
+
+    fn feature_params(&self, kind: FeatureKind) -> serde_json::Value {
+        match kind {
+            FeatureKind::Surf => serde_json::to_value(&self.surf),
+            FeatureKind::Orb => serde_json::to_value(&self.orb),
+            FeatureKind::Sift => serde_json::to_value(&self.sift),
+        }
+        .expect("configs serialize")
+    }
+}
+
+/// Features of a list of frames, with the extraction time of each in milliseconds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FeatureBank {
+    pub features: Vec<Features>,
+    pub extract_ms: Vec<f64>,
+}
+
+/// Features of one split, from the cache or extracted on all cores.
+pub fn split_features(
+    dataset: &Dataset,
+    split: &str,
+    kind: FeatureKind,
+    config: &ClassicalConfig,
+    cache: &Cache,
+    quiet: bool,
+) -> Result<(FeatureBank, String)> {
+    let frames: Vec<&Frame> = dataset.split(split).collect();
+    let images: Vec<String> = frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect();
+    let key = key_of(&(dataset.root.canonicalize().unwrap_or(dataset.root.clone()), &images, kind, config.feature_params(kind)));
+    let (path, _) = cache.get_or_build("features", &key, |out| {
+        let bar = progress_bar(frames.len() as u64, &format!("{} {split}", kind.name()), quiet);
+        let extracted: Vec<(Features, f64)> = frames
+            .par_iter()
+            .map(|f| {
+                let path = dataset.image_path(f);
+                let start = Instant::now();
+                let image = image::open(&path).with_context(|| format!("reading {}", path.display()))?.to_luma8();
+                let features = config.extract(kind, &image).with_context(|| format!("{} features of {}", kind.name(), path.display()))?;
+                bar.inc(1);
+                Ok((features, start.elapsed().as_secs_f64() * 1e3))
+            })
+            .collect::<Result<_>>()?;
+        bar.finish_and_clear();
+        let (features, extract_ms) = extracted.into_iter().unzip();
+        write_postcard(&out.join("features.bin"), &FeatureBank { features, extract_ms })
+    })?;
+    Ok((read_postcard(&path.join("features.bin"))?, key))
+}
+
+pub fn write_postcard<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let bytes = postcard::to_stdvec(value).context("encoding")?;
+    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+pub fn read_postcard<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    postcard::from_bytes(&bytes).with_context(|| format!("decoding {}", path.display()))
+}
+
+/// Milliseconds per stage for one query.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    pub extract_ms: f64,
+    pub assign_ms: f64,
+    pub retrieve_ms: f64,
+    pub match_ms: f64,
+    pub ransac_ms: f64,
+    pub pose_ms: f64,
+}
+
+/// One method's answer for a query.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Estimate {
+    pub method: PoseMethod,
+    /// None: not localized.
+    pub pose: Option<Pose>,
+    /// Whether the pose came from the fallback.
+    pub fallback: bool,
+    /// Inliers of the final model (PnP inliers, rays used, ...).
+    pub support: usize,
+}
+
+/// Everything the pipeline did for one query.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct QueryRecord {
+    pub image: String,
+    pub ground_truth: Pose,
+    /// Retrieved training images (index into the training frames) with their similarity.
+    pub retrieved: Vec<(usize, f64)>,
+    /// Ratio-test matches and RANSAC inliers per retrieved image.
+    pub matches: Vec<usize>,
+    pub inliers: Vec<usize>,
+    pub estimates: Vec<Estimate>,
+    pub times: StageTimes,
+}
+
+/// One feature type on one training set and sequence.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClassicalRun {
+    pub feature: FeatureKind,
+    pub training_set: String,
+    pub sequence: String,
+    pub training_images: Vec<String>,
+    pub queries: Vec<QueryRecord>,
+}
+
+impl ClassicalRun {
+    /// Fraction of queries whose top k holds a training image within `metres` and
+    /// `degrees` of the query.
+    pub fn retrieval_quality(&self, training: &[Pose], metres: f64, degrees: f64) -> f64 {
+        let good = self
+            .queries
+            .iter()
+            .filter(|q| {
+                q.retrieved.iter().any(|(i, _)| {
+                    position_error(&q.ground_truth, &training[*i]) <= metres && rotation_error_deg(&q.ground_truth, &training[*i]) <= degrees
+                })
+            })
+            .count();
+        good as f64 / self.queries.len().max(1) as f64
+    }
+}
+
+/// A training database for one feature type: its frames' features, word histograms and
+/// (when `pnp` runs) the sparse map.
+struct Database<'a> {
+    frames: Vec<&'a Frame>,
+    features: Vec<Features>,
+    vocabulary: Vocabulary,
+    histograms: Vec<Vec<f64>>,
+    map: Option<SparseMap>,
+}
+
+/// Runs one feature type on one training set (its splits) against one sequence.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    dataset: &Dataset,
+    feature: FeatureKind,
+    training_set: &str,
+    training_splits: &[String],
+    sequence: &str,
+    config: &ClassicalConfig,
+    seed: u64,
+    cache: &Cache,
+    quiet: bool,
+) -> Result<ClassicalRun> {
+    cv::set_opencv_threads(1)?;
+    let db = database(dataset, feature, training_splits, config, seed, cache, quiet)?;
+    let (queries, _) = split_features(dataset, sequence, feature, config, cache, quiet)?;
+    let query_frames: Vec<&Frame> = dataset.split(sequence).collect();
+    let bar = progress_bar(query_frames.len() as u64, &format!("{} {training_set} {sequence}", feature.name()), quiet);
+    let records = query_frames
+        .par_iter()
+        .zip(queries.features.par_iter().zip(&queries.extract_ms))
+        .map(|(frame, (features, extract_ms))| {
+            let r = localize(dataset, &db, frame, features, *extract_ms, config);
+            bar.inc(1);
+            r
+        })
+        .collect::<Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+    Ok(ClassicalRun {
+        feature,
+        training_set: training_set.to_string(),
+        sequence: sequence.to_string(),
+        training_images: db.frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect(),
+        queries: records,
+    })
+}
+
+fn database<'a>(
+    dataset: &'a Dataset,
+    feature: FeatureKind,
+    splits: &[String],
+    config: &ClassicalConfig,
+    seed: u64,
+    cache: &Cache,
+    quiet: bool,
+) -> Result<Database<'a>> {
+    let mut frames = Vec::new();
+    let mut features = Vec::new();
+    let mut keys = Vec::new();
+    for split in splits {
+        let (bank, key) = split_features(dataset, split, feature, config, cache, quiet)?;
+        frames.extend(dataset.split(split));
+        features.extend(bank.features);
+        keys.push(key);
+    }
+    let vocab_key = key_of(&(&keys, config.words, config.vocabulary_samples, config.kmeans_iterations, seed));
+    let (path, _) = cache.get_or_build("vocabulary", &vocab_key, |out| {
+        let refs: Vec<&Features> = features.iter().collect();
+        let v = Vocabulary::train(&refs, config.words, config.vocabulary_samples, config.kmeans_iterations, seed)?;
+        write_postcard(&out.join("vocabulary.bin"), &v)
+    })?;
+    let vocabulary: Vocabulary = read_postcard(&path.join("vocabulary.bin"))?;
+    let histograms = features.par_iter().map(|f| vocabulary.histogram(&f.descriptors)).collect();
+    let map = if config.methods.contains(&PoseMethod::Pnp) {
+        let map_key = key_of(&(&keys, &config.map, config.ratio, &config.ransac, &dataset.camera));
+        let (path, _) = cache.get_or_build("map", &map_key, |out| {
+            let m = map::build(dataset, &frames, &features, config.ratio, &config.ransac, &config.map)?;
+            write_postcard(&out.join("map.bin"), &m)
+        })?;
+        Some(read_postcard(&path.join("map.bin"))?)
+    } else {
+        None
+    };
+    Ok(Database { frames, features, vocabulary, histograms, map })
+}
+
+fn ms_since(start: Instant) -> f64 {
+    start.elapsed().as_secs_f64() * 1e3
+}
+
+fn pixel(f: &Features, i: usize) -> [f64; 2] {
+    let k = &f.keypoints[i];
+    [k.x as f64, k.y as f64]
+}
+
+fn localize(
+    dataset: &Dataset,
+    db: &Database,
+    frame: &Frame,
+    features: &Features,
+    extract_ms: f64,
+    config: &ClassicalConfig,
+) -> Result<QueryRecord> {
+    let camera = &dataset.camera;
+    let mut times = StageTimes { extract_ms, ..Default::default() };
+    let t = Instant::now();
+    let histogram = db.vocabulary.histogram(&features.descriptors);
+    times.assign_ms = ms_since(t);
+    let t = Instant::now();
+    let retrieved = top_k(&histogram, &db.histograms, config.top_k);
+    times.retrieve_ms = ms_since(t);
+
+    let t = Instant::now();
+    let matches: Vec<Vec<cv::Match>> = retrieved
+        .iter()
+        .map(|(i, _)| cv::match_ratio(&features.descriptors, &db.features[*i].descriptors, config.ratio))
+        .collect::<Result<_>>()?;
+    times.match_ms = ms_since(t);
+
+    // Inliers of the suite's RANSAC model per retrieved image (Table 3), and essential
+    // matrices for the `essential` method.
+    let t = Instant::now();
+    let points = |m: &[cv::Match], train: usize| -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+        m.iter().map(|m| (pixel(features, m.query), pixel(&db.features[train], m.train))).unzip()
+    };
+    let mut inliers = Vec::new();
+    for ((train, _), m) in retrieved.iter().zip(&matches) {
+        let (pq, pt) = points(m, *train);
+        let model = cv::two_view(&pt, &pq, config.geometry, camera, &config.ransac)?;
+        inliers.push(model.map_or(0, |v| v.inliers.iter().filter(|&&b| b).count()));
+    }
+    times.ransac_ms = ms_since(t);
+
+    let t = Instant::now();
+    let top1 = retrieved.first().map(|(i, _)| db.frames[*i].pose);
+    let mut estimates = Vec::new();
+    for &method in &config.methods {
+        let (pose, support) = match method {
+            PoseMethod::Retrieval => (top1, retrieved.len().min(1)),
+            PoseMethod::RetrievalWeighted => {
+                let poses: Vec<(Pose, f64)> = retrieved.iter().map(|(i, s)| (db.frames[*i].pose, *s)).collect();
+                (weighted_mean(&poses), poses.len())
+            }
+            PoseMethod::Essential => essential_pose(db, features, &retrieved, &matches, camera, config)?,
+            PoseMethod::Pnp => pnp_pose(db, features, &retrieved, &matches, camera, config)?,
+        };
+        let estimate = match (pose, config.fallback) {
+            (Some(pose), _) => Estimate { method, pose: Some(pose), fallback: false, support },
+            (None, Fallback::Retrieval) => Estimate { method, pose: top1, fallback: true, support },
+            (None, Fallback::None) => Estimate { method, pose: None, fallback: false, support },
+        };
+        estimates.push(estimate);
+    }
+    times.pose_ms = ms_since(t);
+    Ok(QueryRecord {
+        image: frame.image.to_string_lossy().into_owned(),
+        ground_truth: frame.pose,
+        retrieved,
+        matches: matches.iter().map(|m| m.len()).collect(),
+        inliers,
+        estimates,
+        times,
+    })
+}
+
+/// The query's rotation from each retrieved image's essential matrix, its centre as the
+/// least-squares intersection of the baseline rays from the retrieved cameras.
+fn essential_pose(
+    db: &Database,
+    features: &Features,
+    retrieved: &[(usize, f64)],
+    matches: &[Vec<cv::Match>],
+    camera: &crate::data::Camera,
+    config: &ClassicalConfig,
+) -> Result<(Option<Pose>, usize)> {
+    let mut rays = Vec::new();
+    let mut rotations = Vec::new();
+    for ((train, _), m) in retrieved.iter().zip(matches) {
+        let (pt, pq): (Vec<[f64; 2]>, Vec<[f64; 2]>) = m.iter().map(|m| (pixel(&db.features[*train], m.train), pixel(features, m.query))).unzip();
+        let Some(model) = cv::two_view(&pt, &pq, Geometry::Essential, camera, &config.ransac)? else { continue };
+        if model.inliers.iter().filter(|&&b| b).count() < config.min_inliers {
+            continue;
+        }
+        // x_query = R x_train + t (camera frames).
+        let Some((r, t, good)) = cv::recover_pose(&model.matrix, &pt, &pq, &model.inliers, camera)? else { continue };
+        if good < config.min_inliers {
+            continue;
+        }
+        let train_pose = &db.frames[*train].pose;
+        let r_train = train_pose.rotation;
+        let r_rel = nalgebra::UnitQuaternion::from_rotation_matrix(&r);
+        // Query camera-to-world: R_train R^T; its centre lies along R_train (-R^T t) from
+        // the training camera.
+        rotations.push((r_train * r_rel.inverse(), good as f64));
+        let direction: Vector3<f64> = r_train * (r_rel.inverse() * (-t));
+        rays.push((train_pose.position, direction));
+    }
+    let support = rays.len();
+    let Some(centre) = intersect_rays(&rays) else { return Ok((None, support)) };
+    Ok((Some(Pose::new(centre, average_rotation(&rotations))), support))
+}
+
+/// 2D-3D correspondences through the retrieved images' map points, then PnP with RANSAC.
+fn pnp_pose(
+    db: &Database,
+    features: &Features,
+    retrieved: &[(usize, f64)],
+    matches: &[Vec<cv::Match>],
+    camera: &crate::data::Camera,
+    config: &ClassicalConfig,
+) -> Result<(Option<Pose>, usize)> {
+    let map = db.map.as_ref().expect("map built when pnp runs");
+    // One correspondence per query keypoint: the closest descriptor match.
+    let mut best: std::collections::BTreeMap<usize, (f32, [f64; 3])> = Default::default();
+    for ((train, _), m) in retrieved.iter().zip(matches) {
+        for m in m {
+            if let Some(x) = map.points[*train][m.train] {
+                let entry = best.entry(m.query).or_insert((f32::INFINITY, x));
+                if m.distance < entry.0 {
+                    *entry = (m.distance, x);
+                }
+            }
+        }
+    }
+    let world: Vec<[f64; 3]> = best.values().map(|(_, x)| *x).collect();
+    let pixels: Vec<[f64; 2]> = best.keys().map(|&q| pixel(features, q)).collect();
+    Ok(match cv::pnp_ransac(&world, &pixels, camera, &config.pnp)? {
+        Some((pose, inliers)) => (Some(pose), inliers.len()),
+        None => (None, 0),
+    })
+}

@@ -1,0 +1,131 @@
+//! Bag of visual words (seed 001, section 3.3): k-means (linfa) over descriptors sampled
+//! from the training images, nearest-word assignment, L1-normalized histograms compared by
+//! histogram intersection, and top-k retrieval.
+
+use anyhow::{Context, Result};
+use linfa::DatasetBase;
+use linfa::traits::Fit;
+use linfa_clustering::KMeans;
+use rand::SeedableRng;
+use rand::seq::index::sample;
+use rand_xoshiro::{Xoshiro256Plus, Xoshiro256PlusPlus};
+use serde::{Deserialize, Serialize};
+
+use super::features::{Descriptors, Features};
+
+/// Visual words: k centroids of dimension `dim`, row-major. Binary descriptors are clustered
+/// as unpacked bits (`Descriptors::row_f64`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Vocabulary {
+    pub dim: usize,
+    pub centroids: Vec<f64>,
+}
+
+impl Vocabulary {
+    /// k-means with `words` clusters on at most `samples` descriptors drawn (seeded) from
+    /// all training images' descriptors.
+    pub fn train(images: &[&Features], words: usize, samples: usize, max_iterations: u64, seed: u64) -> Result<Vocabulary> {
+        let all: Vec<(usize, usize)> =
+            images.iter().enumerate().flat_map(|(i, f)| (0..f.descriptors.len()).map(move |k| (i, k))).collect();
+        anyhow::ensure!(all.len() >= words, "{} descriptors in the training images, fewer than {words} words", all.len());
+        let dim = images.iter().find(|f| !f.descriptors.is_empty()).map(|f| f.descriptors.row_dim()).unwrap_or(0);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut picked = sample(&mut rng, all.len(), samples.min(all.len())).into_vec();
+        picked.sort_unstable();
+        let mut data = Vec::with_capacity(picked.len() * dim);
+        for &p in &picked {
+            let (i, k) = all[p];
+            data.extend(images[i].descriptors.row_f64(k));
+        }
+        let array = ndarray::Array2::from_shape_vec((picked.len(), dim), data).context("descriptor matrix")?;
+        // One seeded run: linfa's default of 10 restarts multiplies the cost by 10.
+        let model = KMeans::params_with_rng(words, Xoshiro256Plus::seed_from_u64(seed))
+            .n_runs(1)
+            .max_n_iterations(max_iterations)
+            .tolerance(1e-4)
+            .fit(&DatasetBase::from(array))
+            .context("k-means on the training descriptors")?;
+        Ok(Vocabulary { dim, centroids: model.centroids().iter().copied().collect() })
+    }
+
+    pub fn words(&self) -> usize {
+        self.centroids.len() / self.dim.max(1)
+    }
+
+    /// The nearest word (squared L2) of one descriptor given as real values.
+    pub fn nearest_word(&self, row: &[f64]) -> usize {
+        let mut best = (f64::INFINITY, 0);
+        for (w, c) in self.centroids.chunks_exact(self.dim).enumerate() {
+            let d: f64 = c.iter().zip(row).map(|(a, b)| (a - b) * (a - b)).sum();
+            if d < best.0 {
+                best = (d, w);
+            }
+        }
+        best.1
+    }
+
+    /// The L1-normalized word histogram of an image (all zeros without descriptors).
+    pub fn histogram(&self, descriptors: &Descriptors) -> Vec<f64> {
+        let mut h = vec![0.0; self.words()];
+        for i in 0..descriptors.len() {
+            h[self.nearest_word(&descriptors.row_f64(i))] += 1.0;
+        }
+        let total: f64 = h.iter().sum();
+        if total > 0.0 {
+            h.iter_mut().for_each(|v| *v /= total);
+        }
+        h
+    }
+}
+
+/// Histogram intersection of two L1-normalized histograms: 1 for identical, 0 for disjoint.
+pub fn intersection(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x.min(*y)).sum()
+}
+
+/// The `k` database histograms most similar to `query`, best first (ties: lower index).
+pub fn top_k(query: &[f64], database: &[Vec<f64>], k: usize) -> Vec<(usize, f64)> {
+    let mut scored: Vec<(usize, f64)> = database.iter().enumerate().map(|(i, h)| (i, intersection(query, h))).collect();
+    scored.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    scored.truncate(k);
+    scored
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::classical::features::Keypoint;
+
+    fn features(rows: &[[f32; 2]]) -> Features {
+        let kp = Keypoint { x: 0.0, y: 0.0, size: 1.0, angle: -1.0, response: 1.0, octave: 0 };
+        Features {
+            keypoints: vec![kp; rows.len()],
+            descriptors: Descriptors::Float { dim: 2, data: rows.iter().flatten().copied().collect() },
+        }
+    }
+
+    #[test]
+    fn words_find_separated_clusters_and_histograms_intersect() {
+        // Two tight clusters around (0, 0) and (10, 10).
+        let a = features(&[[0.0, 0.1], [0.1, 0.0], [0.0, 0.0], [10.0, 10.1]]);
+        let b = features(&[[10.0, 10.0], [10.1, 10.0], [9.9, 10.0], [0.1, 0.1]]);
+        let v = Vocabulary::train(&[&a, &b], 2, 100, 50, 1).unwrap();
+        assert_eq!(v.words(), 2);
+        let w0 = v.nearest_word(&[0.0, 0.0]);
+        assert_ne!(w0, v.nearest_word(&[10.0, 10.0]));
+        let (ha, hb) = (v.histogram(&a.descriptors), v.histogram(&b.descriptors));
+        assert!((ha[w0] - 0.75).abs() < 1e-12 && (hb[w0] - 0.25).abs() < 1e-12);
+        // min(0.75, 0.25) + min(0.25, 0.75)
+        assert!((intersection(&ha, &hb) - 0.5).abs() < 1e-12);
+        assert_eq!(top_k(&ha, &[hb.clone(), ha.clone()], 1), vec![(1, 1.0)]);
+        // Seeded: the same inputs give the same words.
+        assert_eq!(v, Vocabulary::train(&[&a, &b], 2, 100, 50, 1).unwrap());
+    }
+
+    #[test]
+    fn binary_descriptors_cluster_as_bits() {
+        let d = Descriptors::Binary { bytes: 1, data: vec![0b0000_0101] };
+        assert_eq!(d.row_f64(0), vec![1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(d.row_dim(), 8);
+    }
+}

@@ -1,0 +1,433 @@
+//! SURF tests on a rendered atrium view and on synthetic images: matching and repeatability
+//! under a known homography (rotation + scale + brightness), U-SURF under translation and
+//! scale, descriptor norms, determinism, blank images, sub-pixel accuracy, and timing.
+//! Run with `cargo test --release --test surf -- --nocapture` to see the figures.
+
+use std::sync::OnceLock;
+use std::time::Instant;
+
+use image::GrayImage;
+use locbench::classical::features::{Descriptors, Features};
+use locbench::classical::surf::{SurfConfig, detect_and_describe, detect_and_describe_with_laplacian};
+use locbench::geometry::Pose;
+use locbench::render::{Mode, Renderer, default_camera};
+use nalgebra::{Matrix3, Vector3};
+
+/// A 640 x 480 capture-mode view of a facade of the atrium, in grey levels (rendered once).
+fn atrium_view() -> &'static GrayImage {
+    static VIEW: OnceLock<GrayImage> = OnceLock::new();
+    VIEW.get_or_init(|| {
+        let scene = locbench::scene::atrium::build(2018);
+        let pose = Pose::look_at(Vector3::new(12.0, 10.0, 1.6), Vector3::new(20.0, 36.0, 5.0), Vector3::z());
+        let r = Renderer::new(&scene, Mode::Capture).render(&default_camera(), &pose, &[], 1);
+        let grey = image::DynamicImage::ImageRgb8(r.rgb).to_luma8();
+        if let Ok(dir) = std::env::var("SURF_TEST_SAVE") {
+            grey.save(format!("{dir}/surf_atrium.png")).unwrap();
+        }
+        grey
+    })
+}
+
+fn apply(h: &Matrix3<f64>, x: f64, y: f64) -> (f64, f64) {
+    let p = h * Vector3::new(x, y, 1.0);
+    (p.x / p.z, p.y / p.z)
+}
+
+/// Similarity about the image centre: p' = c + scale * R(angle) (p - c) + t, as a homography
+/// in OpenCV pixel coordinates.
+fn similarity(w: u32, h: u32, angle_deg: f64, scale: f64, t: (f64, f64)) -> Matrix3<f64> {
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let to = Matrix3::new(1.0, 0.0, cx + t.0, 0.0, 1.0, cy + t.1, 0.0, 0.0, 1.0);
+    let rs = Matrix3::new(scale * c, -scale * s, 0.0, scale * s, scale * c, 0.0, 0.0, 0.0, 1.0);
+    let from = Matrix3::new(1.0, 0.0, -cx, 0.0, 1.0, -cy, 0.0, 0.0, 1.0);
+    to * rs * from
+}
+
+/// dst(p) = gain * src(H^-1 p) + offset, bilinear, black outside the source.
+fn warp(src: &GrayImage, h: &Matrix3<f64>, gain: f64, offset: f64) -> GrayImage {
+    let inv = h.try_inverse().unwrap();
+    let (w, ht) = src.dimensions();
+    GrayImage::from_fn(w, ht, |x, y| {
+        let (sx, sy) = apply(&inv, x as f64, y as f64);
+        if sx < 0.0 || sy < 0.0 || sx > (w - 1) as f64 || sy > (ht - 1) as f64 {
+            return image::Luma([0]);
+        }
+        let (x0, y0) = (sx.floor() as u32, sy.floor() as u32);
+        let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(ht - 1));
+        let (fx, fy) = (sx - x0 as f64, sy - y0 as f64);
+        let p = |x: u32, y: u32| src.get_pixel(x, y).0[0] as f64;
+        let top = p(x0, y0) * (1.0 - fx) + p(x1, y0) * fx;
+        let bottom = p(x0, y1) * (1.0 - fx) + p(x1, y1) * fx;
+        let v = gain * (top * (1.0 - fy) + bottom * fy) + offset;
+        image::Luma([v.round().clamp(0.0, 255.0) as u8])
+    })
+}
+
+fn rows(f: &Features) -> (usize, &[f32]) {
+    match &f.descriptors {
+        Descriptors::Float { dim, data } => (*dim, data),
+        _ => panic!("SURF descriptors must be Float"),
+    }
+}
+
+/// Brute-force L2 two-nearest-neighbour matching with Lowe's ratio test: (i in a, j in b).
+fn ratio_matches(a: &Features, b: &Features, ratio: f32) -> Vec<(usize, usize)> {
+    let (dim, da) = rows(a);
+    let (_, db) = rows(b);
+    let nb = b.keypoints.len();
+    let mut out = Vec::new();
+    for i in 0..a.keypoints.len() {
+        let q = &da[i * dim..(i + 1) * dim];
+        let (mut best, mut second, mut best_j) = (f32::INFINITY, f32::INFINITY, usize::MAX);
+        for j in 0..nb {
+            let r = &db[j * dim..(j + 1) * dim];
+            let d: f32 = q.iter().zip(r).map(|(x, y)| (x - y) * (x - y)).sum();
+            if d < best {
+                second = best;
+                best = d;
+                best_j = j;
+            } else if d < second {
+                second = d;
+            }
+        }
+        // Squared distances: compare with ratio^2.
+        if best_j != usize::MAX && best < ratio * ratio * second {
+            out.push((i, best_j));
+        }
+    }
+    out
+}
+
+struct Figures {
+    n1: usize,
+    n2: usize,
+    matches: usize,
+    precision: f64,
+    repeatability: f64,
+}
+
+fn evaluate(a: &Features, b: &Features, h: &Matrix3<f64>, w: u32, ht: u32, tol: f64) -> Figures {
+    let matches = ratio_matches(a, b, 0.8);
+    let correct = matches
+        .iter()
+        .filter(|&&(i, j)| {
+            let (ka, kb) = (&a.keypoints[i], &b.keypoints[j]);
+            let (x, y) = apply(h, ka.x as f64, ka.y as f64);
+            ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt() <= tol
+        })
+        .count();
+    let (mut inside, mut repeated) = (0usize, 0usize);
+    for ka in &a.keypoints {
+        let (x, y) = apply(h, ka.x as f64, ka.y as f64);
+        if x < 0.0 || y < 0.0 || x > (w - 1) as f64 || y > (ht - 1) as f64 {
+            continue;
+        }
+        inside += 1;
+        if b.keypoints.iter().any(|kb| ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt() <= tol) {
+            repeated += 1;
+        }
+    }
+    Figures {
+        n1: a.keypoints.len(),
+        n2: b.keypoints.len(),
+        matches: matches.len(),
+        precision: correct as f64 / matches.len().max(1) as f64,
+        repeatability: repeated as f64 / inside.max(1) as f64,
+    }
+}
+
+fn print(label: &str, f: &Figures) {
+    println!(
+        "{label}: keypoints {} / {}, ratio-test matches {}, correct within 2.5 px {:.1}%, repeatability {:.1}%",
+        f.n1,
+        f.n2,
+        f.matches,
+        100.0 * f.precision,
+        100.0 * f.repeatability
+    );
+}
+
+#[test]
+fn homography_rotation_scale_brightness() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    let hom = similarity(w, h, 30.0, 1.5, (0.0, 0.0));
+    let warped = warp(img, &hom, 0.8, 20.0);
+    if let Ok(dir) = std::env::var("SURF_TEST_SAVE") {
+        warped.save(format!("{dir}/surf_atrium_warped.png")).unwrap();
+    }
+    let uncapped = SurfConfig { max_features: 0, ..SurfConfig::default() };
+    let n_uncapped = detect_and_describe(img, &uncapped).keypoints.len();
+    println!("atrium view 640x480: {n_uncapped} keypoints before the cap (default threshold)");
+    let config = SurfConfig::default();
+    let a = detect_and_describe(img, &config);
+    let b = detect_and_describe(&warped, &config);
+    let f = evaluate(&a, &b, &hom, w, h, 2.5);
+    print("rotation 30 deg + scale 1.5 + brightness 0.8x+20", &f);
+    assert!(f.matches >= 50, "too few matches: {}", f.matches);
+    assert!(f.precision >= 0.8, "match precision {:.3}", f.precision);
+    assert!(f.repeatability > 0.4, "repeatability {:.3}", f.repeatability);
+
+    let fu = evaluate(&detect_and_describe(img, &uncapped), &detect_and_describe(&warped, &uncapped), &hom, w, h, 2.5);
+    print("same, no cap", &fu);
+}
+
+#[test]
+fn upright_translation_scale() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    let hom = similarity(w, h, 0.0, 1.3, (17.0, -11.0));
+    let warped = warp(img, &hom, 1.1, -5.0);
+    let config = SurfConfig { upright: true, ..SurfConfig::default() };
+    let a = detect_and_describe(img, &config);
+    let b = detect_and_describe(&warped, &config);
+    assert!(a.keypoints.iter().chain(&b.keypoints).all(|k| k.angle == -1.0));
+    let f = evaluate(&a, &b, &hom, w, h, 2.5);
+    print("U-SURF, scale 1.3 + translation (17, -11)", &f);
+    assert!(f.matches >= 50, "too few matches: {}", f.matches);
+    assert!(f.precision >= 0.8, "match precision {:.3}", f.precision);
+
+    let oriented = SurfConfig::default();
+    let f = evaluate(&detect_and_describe(img, &oriented), &detect_and_describe(&warped, &oriented), &hom, w, h, 2.5);
+    print("SURF (oriented), same warp", &f);
+}
+
+#[test]
+fn descriptors_unit_length_ordered_and_deterministic() {
+    let img = atrium_view();
+    let config = SurfConfig::default();
+    let a = detect_and_describe(img, &config);
+    let (dim, data) = rows(&a);
+    assert_eq!(dim, 64);
+    assert_eq!(data.len(), 64 * a.keypoints.len());
+    assert!(!a.keypoints.is_empty() && a.keypoints.len() <= config.max_features);
+    for row in data.chunks(64) {
+        let n: f32 = row.iter().map(|v| v * v).sum::<f32>().sqrt();
+        assert!((n - 1.0).abs() < 1e-4, "descriptor norm {n}");
+    }
+    for k in &a.keypoints {
+        assert!(k.angle >= 0.0 && k.angle < 360.0, "angle {}", k.angle);
+        assert!(k.size >= 9.0 * 0.5 && k.response > 0.0);
+        assert!(k.x >= 0.0 && k.y >= 0.0 && k.x <= 639.0 && k.y <= 479.0);
+    }
+    for p in a.keypoints.windows(2) {
+        assert!(p[0].response.abs() >= p[1].response.abs());
+    }
+    // Same bytes on a repeat and on a single thread.
+    let b = detect_and_describe(img, &config);
+    assert_eq!(a, b);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let c = pool.install(|| detect_and_describe(img, &config));
+    assert_eq!(a, c);
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&c).unwrap());
+}
+
+#[test]
+fn blank_image_has_no_keypoints() {
+    for v in [0u8, 128, 255] {
+        let img = GrayImage::from_pixel(320, 240, image::Luma([v]));
+        let f = detect_and_describe(&img, &SurfConfig { hessian_threshold: 0.0, ..SurfConfig::default() });
+        assert!(f.keypoints.is_empty() && f.descriptors.is_empty());
+    }
+    // Degenerate sizes do not panic.
+    for (w, h) in [(1, 1), (5, 300), (30, 30)] {
+        let f = detect_and_describe(&GrayImage::new(w, h), &SurfConfig::default());
+        assert!(f.keypoints.is_empty());
+    }
+}
+
+/// A Gaussian blob of the given sigma and amplitude centred at (cx, cy) (OpenCV pixel
+/// coordinates) on a uniform background, supersampled so that the pixel values are the
+/// blob's mean over each pixel.
+fn blob(w: u32, h: u32, cx: f64, cy: f64, sigma: f64, background: f64, amplitude: f64) -> GrayImage {
+    GrayImage::from_fn(w, h, |x, y| {
+        let mut sum = 0.0;
+        for sy in 0..4 {
+            for sx in 0..4 {
+                let px = x as f64 - 0.375 + 0.25 * sx as f64;
+                let py = y as f64 - 0.375 + 0.25 * sy as f64;
+                sum += (-((px - cx).powi(2) + (py - cy).powi(2)) / (2.0 * sigma * sigma)).exp();
+            }
+        }
+        image::Luma([(background + amplitude * sum / 16.0).round().clamp(0.0, 255.0) as u8])
+    })
+}
+
+#[test]
+fn blob_position_is_sub_pixel_accurate() {
+    let config = SurfConfig::default();
+    for &(cx, cy, sigma, amplitude) in
+        &[(100.3, 87.6, 2.5, 150.0), (97.8, 101.45, 3.2, -90.0), (120.55, 90.2, 6.0, 160.0), (95.1, 104.7, 11.0, 120.0)]
+    {
+        let img = blob(220, 200, cx, cy, sigma, 100.0, amplitude);
+        let (kps, _) = detect_and_describe_with_laplacian(&img, &config);
+        assert!(!kps.is_empty(), "no keypoint for blob sigma {sigma}");
+        let best = &kps[0];
+        let k = &best.keypoint;
+        let err = ((k.x as f64 - cx).powi(2) + (k.y as f64 - cy).powi(2)).sqrt();
+        let s = 1.2 * k.size as f64 / 9.0;
+        println!(
+            "blob sigma {sigma} at ({cx}, {cy}): keypoint ({:.3}, {:.3}), error {err:.3} px, size {:.2} (s = {s:.2}), octave {}, laplacian {}, {} keypoints",
+            k.x,
+            k.y,
+            k.size,
+            k.octave,
+            best.laplacian,
+            kps.len()
+        );
+        assert!(err < 0.5, "blob at ({cx}, {cy}) found at ({}, {})", k.x, k.y);
+        assert_eq!(best.laplacian, if amplitude > 0.0 { -1 } else { 1 });
+        // The determinant of the Hessian peaks at s = sigma for a Gaussian blob.
+        assert!(s > 0.7 * sigma && s < 1.4 * sigma, "scale {s} for sigma {sigma}");
+    }
+}
+
+#[test]
+fn timing() {
+    let img = atrium_view();
+    let config = SurfConfig::default();
+    let median = |f: &dyn Fn() -> usize| {
+        let mut times = Vec::new();
+        let mut n = 0;
+        for _ in 0..7 {
+            let t = Instant::now();
+            n = f();
+            times.push(t.elapsed().as_secs_f64() * 1000.0);
+        }
+        times.sort_by(f64::total_cmp);
+        (times[times.len() / 2], n)
+    };
+    let (ms, n) = median(&|| detect_and_describe(img, &config).keypoints.len());
+    println!("640x480 extraction, default rayon pool: median {ms:.1} ms ({n} keypoints)");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let (ms1, _) = median(&|| pool.install(|| detect_and_describe(img, &config).keypoints.len()));
+    println!("640x480 extraction, one thread: median {ms1:.1} ms");
+    let upright = SurfConfig { upright: true, ..config.clone() };
+    let (msu, _) = median(&|| pool.install(|| detect_and_describe(img, &upright).keypoints.len()));
+    println!("640x480 U-SURF extraction, one thread: median {msu:.1} ms");
+}
+
+#[test]
+#[ignore]
+fn debug_analysis() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    for (label, hom, upright) in [
+        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0)), false),
+        ("upright s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0)), true),
+        ("identity-ish shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7)), true),
+    ] {
+        let warped = warp(img, &hom, 0.8, 20.0);
+        for thr in [0.0015, 0.0008, 0.0004] {
+            let config = SurfConfig { upright, hessian_threshold: thr, max_features: 0, ..SurfConfig::default() };
+            let a = detect_and_describe(img, &config);
+            let b = detect_and_describe(&warped, &config);
+            let f = evaluate(&a, &b, &hom, w, h, 2.5);
+            print(&format!("{label} thr {thr}"), &f);
+            let m = ratio_matches(&a, &b, 0.8);
+            let mut hist = [0usize; 6];
+            let mut by_oct = [[0usize; 2]; 5];
+            for &(i, j) in &m {
+                let (ka, kb) = (&a.keypoints[i], &b.keypoints[j]);
+                let (x, y) = apply(&hom, ka.x as f64, ka.y as f64);
+                let e = ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt();
+                let bin = if e < 1.0 { 0 } else if e < 2.5 { 1 } else if e < 5.0 { 2 } else if e < 10.0 { 3 } else if e < 50.0 { 4 } else { 5 };
+                hist[bin] += 1;
+                by_oct[ka.octave as usize][(e <= 2.5) as usize] += 1;
+            }
+            println!("   err hist <1 <2.5 <5 <10 <50 >50: {hist:?}; by octave [wrong, right]: {by_oct:?}");
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_pairs() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    for (label, hom, rot, sc) in [
+        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0)), 30.0f32, 1.5f32),
+        ("s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0)), 0.0, 1.3),
+        ("shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7)), 0.0, 1.0),
+    ] {
+        let warped = warp(img, &hom, 0.8, 20.0);
+        let config = SurfConfig { hessian_threshold: 0.0008, max_features: 0, ..SurfConfig::default() };
+        let a = detect_and_describe(img, &config);
+        let b = detect_and_describe(&warped, &config);
+        let (dim, da) = rows(&a);
+        let (_, db) = rows(&b);
+        let mut pairs = 0;
+        let mut ang_ok = 0;
+        let mut size_ok = 0;
+        let mut nn_ok = 0;
+        let mut angdiffs = Vec::new();
+        let mut ratios = Vec::new();
+        for (i, ka) in a.keypoints.iter().enumerate() {
+            let (x, y) = apply(&hom, ka.x as f64, ka.y as f64);
+            // closest kp in b
+            let (j, e) = b.keypoints.iter().enumerate().map(|(j, kb)| (j, ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt())).min_by(|p, q| p.1.total_cmp(&q.1)).unwrap_or((0, 1e9));
+            if e > 1.5 { continue; }
+            let kb = &b.keypoints[j];
+            let r = kb.size / ka.size / sc;
+            if (r - 1.0).abs() > 0.2 { continue; }
+            pairs += 1;
+            size_ok += 1;
+            let mut d = (kb.angle - ka.angle - rot).rem_euclid(360.0);
+            if d > 180.0 { d -= 360.0; }
+            angdiffs.push(d.abs());
+            ratios.push(r);
+            if d.abs() < 10.0 { ang_ok += 1; }
+            let q = &da[i * dim..(i + 1) * dim];
+            let nn = (0..b.keypoints.len()).map(|jj| (jj, db[jj*dim..(jj+1)*dim].iter().zip(q).map(|(u, v)| (u - v) * (u - v)).sum::<f32>())).min_by(|p, q| p.1.total_cmp(&q.1)).unwrap().0;
+            if nn == j { nn_ok += 1; }
+        }
+        angdiffs.sort_by(f32::total_cmp);
+        ratios.sort_by(f32::total_cmp);
+        println!("{label}: {} / {} kps, pairs (1.5px, size within 20%) {pairs}, size ok {size_ok}, angle within 10 deg {ang_ok}, NN correct {nn_ok}; median angdiff {:.2}, p90 {:.2}, size ratio median {:.3}",
+            a.keypoints.len(), b.keypoints.len(), angdiffs.get(angdiffs.len()/2).unwrap_or(&0.0), angdiffs.get(angdiffs.len()*9/10).unwrap_or(&0.0), ratios.get(ratios.len()/2).unwrap_or(&0.0));
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_wrong() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    for (label, hom) in [
+        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0))),
+        ("rot0 s1.5", similarity(w, h, 0.0, 1.5, (0.0, 0.0))),
+        ("rot30 s1.0", similarity(w, h, 30.0, 1.0, (0.0, 0.0))),
+        ("rot45 s1.0", similarity(w, h, 45.0, 1.0, (0.0, 0.0))),
+        ("s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0))),
+    ] {
+        let warped = warp(img, &hom, 0.8, 20.0);
+        let config = SurfConfig { hessian_threshold: 0.0008, max_features: 0, ..SurfConfig::default() };
+        let a = detect_and_describe(img, &config);
+        let b = detect_and_describe(&warped, &config);
+        let m = ratio_matches(&a, &b, 0.8);
+        let dist = |i: usize, j: usize| {
+            let (x, y) = apply(&hom, a.keypoints[i].x as f64, a.keypoints[i].y as f64);
+            ((x - b.keypoints[j].x as f64).powi(2) + (y - b.keypoints[j].y as f64).powi(2)).sqrt()
+        };
+        let nearest = |i: usize| (0..b.keypoints.len()).map(|j| dist(i, j)).fold(f64::INFINITY, f64::min);
+        let (mut wrong_rep, mut wrong_norep, mut right) = (0, 0, 0);
+        let mut oct_err: Vec<Vec<f64>> = vec![vec![]; 4];
+        for &(i, j) in &m {
+            if dist(i, j) <= 2.5 { right += 1; } else if nearest(i) <= 2.5 { wrong_rep += 1; } else { wrong_norep += 1; }
+        }
+        for i in 0..a.keypoints.len() {
+            let (x, y) = apply(&hom, a.keypoints[i].x as f64, a.keypoints[i].y as f64);
+            if x < 0.0 || y < 0.0 || x > 639.0 || y > 479.0 { continue; }
+            let e = nearest(i);
+            if e < 8.0 { oct_err[a.keypoints[i].octave as usize].push(e); }
+        }
+        let f = evaluate(&a, &b, &hom, w, h, 2.5);
+        print(label, &f);
+        println!("   right {right}, wrong but repeated {wrong_rep}, wrong not repeated {wrong_norep}");
+        for (o, e) in oct_err.iter_mut().enumerate() {
+            e.sort_by(f64::total_cmp);
+            if !e.is_empty() { println!("   octave {o}: {} near (<8px), median err {:.2}, p75 {:.2}, frac<2.5 {:.2}", e.len(), e[e.len()/2], e[e.len()*3/4], e.iter().filter(|&&v| v <= 2.5).count() as f64 / e.len() as f64); }
+        }
+    }
+}
