@@ -119,9 +119,16 @@ fn angle_deg(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
 
 #[test]
 fn essential_and_fundamental_with_outliers() {
+    for seed in [7, 1, 2, 17, 18] {
+        println!("seed {seed}:");
+        essential_and_fundamental(seed);
+    }
+}
+
+fn essential_and_fundamental(seed: u64) {
     let camera = camera();
     let (pose1, pose2) = poses();
-    let s = scene(400, 0.3, 0.3, 7);
+    let s = scene(400, 0.3, 0.3, seed);
     let config = RansacConfig::default();
 
     let e = two_view(&s.p1, &s.p2, Geometry::Essential, &camera, &config)
@@ -197,6 +204,7 @@ fn essential_and_fundamental_with_outliers() {
     let (a, b) = (f_from_e.normalize(), f.matrix.normalize());
     let close = (a - b).norm().min((a + b).norm());
     println!("|F/|F| - K^-T E K^-1 / |.|| = {close:.4}");
+    assert!(close < 0.02, "{close}");
 }
 
 #[test]
@@ -645,17 +653,4 @@ fn estimates_are_deterministic() {
     let d = run(&s);
     cv::set_opencv_threads(-1).unwrap();
     assert_eq!(a, d);
-}
-#[test]
-fn diag() {
-    let camera = camera();
-    let config = RansacConfig::default();
-    for (outl, noise) in [(0.3, 0.3), (0.4, 0.5)] {
-        let s = scene(400, noise, outl, 99);
-        let t = Instant::now(); let e = two_view(&s.p1, &s.p2, Geometry::Essential, &camera, &config).unwrap().unwrap(); let te = t.elapsed();
-        let t = Instant::now(); let _ = two_view(&s.p1, &s.p2, Geometry::Fundamental, &camera, &config).unwrap().unwrap(); let tf = t.elapsed();
-        let t = Instant::now(); let _ = recover_pose(&e.matrix, &s.p1, &s.p2, &e.inliers, &camera).unwrap().unwrap(); let tr = t.elapsed();
-        let t = Instant::now(); let _ = pnp_ransac(&s.world, &s.p1, &camera, &PnpConfig::default()).unwrap().unwrap(); let tp = t.elapsed();
-        println!("outliers {outl} noise {noise}: E {te:?} F {tf:?} recover {tr:?} pnp {tp:?}");
-    }
 }

@@ -102,48 +102,55 @@ fn ratio_matches(a: &Features, b: &Features, ratio: f32) -> Vec<(usize, usize)> 
 struct Figures {
     n1: usize,
     n2: usize,
+    /// Image-1 keypoints whose mapped position lies inside image 2 (the common region).
+    common: usize,
+    /// Ratio-test matches of the image-1 keypoints of the common region.
     matches: usize,
+    /// Fraction of those within the tolerance of the mapped position.
     precision: f64,
+    /// The same over all ratio-test matches, including keypoints outside the common region
+    /// (which cannot be matched correctly).
+    matches_all: usize,
+    precision_all: f64,
     repeatability: f64,
 }
 
 fn evaluate(a: &Features, b: &Features, h: &Matrix3<f64>, w: u32, ht: u32, tol: f64) -> Figures {
+    let mapped: Vec<(f64, f64)> = a.keypoints.iter().map(|k| apply(h, k.x as f64, k.y as f64)).collect();
+    let inside = |&(x, y): &(f64, f64)| x >= 0.0 && y >= 0.0 && x <= (w - 1) as f64 && y <= (ht - 1) as f64;
+    let near = |(x, y): (f64, f64), j: usize| {
+        let kb = &b.keypoints[j];
+        ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt() <= tol
+    };
     let matches = ratio_matches(a, b, 0.8);
-    let correct = matches
-        .iter()
-        .filter(|&&(i, j)| {
-            let (ka, kb) = (&a.keypoints[i], &b.keypoints[j]);
-            let (x, y) = apply(h, ka.x as f64, ka.y as f64);
-            ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt() <= tol
-        })
-        .count();
-    let (mut inside, mut repeated) = (0usize, 0usize);
-    for ka in &a.keypoints {
-        let (x, y) = apply(h, ka.x as f64, ka.y as f64);
-        if x < 0.0 || y < 0.0 || x > (w - 1) as f64 || y > (ht - 1) as f64 {
-            continue;
-        }
-        inside += 1;
-        if b.keypoints.iter().any(|kb| ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt() <= tol) {
-            repeated += 1;
-        }
-    }
+    let correct_all = matches.iter().filter(|&&(i, j)| near(mapped[i], j)).count();
+    let common_matches: Vec<_> = matches.iter().filter(|&&(i, _)| inside(&mapped[i])).collect();
+    let correct = common_matches.iter().filter(|&&&(i, j)| near(mapped[i], j)).count();
+    let common: Vec<usize> = (0..mapped.len()).filter(|&i| inside(&mapped[i])).collect();
+    let repeated = common.iter().filter(|&&i| (0..b.keypoints.len()).any(|j| near(mapped[i], j))).count();
     Figures {
         n1: a.keypoints.len(),
         n2: b.keypoints.len(),
-        matches: matches.len(),
-        precision: correct as f64 / matches.len().max(1) as f64,
-        repeatability: repeated as f64 / inside.max(1) as f64,
+        common: common.len(),
+        matches: common_matches.len(),
+        precision: correct as f64 / common_matches.len().max(1) as f64,
+        matches_all: matches.len(),
+        precision_all: correct_all as f64 / matches.len().max(1) as f64,
+        repeatability: repeated as f64 / common.len().max(1) as f64,
     }
 }
 
 fn print(label: &str, f: &Figures) {
     println!(
-        "{label}: keypoints {} / {}, ratio-test matches {}, correct within 2.5 px {:.1}%, repeatability {:.1}%",
+        "{label}: keypoints {} / {} ({} of image 1 in the common region); ratio-test matches in the \
+         common region {}, within 2.5 px {:.1}% (all matches: {}, {:.1}%); repeatability {:.1}%",
         f.n1,
         f.n2,
+        f.common,
         f.matches,
         100.0 * f.precision,
+        f.matches_all,
+        100.0 * f.precision_all,
         100.0 * f.repeatability
     );
 }
@@ -319,12 +326,12 @@ fn debug_analysis() {
         ("identity-ish shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7)), true),
     ] {
         let warped = warp(img, &hom, 0.8, 20.0);
-        for thr in [0.0015, 0.0008, 0.0004] {
-            let config = SurfConfig { upright, hessian_threshold: thr, max_features: 0, ..SurfConfig::default() };
+        for (thr, cap) in [(0.0008, 0), (0.0004, 1000), (0.0003, 1000), (0.0002, 1000), (0.0002, 0)] {
+            let config = SurfConfig { upright, hessian_threshold: thr, max_features: cap, ..SurfConfig::default() };
             let a = detect_and_describe(img, &config);
             let b = detect_and_describe(&warped, &config);
             let f = evaluate(&a, &b, &hom, w, h, 2.5);
-            print(&format!("{label} thr {thr}"), &f);
+            print(&format!("{label} thr {thr} cap {cap}"), &f);
             let m = ratio_matches(&a, &b, 0.8);
             let mut hist = [0usize; 6];
             let mut by_oct = [[0usize; 2]; 5];
@@ -429,5 +436,87 @@ fn debug_wrong() {
             e.sort_by(f64::total_cmp);
             if !e.is_empty() { println!("   octave {o}: {} near (<8px), median err {:.2}, p75 {:.2}, frac<2.5 {:.2}", e.len(), e[e.len()/2], e[e.len()*3/4], e.iter().filter(|&&v| v <= 2.5).count() as f64 / e.len() as f64); }
         }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_sift_reference() {
+    use locbench::classical::cv::{SiftConfig, sift};
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    for (label, hom) in [
+        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0))),
+        ("rot0 s1.5", similarity(w, h, 0.0, 1.5, (0.0, 0.0))),
+        ("s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0))),
+        ("shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7))),
+    ] {
+        let warped = warp(img, &hom, 0.8, 20.0);
+        let a = sift(img, &SiftConfig::default()).unwrap();
+        let b = sift(&warped, &SiftConfig::default()).unwrap();
+        print(&format!("SIFT {label}"), &evaluate(&a, &b, &hom, w, h, 2.5));
+        let c = SurfConfig { hessian_threshold: 0.0003, ..SurfConfig::default() };
+        let a = detect_and_describe(img, &c);
+        let b = detect_and_describe(&warped, &c);
+        print(&format!("SURF {label}"), &evaluate(&a, &b, &hom, w, h, 2.5));
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_blur() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    for (label, hom) in [
+        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0))),
+        ("rot30 s1.0", similarity(w, h, 30.0, 1.0, (0.0, 0.0))),
+        ("rot45 s1.0", similarity(w, h, 45.0, 1.0, (0.0, 0.0))),
+    ] {
+        let warped = warp(img, &hom, 0.8, 20.0);
+        for sigma in [0.0f32, 0.7, 1.0, 1.5] {
+            let (a_img, b_img) = if sigma > 0.0 { (image::imageops::blur(img, sigma), image::imageops::blur(&warped, sigma)) } else { (img.clone(), warped.clone()) };
+            let c = SurfConfig { hessian_threshold: 0.0001, ..SurfConfig::default() };
+            let a = detect_and_describe(&a_img, &c);
+            let b = detect_and_describe(&b_img, &c);
+            print(&format!("SURF {label} blur {sigma}"), &evaluate(&a, &b, &hom, w, h, 2.5));
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_duplicates() {
+    let img = atrium_view();
+    let c = SurfConfig { hessian_threshold: 0.0003, max_features: 0, ..SurfConfig::default() };
+    let a = detect_and_describe(img, &c);
+    let mut dups = 0;
+    for (i, p) in a.keypoints.iter().enumerate() {
+        for q in &a.keypoints[i + 1..] {
+            if (p.x - q.x).hypot(p.y - q.y) < 1.0 && (p.size / q.size - 1.0).abs() < 0.25 {
+                dups += 1;
+            }
+        }
+    }
+    println!("{} keypoints, {} near-duplicate pairs", a.keypoints.len(), dups);
+}
+
+#[test]
+#[ignore]
+fn debug_vanish() {
+    let img = atrium_view();
+    let (w, h) = img.dimensions();
+    for (label, hom) in [
+        ("rot30", similarity(w, h, 30.0, 1.0, (0.0, 0.0))),
+        ("rot45", similarity(w, h, 45.0, 1.0, (0.0, 0.0))),
+        ("rot90", similarity(w, h, 90.0, 1.0, (0.0, 0.0))),
+        ("rot10", similarity(w, h, 10.0, 1.0, (0.0, 0.0))),
+        ("shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7))),
+    ] {
+        let warped = warp(img, &hom, 1.0, 0.0);
+        let a = detect_and_describe(img, &SurfConfig { hessian_threshold: 0.0003, max_features: 300, ..SurfConfig::default() });
+        let b = detect_and_describe(&warped, &SurfConfig { hessian_threshold: 0.00001, max_features: 0, ..SurfConfig::default() });
+        let f = evaluate(&a, &b, &hom, w, h, 2.5);
+        let f2 = evaluate(&a, &b, &hom, w, h, 5.0);
+        println!("{label}: top-300 of image 1 vs all {} of image 2: repeatability 2.5px {:.1}%, 5px {:.1}%", b.keypoints.len(), 100.0 * f.repeatability, 100.0 * f2.repeatability);
     }
 }

@@ -415,8 +415,6 @@ fn det_at(ii: &Integral, x: isize, y: isize, size: usize) -> Option<f64> {
     Some(dxx * dyy - 0.81 * dxy * dxy)
 }
 
-const FINE_REFINEMENT: bool = true;
-
 /// Refines the maximum at sample (gx, gy) of `mid`: a 3D quadratic fitted to the 3x3x3
 /// responses around it. Returns None if the fit is degenerate or its peak is more than half
 /// a sample away in x or y, or more than one layer away in scale.
@@ -424,45 +422,56 @@ fn refine(ii: &Integral, below: &Layer, mid: &Layer, above: &Layer, gx: usize, g
     let nx = mid.nx;
     let step = mid.step as isize;
     let sizes = [below.size, mid.size, above.size];
-    let (x, y, offset, response) = if FINE_REFINEMENT {
-        // Pixel-resolution refinement: 3x3 pixels at the three filter sizes, moving the centre
-        // while the peak lies more than half a pixel away.
+    let mode: u8 = std::env::var("SURF_REFINE").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
+    let (x, y, size, response) = if mode > 0 {
+        // Refinement at pixel resolution: 3x3 pixels at three filter sizes, starting from the
+        // grid maximum and moving while the fitted peak lies more than half a pixel away.
         let (mut x, mut y) = ((gx * mid.step) as isize, (gy * mid.step) as isize);
+        let mut l = (mid.size / 3) as isize;
+        let spacing = ((above.size - mid.size) / 3) as isize; // in units of l
+        let (dl, scale_moves) = if mode == 2 { (2, spacing / 2) } else { (spacing, 0) };
+        let (l_min, l_max) = ((below.size / 3) as isize, (above.size / 3) as isize);
         let mut result = None;
-        for _ in 0..4 + step {
+        for _ in 0..4 + step + scale_moves {
             let mut vals = [0.0f64; 27];
-            for (si, &size) in sizes.iter().enumerate() {
+            for ds in -1..=1isize {
+                let size = (3 * (l + dl * ds)) as usize;
                 for dy in -1..=1isize {
                     for dx in -1..=1isize {
-                        vals[si * 9 + ((dy + 1) * 3 + dx + 1) as usize] = det_at(ii, x + dx, y + dy, size)?;
+                        vals[((ds + 1) * 9 + (dy + 1) * 3 + dx + 1) as usize] = det_at(ii, x + dx, y + dy, size)?;
                     }
                 }
             }
             let (o, r) = quadratic_peak(|dx, dy, ds| vals[((ds + 1) * 9 + (dy + 1) * 3 + dx + 1) as usize])?;
-            if o[0].abs() <= 0.5 && o[1].abs() <= 0.5 {
-                result = Some((x, y, o, r));
+            let scale_ok = if scale_moves > 0 { o[2].abs() <= 0.5 } else { o[2].abs() <= 1.0 };
+            if o[0].abs() <= 0.5 && o[1].abs() <= 0.5 && scale_ok {
+                result = Some((x as f64 + o[0], y as f64 + o[1], 3.0 * (l as f64 + dl as f64 * o[2]), r));
                 break;
             }
-            let mv = |v: f64| if v.abs() > 0.5 { v.round().clamp(-(step as f64), step as f64) as isize } else { 0 };
-            x += mv(o[0]);
-            y += mv(o[1]);
+            let mv = |v: f64, limit: isize| if v.abs() > 0.5 { (v.round() as isize).clamp(-limit, limit) } else { 0 };
+            x += mv(o[0], step);
+            y += mv(o[1], step);
+            if scale_moves > 0 {
+                l += dl * mv(o[2], scale_moves);
+                if l - dl < 3.max(l_min - dl) || l > l_max {
+                    return None;
+                }
+            } else if !scale_ok {
+                return None;
+            }
         }
-        let (x, y, o, r) = result?;
-        (x as f64 + o[0], y as f64 + o[1], o, r)
+        result?
     } else {
         let at = |layer: &Layer, dx: isize, dy: isize| -> f64 {
             layer.det[((gy as isize + dy) as usize) * nx + (gx as isize + dx) as usize] as f64
         };
         let (o, r) = quadratic_peak(|dx, dy, ds| at([below, mid, above][(ds + 1) as usize], dx, dy))?;
-        if o[0].abs() > 0.5 || o[1].abs() > 0.5 {
+        if o.iter().any(|v| v.abs() > 0.5) {
             return None;
         }
-        ((gx as f64 + o[0]) * step as f64, (gy as f64 + o[1]) * step as f64, o, r)
+        let size = mid.size as f64 + o[2] * (above.size - mid.size) as f64;
+        ((gx as f64 + o[0]) * step as f64, (gy as f64 + o[1]) * step as f64, size, r)
     };
-    if offset[2].abs() > 1.0 {
-        return None;
-    }
-    let size = mid.size as f64 + offset[2] * (above.size - mid.size) as f64;
     let (lxx, lyy, _) = hessian_raw(ii, gx * mid.step, gy * mid.step, mid.size / 3);
     let laplacian = if lxx + lyy < 0.0 { -1 } else { 1 };
     Some(SurfKeypoint {

@@ -148,7 +148,8 @@ pub fn camera_pose(position: Vector3<f64>, yaw_deg: f64, pitch_deg: f64, roll_de
     Pose::new(position, level.rotation * roll)
 }
 
-/// A point on a closed rounded-rectangle loop (centre, half sizes, corner radius) at
+/// A point on a closed rounded-rectangle loop (centre, half sizes, corner radius; the
+/// corner arcs are centred `radius` inside the rectangle's corners) at
 /// arc-length fraction `u` in [0, 1), with the heading of travel in degrees.
 fn loop_point(centre: [f64; 2], half: [f64; 2], radius: f64, u: f64) -> (Vector3<f64>, f64) {
     let (sx, sy) = (half[0] - radius, half[1] - radius);
@@ -163,9 +164,11 @@ fn loop_point(centre: [f64; 2], half: [f64; 2], radius: f64, u: f64) -> (Vector3
         let h = headings[side].to_radians();
         let dir = [h.cos(), h.sin()];
         let end = corners[side];
+        // The straight part runs one radius outside the corner centres.
+        let outward = [dir[1], -dir[0]];
         let start = [end[0] - dir[0] * straight[side], end[1] - dir[1] * straight[side]];
         if d <= straight[side] {
-            let p = [start[0] + dir[0] * d, start[1] + dir[1] * d];
+            let p = [start[0] + dir[0] * d + outward[0] * radius, start[1] + dir[1] * d + outward[1] * radius];
             return (Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0), headings[side]);
         }
         d -= straight[side];
@@ -231,4 +234,26 @@ fn low_sequence(count: usize, seed: u64) -> Vec<Pose> {
             camera_pose(p, yaw, pitch, rng.gen_range(-4.0..4.0))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_loop_is_closed_and_continuous() {
+        let (centre, half, radius) = ([17.0, 17.5], [10.5, 12.0], 4.0);
+        let n = 2000;
+        let points: Vec<Vector3<f64>> = (0..=n).map(|i| loop_point(centre, half, radius, i as f64 / n as f64).0).collect();
+        // Perimeter of a rounded rectangle: 2 (2 sx + 2 sy) + 2 pi r.
+        let perimeter = 4.0 * (half[0] - radius) + 4.0 * (half[1] - radius) + TAU * radius;
+        for w in points.windows(2) {
+            assert!((w[1] - w[0]).norm() < 2.0 * perimeter / n as f64, "jump from {:?} to {:?}", w[0], w[1]);
+        }
+        assert!((points[0] - points[n]).norm() < 1e-9);
+        // It touches the rectangle's sides: x spans centre +- half.
+        let xs: Vec<f64> = points.iter().map(|p| p.x).collect();
+        let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        assert!((lo - 6.5).abs() < 1e-6 && (hi - 27.5).abs() < 1e-6, "{lo} {hi}");
+    }
 }
