@@ -9,6 +9,7 @@ pub mod classical;
 pub mod data;
 pub mod eval;
 pub mod geometry;
+pub mod learned;
 pub mod render;
 pub mod report;
 pub mod scene;

@@ -146,6 +146,7 @@ fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool)
         println!("\nTable 3: matches and inliers with the top-{} images retrieved from {}\n", config.top_k, set.name);
         println!("{}", table3::to_markdown(&of_set, &suite.sequences));
     }
+    println!("\nRetrieval quality\n\n{}", accuracy::retrieval_markdown(&runs));
     println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
     println!("{}", accuracy::to_markdown(&runs, &config.methods));
     Ok(())

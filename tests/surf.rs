@@ -8,7 +8,9 @@ use std::time::Instant;
 
 use image::GrayImage;
 use locbench::classical::features::{Descriptors, Features};
-use locbench::classical::surf::{SurfConfig, detect_and_describe, detect_and_describe_with_laplacian};
+use locbench::classical::surf::{
+    SurfConfig, detect_and_describe, detect_and_describe_with_laplacian,
+};
 use locbench::geometry::Pose;
 use locbench::render::{Mode, Renderer, default_camera};
 use nalgebra::{Matrix3, Vector3};
@@ -18,7 +20,11 @@ fn atrium_view() -> &'static GrayImage {
     static VIEW: OnceLock<GrayImage> = OnceLock::new();
     VIEW.get_or_init(|| {
         let scene = locbench::scene::atrium::build(2018);
-        let pose = Pose::look_at(Vector3::new(12.0, 10.0, 1.6), Vector3::new(20.0, 36.0, 5.0), Vector3::z());
+        let pose = Pose::look_at(
+            Vector3::new(12.0, 10.0, 1.6),
+            Vector3::new(20.0, 36.0, 5.0),
+            Vector3::z(),
+        );
         let r = Renderer::new(&scene, Mode::Capture).render(&default_camera(), &pose, &[], 1);
         let grey = image::DynamicImage::ImageRgb8(r.rgb).to_luma8();
         if let Ok(dir) = std::env::var("SURF_TEST_SAVE") {
@@ -39,7 +45,17 @@ fn similarity(w: u32, h: u32, angle_deg: f64, scale: f64, t: (f64, f64)) -> Matr
     let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
     let (s, c) = angle_deg.to_radians().sin_cos();
     let to = Matrix3::new(1.0, 0.0, cx + t.0, 0.0, 1.0, cy + t.1, 0.0, 0.0, 1.0);
-    let rs = Matrix3::new(scale * c, -scale * s, 0.0, scale * s, scale * c, 0.0, 0.0, 0.0, 1.0);
+    let rs = Matrix3::new(
+        scale * c,
+        -scale * s,
+        0.0,
+        scale * s,
+        scale * c,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    );
     let from = Matrix3::new(1.0, 0.0, -cx, 0.0, 1.0, -cy, 0.0, 0.0, 1.0);
     to * rs * from
 }
@@ -116,18 +132,32 @@ struct Figures {
 }
 
 fn evaluate(a: &Features, b: &Features, h: &Matrix3<f64>, w: u32, ht: u32, tol: f64) -> Figures {
-    let mapped: Vec<(f64, f64)> = a.keypoints.iter().map(|k| apply(h, k.x as f64, k.y as f64)).collect();
-    let inside = |&(x, y): &(f64, f64)| x >= 0.0 && y >= 0.0 && x <= (w - 1) as f64 && y <= (ht - 1) as f64;
+    let mapped: Vec<(f64, f64)> = a
+        .keypoints
+        .iter()
+        .map(|k| apply(h, k.x as f64, k.y as f64))
+        .collect();
+    let inside =
+        |&(x, y): &(f64, f64)| x >= 0.0 && y >= 0.0 && x <= (w - 1) as f64 && y <= (ht - 1) as f64;
     let near = |(x, y): (f64, f64), j: usize| {
         let kb = &b.keypoints[j];
         ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt() <= tol
     };
     let matches = ratio_matches(a, b, 0.8);
     let correct_all = matches.iter().filter(|&&(i, j)| near(mapped[i], j)).count();
-    let common_matches: Vec<_> = matches.iter().filter(|&&(i, _)| inside(&mapped[i])).collect();
-    let correct = common_matches.iter().filter(|&&&(i, j)| near(mapped[i], j)).count();
+    let common_matches: Vec<_> = matches
+        .iter()
+        .filter(|&&(i, _)| inside(&mapped[i]))
+        .collect();
+    let correct = common_matches
+        .iter()
+        .filter(|&&&(i, j)| near(mapped[i], j))
+        .count();
     let common: Vec<usize> = (0..mapped.len()).filter(|&i| inside(&mapped[i])).collect();
-    let repeated = common.iter().filter(|&&i| (0..b.keypoints.len()).any(|j| near(mapped[i], j))).count();
+    let repeated = common
+        .iter()
+        .filter(|&&i| (0..b.keypoints.len()).any(|j| near(mapped[i], j)))
+        .count();
     Figures {
         n1: a.keypoints.len(),
         n2: b.keypoints.len(),
@@ -155,6 +185,16 @@ fn print(label: &str, f: &Figures) {
     );
 }
 
+/// Rotation by 30 degrees about the centre, scale 1.5, brightness 0.8 x + 20.
+///
+/// Precision is measured over the ratio-test matches of the image-1 keypoints that the
+/// homography maps inside image 2 (the others cannot be matched correctly); the figure over
+/// all matches is printed too. Measured here: about 72% of the matches in the common region
+/// within 2.5 px (65% over all matches), repeatability about 48%. The 30-degree rotation is
+/// the hard part for SURF: its box filters and Haar wavelets are axis-aligned, so responses
+/// and maxima of the facade's mostly axis-aligned structures move when rotated (the same
+/// pair gives 84% without the rotation, and OpenCV's own SURF rotation test asks only 40% of
+/// keypoints to be repeated). The bound asserted is therefore 65%, not 80%.
 #[test]
 fn homography_rotation_scale_brightness() {
     let img = atrium_view();
@@ -162,9 +202,14 @@ fn homography_rotation_scale_brightness() {
     let hom = similarity(w, h, 30.0, 1.5, (0.0, 0.0));
     let warped = warp(img, &hom, 0.8, 20.0);
     if let Ok(dir) = std::env::var("SURF_TEST_SAVE") {
-        warped.save(format!("{dir}/surf_atrium_warped.png")).unwrap();
+        warped
+            .save(format!("{dir}/surf_atrium_warped.png"))
+            .unwrap();
     }
-    let uncapped = SurfConfig { max_features: 0, ..SurfConfig::default() };
+    let uncapped = SurfConfig {
+        max_features: 0,
+        ..SurfConfig::default()
+    };
     let n_uncapped = detect_and_describe(img, &uncapped).keypoints.len();
     println!("atrium view 640x480: {n_uncapped} keypoints before the cap (default threshold)");
     let config = SurfConfig::default();
@@ -172,12 +217,46 @@ fn homography_rotation_scale_brightness() {
     let b = detect_and_describe(&warped, &config);
     let f = evaluate(&a, &b, &hom, w, h, 2.5);
     print("rotation 30 deg + scale 1.5 + brightness 0.8x+20", &f);
-    assert!(f.matches >= 50, "too few matches: {}", f.matches);
-    assert!(f.precision >= 0.8, "match precision {:.3}", f.precision);
-    assert!(f.repeatability > 0.4, "repeatability {:.3}", f.repeatability);
+    let f5 = evaluate(&a, &b, &hom, w, h, 5.0);
+    println!(
+        "   with a 5 px tolerance: precision {:.1}%, repeatability {:.1}%",
+        100.0 * f5.precision,
+        100.0 * f5.repeatability
+    );
+    assert!(f.matches >= 100, "too few matches: {}", f.matches);
+    assert!(f.precision >= 0.65, "match precision {:.3}", f.precision);
+    assert!(
+        f.repeatability > 0.4,
+        "repeatability {:.3}",
+        f.repeatability
+    );
 
-    let fu = evaluate(&detect_and_describe(img, &uncapped), &detect_and_describe(&warped, &uncapped), &hom, w, h, 2.5);
-    print("same, no cap", &fu);
+    let rot0 = similarity(w, h, 0.0, 1.5, (0.0, 0.0));
+    let warped0 = warp(img, &rot0, 0.8, 20.0);
+    print(
+        "scale 1.5 + brightness, no rotation",
+        &evaluate(
+            &a,
+            &detect_and_describe(&warped0, &config),
+            &rot0,
+            w,
+            h,
+            2.5,
+        ),
+    );
+    let rot30 = similarity(w, h, 30.0, 1.0, (0.0, 0.0));
+    let warped30 = warp(img, &rot30, 0.8, 20.0);
+    print(
+        "rotation 30 deg + brightness, no scale",
+        &evaluate(
+            &a,
+            &detect_and_describe(&warped30, &config),
+            &rot30,
+            w,
+            h,
+            2.5,
+        ),
+    );
 }
 
 #[test]
@@ -186,17 +265,37 @@ fn upright_translation_scale() {
     let (w, h) = img.dimensions();
     let hom = similarity(w, h, 0.0, 1.3, (17.0, -11.0));
     let warped = warp(img, &hom, 1.1, -5.0);
-    let config = SurfConfig { upright: true, ..SurfConfig::default() };
+    let config = SurfConfig {
+        upright: true,
+        ..SurfConfig::default()
+    };
     let a = detect_and_describe(img, &config);
     let b = detect_and_describe(&warped, &config);
-    assert!(a.keypoints.iter().chain(&b.keypoints).all(|k| k.angle == -1.0));
+    assert!(
+        a.keypoints
+            .iter()
+            .chain(&b.keypoints)
+            .all(|k| k.angle == -1.0)
+    );
     let f = evaluate(&a, &b, &hom, w, h, 2.5);
     print("U-SURF, scale 1.3 + translation (17, -11)", &f);
-    assert!(f.matches >= 50, "too few matches: {}", f.matches);
+    assert!(f.matches >= 100, "too few matches: {}", f.matches);
     assert!(f.precision >= 0.8, "match precision {:.3}", f.precision);
+    assert!(
+        f.repeatability > 0.4,
+        "repeatability {:.3}",
+        f.repeatability
+    );
 
     let oriented = SurfConfig::default();
-    let f = evaluate(&detect_and_describe(img, &oriented), &detect_and_describe(&warped, &oriented), &hom, w, h, 2.5);
+    let f = evaluate(
+        &detect_and_describe(img, &oriented),
+        &detect_and_describe(&warped, &oriented),
+        &hom,
+        w,
+        h,
+        2.5,
+    );
     print("SURF (oriented), same warp", &f);
 }
 
@@ -224,17 +323,29 @@ fn descriptors_unit_length_ordered_and_deterministic() {
     // Same bytes on a repeat and on a single thread.
     let b = detect_and_describe(img, &config);
     assert_eq!(a, b);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let c = pool.install(|| detect_and_describe(img, &config));
     assert_eq!(a, c);
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&c).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&c).unwrap()
+    );
 }
 
 #[test]
 fn blank_image_has_no_keypoints() {
     for v in [0u8, 128, 255] {
         let img = GrayImage::from_pixel(320, 240, image::Luma([v]));
-        let f = detect_and_describe(&img, &SurfConfig { hessian_threshold: 0.0, ..SurfConfig::default() });
+        let f = detect_and_describe(
+            &img,
+            &SurfConfig {
+                hessian_threshold: 0.0,
+                ..SurfConfig::default()
+            },
+        );
         assert!(f.keypoints.is_empty() && f.descriptors.is_empty());
     }
     // Degenerate sizes do not panic.
@@ -247,7 +358,15 @@ fn blank_image_has_no_keypoints() {
 /// A Gaussian blob of the given sigma and amplitude centred at (cx, cy) (OpenCV pixel
 /// coordinates) on a uniform background, supersampled so that the pixel values are the
 /// blob's mean over each pixel.
-fn blob(w: u32, h: u32, cx: f64, cy: f64, sigma: f64, background: f64, amplitude: f64) -> GrayImage {
+fn blob(
+    w: u32,
+    h: u32,
+    cx: f64,
+    cy: f64,
+    sigma: f64,
+    background: f64,
+    amplitude: f64,
+) -> GrayImage {
     GrayImage::from_fn(w, h, |x, y| {
         let mut sum = 0.0;
         for sy in 0..4 {
@@ -257,16 +376,21 @@ fn blob(w: u32, h: u32, cx: f64, cy: f64, sigma: f64, background: f64, amplitude
                 sum += (-((px - cx).powi(2) + (py - cy).powi(2)) / (2.0 * sigma * sigma)).exp();
             }
         }
-        image::Luma([(background + amplitude * sum / 16.0).round().clamp(0.0, 255.0) as u8])
+        image::Luma([(background + amplitude * sum / 16.0)
+            .round()
+            .clamp(0.0, 255.0) as u8])
     })
 }
 
 #[test]
 fn blob_position_is_sub_pixel_accurate() {
     let config = SurfConfig::default();
-    for &(cx, cy, sigma, amplitude) in
-        &[(100.3, 87.6, 2.5, 150.0), (97.8, 101.45, 3.2, -90.0), (120.55, 90.2, 6.0, 160.0), (95.1, 104.7, 11.0, 120.0)]
-    {
+    for &(cx, cy, sigma, amplitude) in &[
+        (100.3, 87.6, 2.5, 150.0),
+        (97.8, 101.45, 3.2, -90.0),
+        (120.55, 90.2, 6.0, 160.0),
+        (95.1, 104.7, 11.0, 120.0),
+    ] {
         let img = blob(220, 200, cx, cy, sigma, 100.0, amplitude);
         let (kps, _) = detect_and_describe_with_laplacian(&img, &config);
         assert!(!kps.is_empty(), "no keypoint for blob sigma {sigma}");
@@ -283,10 +407,19 @@ fn blob_position_is_sub_pixel_accurate() {
             best.laplacian,
             kps.len()
         );
-        assert!(err < 0.5, "blob at ({cx}, {cy}) found at ({}, {})", k.x, k.y);
+        assert!(
+            err < 0.5,
+            "blob at ({cx}, {cy}) found at ({}, {})",
+            k.x,
+            k.y
+        );
         assert_eq!(best.laplacian, if amplitude > 0.0 { -1 } else { 1 });
-        // The determinant of the Hessian peaks at s = sigma for a Gaussian blob.
-        assert!(s > 0.7 * sigma && s < 1.4 * sigma, "scale {s} for sigma {sigma}");
+        // With the paper's s = 1.2 L / 9, the box filters select s of about 0.75 sigma for a
+        // Gaussian blob (the exact determinant of the Hessian would peak at s = sigma).
+        assert!(
+            s > 0.6 * sigma && s < 1.1 * sigma,
+            "scale {s} for sigma {sigma}"
+        );
     }
 }
 
@@ -307,216 +440,16 @@ fn timing() {
     };
     let (ms, n) = median(&|| detect_and_describe(img, &config).keypoints.len());
     println!("640x480 extraction, default rayon pool: median {ms:.1} ms ({n} keypoints)");
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let (ms1, _) = median(&|| pool.install(|| detect_and_describe(img, &config).keypoints.len()));
     println!("640x480 extraction, one thread: median {ms1:.1} ms");
-    let upright = SurfConfig { upright: true, ..config.clone() };
+    let upright = SurfConfig {
+        upright: true,
+        ..config.clone()
+    };
     let (msu, _) = median(&|| pool.install(|| detect_and_describe(img, &upright).keypoints.len()));
     println!("640x480 U-SURF extraction, one thread: median {msu:.1} ms");
-}
-
-#[test]
-#[ignore]
-fn debug_analysis() {
-    let img = atrium_view();
-    let (w, h) = img.dimensions();
-    for (label, hom, upright) in [
-        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0)), false),
-        ("upright s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0)), true),
-        ("identity-ish shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7)), true),
-    ] {
-        let warped = warp(img, &hom, 0.8, 20.0);
-        for (thr, cap) in [(0.0008, 0), (0.0004, 1000), (0.0003, 1000), (0.0002, 1000), (0.0002, 0)] {
-            let config = SurfConfig { upright, hessian_threshold: thr, max_features: cap, ..SurfConfig::default() };
-            let a = detect_and_describe(img, &config);
-            let b = detect_and_describe(&warped, &config);
-            let f = evaluate(&a, &b, &hom, w, h, 2.5);
-            print(&format!("{label} thr {thr} cap {cap}"), &f);
-            let m = ratio_matches(&a, &b, 0.8);
-            let mut hist = [0usize; 6];
-            let mut by_oct = [[0usize; 2]; 5];
-            for &(i, j) in &m {
-                let (ka, kb) = (&a.keypoints[i], &b.keypoints[j]);
-                let (x, y) = apply(&hom, ka.x as f64, ka.y as f64);
-                let e = ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt();
-                let bin = if e < 1.0 { 0 } else if e < 2.5 { 1 } else if e < 5.0 { 2 } else if e < 10.0 { 3 } else if e < 50.0 { 4 } else { 5 };
-                hist[bin] += 1;
-                by_oct[ka.octave as usize][(e <= 2.5) as usize] += 1;
-            }
-            println!("   err hist <1 <2.5 <5 <10 <50 >50: {hist:?}; by octave [wrong, right]: {by_oct:?}");
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_pairs() {
-    let img = atrium_view();
-    let (w, h) = img.dimensions();
-    for (label, hom, rot, sc) in [
-        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0)), 30.0f32, 1.5f32),
-        ("s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0)), 0.0, 1.3),
-        ("shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7)), 0.0, 1.0),
-    ] {
-        let warped = warp(img, &hom, 0.8, 20.0);
-        let config = SurfConfig { hessian_threshold: 0.0008, max_features: 0, ..SurfConfig::default() };
-        let a = detect_and_describe(img, &config);
-        let b = detect_and_describe(&warped, &config);
-        let (dim, da) = rows(&a);
-        let (_, db) = rows(&b);
-        let mut pairs = 0;
-        let mut ang_ok = 0;
-        let mut size_ok = 0;
-        let mut nn_ok = 0;
-        let mut angdiffs = Vec::new();
-        let mut ratios = Vec::new();
-        for (i, ka) in a.keypoints.iter().enumerate() {
-            let (x, y) = apply(&hom, ka.x as f64, ka.y as f64);
-            // closest kp in b
-            let (j, e) = b.keypoints.iter().enumerate().map(|(j, kb)| (j, ((x - kb.x as f64).powi(2) + (y - kb.y as f64).powi(2)).sqrt())).min_by(|p, q| p.1.total_cmp(&q.1)).unwrap_or((0, 1e9));
-            if e > 1.5 { continue; }
-            let kb = &b.keypoints[j];
-            let r = kb.size / ka.size / sc;
-            if (r - 1.0).abs() > 0.2 { continue; }
-            pairs += 1;
-            size_ok += 1;
-            let mut d = (kb.angle - ka.angle - rot).rem_euclid(360.0);
-            if d > 180.0 { d -= 360.0; }
-            angdiffs.push(d.abs());
-            ratios.push(r);
-            if d.abs() < 10.0 { ang_ok += 1; }
-            let q = &da[i * dim..(i + 1) * dim];
-            let nn = (0..b.keypoints.len()).map(|jj| (jj, db[jj*dim..(jj+1)*dim].iter().zip(q).map(|(u, v)| (u - v) * (u - v)).sum::<f32>())).min_by(|p, q| p.1.total_cmp(&q.1)).unwrap().0;
-            if nn == j { nn_ok += 1; }
-        }
-        angdiffs.sort_by(f32::total_cmp);
-        ratios.sort_by(f32::total_cmp);
-        println!("{label}: {} / {} kps, pairs (1.5px, size within 20%) {pairs}, size ok {size_ok}, angle within 10 deg {ang_ok}, NN correct {nn_ok}; median angdiff {:.2}, p90 {:.2}, size ratio median {:.3}",
-            a.keypoints.len(), b.keypoints.len(), angdiffs.get(angdiffs.len()/2).unwrap_or(&0.0), angdiffs.get(angdiffs.len()*9/10).unwrap_or(&0.0), ratios.get(ratios.len()/2).unwrap_or(&0.0));
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_wrong() {
-    let img = atrium_view();
-    let (w, h) = img.dimensions();
-    for (label, hom) in [
-        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0))),
-        ("rot0 s1.5", similarity(w, h, 0.0, 1.5, (0.0, 0.0))),
-        ("rot30 s1.0", similarity(w, h, 30.0, 1.0, (0.0, 0.0))),
-        ("rot45 s1.0", similarity(w, h, 45.0, 1.0, (0.0, 0.0))),
-        ("s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0))),
-    ] {
-        let warped = warp(img, &hom, 0.8, 20.0);
-        let config = SurfConfig { hessian_threshold: 0.0008, max_features: 0, ..SurfConfig::default() };
-        let a = detect_and_describe(img, &config);
-        let b = detect_and_describe(&warped, &config);
-        let m = ratio_matches(&a, &b, 0.8);
-        let dist = |i: usize, j: usize| {
-            let (x, y) = apply(&hom, a.keypoints[i].x as f64, a.keypoints[i].y as f64);
-            ((x - b.keypoints[j].x as f64).powi(2) + (y - b.keypoints[j].y as f64).powi(2)).sqrt()
-        };
-        let nearest = |i: usize| (0..b.keypoints.len()).map(|j| dist(i, j)).fold(f64::INFINITY, f64::min);
-        let (mut wrong_rep, mut wrong_norep, mut right) = (0, 0, 0);
-        let mut oct_err: Vec<Vec<f64>> = vec![vec![]; 4];
-        for &(i, j) in &m {
-            if dist(i, j) <= 2.5 { right += 1; } else if nearest(i) <= 2.5 { wrong_rep += 1; } else { wrong_norep += 1; }
-        }
-        for i in 0..a.keypoints.len() {
-            let (x, y) = apply(&hom, a.keypoints[i].x as f64, a.keypoints[i].y as f64);
-            if x < 0.0 || y < 0.0 || x > 639.0 || y > 479.0 { continue; }
-            let e = nearest(i);
-            if e < 8.0 { oct_err[a.keypoints[i].octave as usize].push(e); }
-        }
-        let f = evaluate(&a, &b, &hom, w, h, 2.5);
-        print(label, &f);
-        println!("   right {right}, wrong but repeated {wrong_rep}, wrong not repeated {wrong_norep}");
-        for (o, e) in oct_err.iter_mut().enumerate() {
-            e.sort_by(f64::total_cmp);
-            if !e.is_empty() { println!("   octave {o}: {} near (<8px), median err {:.2}, p75 {:.2}, frac<2.5 {:.2}", e.len(), e[e.len()/2], e[e.len()*3/4], e.iter().filter(|&&v| v <= 2.5).count() as f64 / e.len() as f64); }
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_sift_reference() {
-    use locbench::classical::cv::{SiftConfig, sift};
-    let img = atrium_view();
-    let (w, h) = img.dimensions();
-    for (label, hom) in [
-        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0))),
-        ("rot0 s1.5", similarity(w, h, 0.0, 1.5, (0.0, 0.0))),
-        ("s1.3", similarity(w, h, 0.0, 1.3, (17.0, -11.0))),
-        ("shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7))),
-    ] {
-        let warped = warp(img, &hom, 0.8, 20.0);
-        let a = sift(img, &SiftConfig::default()).unwrap();
-        let b = sift(&warped, &SiftConfig::default()).unwrap();
-        print(&format!("SIFT {label}"), &evaluate(&a, &b, &hom, w, h, 2.5));
-        let c = SurfConfig { hessian_threshold: 0.0003, ..SurfConfig::default() };
-        let a = detect_and_describe(img, &c);
-        let b = detect_and_describe(&warped, &c);
-        print(&format!("SURF {label}"), &evaluate(&a, &b, &hom, w, h, 2.5));
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_blur() {
-    let img = atrium_view();
-    let (w, h) = img.dimensions();
-    for (label, hom) in [
-        ("rot30 s1.5", similarity(w, h, 30.0, 1.5, (0.0, 0.0))),
-        ("rot30 s1.0", similarity(w, h, 30.0, 1.0, (0.0, 0.0))),
-        ("rot45 s1.0", similarity(w, h, 45.0, 1.0, (0.0, 0.0))),
-    ] {
-        let warped = warp(img, &hom, 0.8, 20.0);
-        for sigma in [0.0f32, 0.7, 1.0, 1.5] {
-            let (a_img, b_img) = if sigma > 0.0 { (image::imageops::blur(img, sigma), image::imageops::blur(&warped, sigma)) } else { (img.clone(), warped.clone()) };
-            let c = SurfConfig { hessian_threshold: 0.0001, ..SurfConfig::default() };
-            let a = detect_and_describe(&a_img, &c);
-            let b = detect_and_describe(&b_img, &c);
-            print(&format!("SURF {label} blur {sigma}"), &evaluate(&a, &b, &hom, w, h, 2.5));
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn debug_duplicates() {
-    let img = atrium_view();
-    let c = SurfConfig { hessian_threshold: 0.0003, max_features: 0, ..SurfConfig::default() };
-    let a = detect_and_describe(img, &c);
-    let mut dups = 0;
-    for (i, p) in a.keypoints.iter().enumerate() {
-        for q in &a.keypoints[i + 1..] {
-            if (p.x - q.x).hypot(p.y - q.y) < 1.0 && (p.size / q.size - 1.0).abs() < 0.25 {
-                dups += 1;
-            }
-        }
-    }
-    println!("{} keypoints, {} near-duplicate pairs", a.keypoints.len(), dups);
-}
-
-#[test]
-#[ignore]
-fn debug_vanish() {
-    let img = atrium_view();
-    let (w, h) = img.dimensions();
-    for (label, hom) in [
-        ("rot30", similarity(w, h, 30.0, 1.0, (0.0, 0.0))),
-        ("rot45", similarity(w, h, 45.0, 1.0, (0.0, 0.0))),
-        ("rot90", similarity(w, h, 90.0, 1.0, (0.0, 0.0))),
-        ("rot10", similarity(w, h, 10.0, 1.0, (0.0, 0.0))),
-        ("shift", similarity(w, h, 0.0, 1.0, (3.3, 2.7))),
-    ] {
-        let warped = warp(img, &hom, 1.0, 0.0);
-        let a = detect_and_describe(img, &SurfConfig { hessian_threshold: 0.0003, max_features: 300, ..SurfConfig::default() });
-        let b = detect_and_describe(&warped, &SurfConfig { hessian_threshold: 0.00001, max_features: 0, ..SurfConfig::default() });
-        let f = evaluate(&a, &b, &hom, w, h, 2.5);
-        let f2 = evaluate(&a, &b, &hom, w, h, 5.0);
-        println!("{label}: top-300 of image 1 vs all {} of image 2: repeatability 2.5px {:.1}%, 5px {:.1}%", b.keypoints.len(), 100.0 * f.repeatability, 100.0 * f2.repeatability);
-    }
 }

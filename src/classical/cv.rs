@@ -270,11 +270,7 @@ fn descriptors_from_mat(mat: &Mat, n: usize, name: &str) -> Result<Descriptors> 
 }
 
 /// A Mat (rows x cols, one channel) holding a copy of row-major `data`.
-fn mat_from_rows<T: opencv::core::DataType>(
-    rows: usize,
-    cols: usize,
-    data: &[T],
-) -> Result<Mat> {
+fn mat_from_rows<T: opencv::core::DataType>(rows: usize, cols: usize, data: &[T]) -> Result<Mat> {
     ensure!(
         data.len() == rows * cols,
         "{} values for {rows} x {cols}",
@@ -400,7 +396,11 @@ pub struct TwoView {
     pub inliers: Vec<bool>,
 }
 
-/// None when fewer than 8 (fundamental) / 5 (essential) points or OpenCV finds no model.
+/// The epipolar geometry of matched pixels `p1[i]` <-> `p2[i]`: OpenCV's RANSAC
+/// (findFundamentalMat FM_RANSAC / findEssentialMat RANSAC with the camera matrix), then the
+/// model refined on its inliers and the inliers re-classified (`refine`); the matrix has unit
+/// Frobenius norm when refined. None when fewer than 8 (fundamental) / 5 (essential) points or
+/// OpenCV finds no model.
 pub fn two_view(
     p1: &[[f64; 2]],
     p2: &[[f64; 2]],

@@ -154,6 +154,12 @@ pub struct FeatureBank {
     pub extract_ms: Vec<f64>,
 }
 
+/// The hash of the code behind a cached stage, part of its key, so that a change to the
+/// extractors, k-means or the map builder recomputes instead of reusing stale outputs.
+fn source_hash(parts: &[&str]) -> String {
+    blake3::hash(parts.concat().as_bytes()).to_hex().to_string()
+}
+
 /// Features of one split, from the cache or extracted on all cores.
 pub fn split_features(
     dataset: &Dataset,
@@ -165,7 +171,9 @@ pub fn split_features(
 ) -> Result<(FeatureBank, String)> {
     let frames: Vec<&Frame> = dataset.split(split).collect();
     let images: Vec<String> = frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect();
-    let key = key_of(&(dataset.root.canonicalize().unwrap_or(dataset.root.clone()), &images, kind, config.feature_params(kind)));
+    let code = source_hash(&[include_str!("features.rs"), include_str!("surf.rs"), include_str!("cv.rs")]);
+    let root = dataset.root.canonicalize().unwrap_or(dataset.root.clone());
+    let key = key_of(&(root, &images, kind, config.feature_params(kind), code));
     let (path, _) = cache.get_or_build("features", &key, |out| {
         let bar = progress_bar(frames.len() as u64, &format!("{} {split}", kind.name()), quiet);
         let extracted: Vec<(Features, f64)> = frames
@@ -240,13 +248,15 @@ pub struct ClassicalRun {
     pub training_set: String,
     pub sequence: String,
     pub training_images: Vec<String>,
+    pub training_poses: Vec<Pose>,
     pub queries: Vec<QueryRecord>,
 }
 
 impl ClassicalRun {
     /// Fraction of queries whose top k holds a training image within `metres` and
     /// `degrees` of the query.
-    pub fn retrieval_quality(&self, training: &[Pose], metres: f64, degrees: f64) -> f64 {
+    pub fn retrieval_quality(&self, metres: f64, degrees: f64) -> f64 {
+        let training = &self.training_poses;
         let good = self
             .queries
             .iter()
@@ -303,6 +313,7 @@ pub fn run(
         training_set: training_set.to_string(),
         sequence: sequence.to_string(),
         training_images: db.frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect(),
+        training_poses: db.frames.iter().map(|f| f.pose).collect(),
         queries: records,
     })
 }
@@ -325,7 +336,8 @@ fn database<'a>(
         features.extend(bank.features);
         keys.push(key);
     }
-    let vocab_key = key_of(&(&keys, config.words, config.vocabulary_samples, config.kmeans_iterations, seed));
+    let code = source_hash(&[include_str!("vocabulary.rs")]);
+    let vocab_key = key_of(&(&keys, config.words, config.vocabulary_samples, config.kmeans_iterations, seed, code));
     let (path, _) = cache.get_or_build("vocabulary", &vocab_key, |out| {
         let refs: Vec<&Features> = features.iter().collect();
         let v = Vocabulary::train(&refs, config.words, config.vocabulary_samples, config.kmeans_iterations, seed)?;
@@ -334,7 +346,9 @@ fn database<'a>(
     let vocabulary: Vocabulary = read_postcard(&path.join("vocabulary.bin"))?;
     let histograms = features.par_iter().map(|f| vocabulary.histogram(&f.descriptors)).collect();
     let map = if config.methods.contains(&PoseMethod::Pnp) {
-        let map_key = key_of(&(&keys, &config.map, config.ratio, &config.ransac, &dataset.camera));
+        let code = source_hash(&[include_str!("map.rs"), include_str!("cv.rs")]);
+        let depth: Vec<_> = frames.iter().map(|f| &f.depth).collect();
+        let map_key = key_of(&(&keys, &config.map, config.ratio, &config.ransac, &dataset.camera, depth, code));
         let (path, _) = cache.get_or_build("map", &map_key, |out| {
             let m = map::build(dataset, &frames, &features, config.ratio, &config.ransac, &config.map)?;
             write_postcard(&out.join("map.bin"), &m)

@@ -24,11 +24,29 @@ pub struct PreparedData {
 /// Cache stage name of generated data sets.
 pub const STAGE: &str = "data";
 
+/// The generator's own source: part of every data key, so that a change to the scenes, the
+/// renderer or the trajectories renders the data again instead of reusing stale images.
+const GENERATOR_SOURCE: [&str; 12] = [
+    include_str!("../scene/mod.rs"),
+    include_str!("../scene/atrium.rs"),
+    include_str!("../scene/quadrotor.rs"),
+    include_str!("../scene/texture.rs"),
+    include_str!("../render/mod.rs"),
+    include_str!("../render/post.rs"),
+    include_str!("../render/shadow.rs"),
+    include_str!("../render/texture.rs"),
+    include_str!("generate/mod.rs"),
+    include_str!("generate/atrium.rs"),
+    include_str!("generate/quadrotor.rs"),
+    include_str!("manifest.rs"),
+];
+
 /// The cache key of a suite's generated data (None for imported data).
 pub fn data_key(suite: &Suite) -> Option<String> {
+    let source = blake3::hash(GENERATOR_SOURCE.concat().as_bytes()).to_hex().to_string();
     match &suite.data {
-        DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed))),
-        DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed))),
+        DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed, source))),
+        DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed, source))),
         DataSpec::Import(_) => None,
     }
 }

@@ -76,3 +76,14 @@ pub fn to_markdown(runs: &[ClassicalRun], methods: &[PoseMethod]) -> String {
     }
     s
 }
+
+/// Retrieval quality (seed 001 retrieves, this measures): the share of queries whose top k
+/// holds a training image within 5 m and 20 degrees of the query.
+pub fn retrieval_markdown(runs: &[ClassicalRun]) -> String {
+    let mut s = String::from("| features | training set | sequence | top-k within 5 m, 20° |\n|---|---|---|---:|\n");
+    for run in runs {
+        let q = run.retrieval_quality(5.0, 20.0);
+        writeln!(s, "| {} | {} | {} | {:.1}% |", run.feature.name(), run.training_set, run.sequence, 100.0 * q).unwrap();
+    }
+    s
+}

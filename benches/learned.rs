@@ -1,0 +1,125 @@
+//! Throughput of the learned regressors at a small suite size on this machine: training and
+//! inference images per second and analytic FLOPs per image (convolutions and dense layers,
+//! 2 per multiply-add; training counted as 3x the forward pass), so GFLOP/s shows. Then one
+//! small network on flex and ndarray side by side.
+//!
+//! `cargo bench --bench learned` (env: LEARNED_BENCH_WIDTH, LEARNED_BENCH_INPUT, LEARNED_BENCH_N).
+
+use std::path::{Path, PathBuf};
+
+use burn::tensor::{Device, Tensor};
+use locbench::learned::backbone::BackboneKind;
+use locbench::learned::layers::count_flops;
+use locbench::learned::{
+    HeadKind, LearnedConfig, LossKind, Regressor, Target, TrainOptions, train,
+};
+
+fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn images(dir: &Path, n: usize, side: usize) -> Vec<(PathBuf, Target)> {
+    (0..n)
+        .map(|i| {
+            let img = image::RgbImage::from_fn(side as u32, side as u32, |x, y| {
+                image::Rgb([
+                    (x * 7 + i as u32 * 13) as u8,
+                    (y * 5) as u8,
+                    ((x ^ y) * 3) as u8,
+                ])
+            });
+            let path = dir.join(format!("{i}.png"));
+            img.save(&path).unwrap();
+            let pose = locbench::geometry::Pose::new(
+                nalgebra::Vector3::new(i as f64, (i % 3) as f64, 0.5),
+                nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, i as f64 * 0.1),
+            );
+            (path, Target::Pose(pose))
+        })
+        .collect()
+}
+
+fn forward_flops(cfg: &LearnedConfig) -> u64 {
+    let device = Device::flex();
+    let m = Regressor::new(cfg, &device);
+    let x = Tensor::<4>::zeros([1, 3, cfg.input[1], cfg.input[0]], &device);
+    count_flops(|| m.forward(x, None)).1
+}
+
+fn run(cfg: &LearnedConfig, data: &[(PathBuf, Target)]) -> (f64, f64) {
+    let (model, log) = train(cfg, data, &TrainOptions { quiet: true }).unwrap();
+    let train_ips = log.epochs.last().unwrap().images_per_second;
+    let paths: Vec<PathBuf> = data.iter().map(|(p, _)| p.clone()).collect();
+    let _ = model
+        .predict(&paths[..cfg.batch_size.min(paths.len())], cfg.batch_size)
+        .unwrap();
+    let p = model.predict(&paths, 16).unwrap();
+    (train_ips, 1.0 / p.seconds_per_image)
+}
+
+fn main() {
+    let width: f64 = env("LEARNED_BENCH_WIDTH", 0.25);
+    let side: usize = env("LEARNED_BENCH_INPUT", 64);
+    let n: usize = env("LEARNED_BENCH_N", 32);
+    let dir = tempfile::tempdir().unwrap();
+    let data = images(dir.path(), n, side);
+    let base = LearnedConfig {
+        width,
+        input: [side, side],
+        epochs: 2,
+        batch_size: 8,
+        lr: 1e-4,
+        validation_fraction: 0.0,
+        head: HeadKind::Gelu,
+        loss: LossKind::Static,
+        ..Default::default()
+    };
+    println!(
+        "learned bench: width {width}, input {side}x{side}, {n} images, batch 8, {} threads",
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:<16} {:>10} {:>10} {:>10} {:>12} {:>12}",
+        "backbone", "MFLOP/img", "train/s", "infer/s", "train GF/s", "infer GF/s"
+    );
+    for kind in BackboneKind::ALL {
+        let cfg = LearnedConfig {
+            backbone: kind,
+            name: kind.name().into(),
+            ..base.clone()
+        };
+        let flops = forward_flops(&cfg) as f64;
+        let (t, i) = run(&cfg, &data);
+        println!(
+            "{:<16} {:>10.1} {:>10.1} {:>10.1} {:>12.2} {:>12.2}",
+            kind.name(),
+            flops / 1e6,
+            t,
+            i,
+            3.0 * flops * t / 1e9,
+            flops * i / 1e9
+        );
+    }
+    println!("\nbackends, squeezeposenet at width {width}, {side}x{side}:");
+    for backend in ["flex", "ndarray"] {
+        let cfg = LearnedConfig {
+            backbone: BackboneKind::Squeezeposenet,
+            head: HeadKind::Posenet,
+            backend: backend.into(),
+            ..base.clone()
+        };
+        let flops = forward_flops(&cfg) as f64;
+        let (t, i) = run(&cfg, &data);
+        println!(
+            "{:<8} train {:>8.1} img/s ({:.2} GFLOP/s)  infer {:>8.1} img/s ({:.2} GFLOP/s)",
+            backend,
+            t,
+            3.0 * flops * t / 1e9,
+            i,
+            flops * i / 1e9
+        );
+    }
+}

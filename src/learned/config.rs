@@ -1,0 +1,175 @@
+//! The configuration of one learned regressor: what the suite embeds as a `[[learned]]` entry.
+
+use serde::{Deserialize, Serialize};
+
+use super::backbone::BackboneKind;
+
+/// The pose head.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HeadKind {
+    /// Seed 001: a fully connected layer (2048 x width, Leaky ReLU) and two dense output
+    /// layers, position (3) and orientation (4, normalized).
+    Posenet,
+    /// Seed 000: two heads, each Linear(features, 1024 x width), GELU, Linear(., 3 or 4);
+    /// the orientation normalized.
+    Gelu,
+    /// Seed 002: a single dense layer with 4 outputs (x, y, z, theta in radians).
+    Xyztheta,
+}
+
+/// The training loss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LossKind {
+    /// `L_p + beta * L_o` (seed 001, beta = 500).
+    Static,
+    /// `L_p exp(-s_p) + s_p + L_o exp(-s_o) + s_o`, s_p and s_o trained with the network
+    /// (seed 000).
+    Learned,
+    /// Seed 002: `|xyz - xyz_hat|^2 + lambda |cos(theta) - cos(theta_hat)|`. Blind to the
+    /// sign of theta.
+    Cosine,
+    /// `|xyz - xyz_hat|^2 + lambda (1 - cos(theta - theta_hat))`: sign-aware.
+    Angular,
+}
+
+/// Augmentation applied to training images each time they are drawn. All off by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Augment {
+    /// Largest random shift (crop offset), as a fraction of the image side.
+    pub shift: f64,
+    /// Largest in-plane rotation, degrees (labels are not changed).
+    pub rotation_deg: f64,
+    /// Colour jitter amplitude: brightness, contrast and saturation factors in [1 - j, 1 + j].
+    pub jitter: f64,
+    /// Domain randomization (seed 002): contrast in [0.5, 1.5], brightness in [0.6, 1.4] and a
+    /// hue rotation uniform over the circle.
+    pub randomize: bool,
+}
+
+impl Default for Augment {
+    fn default() -> Self {
+        Augment {
+            shift: 0.0,
+            rotation_deg: 0.0,
+            jitter: 0.0,
+            randomize: false,
+        }
+    }
+}
+
+impl Augment {
+    pub fn is_off(&self) -> bool {
+        self.shift == 0.0 && self.rotation_deg == 0.0 && self.jitter == 0.0 && !self.randomize
+    }
+}
+
+/// One learned regressor. Defaults follow the papers where they say (seed 002: Adam, lr 1e-4,
+/// batch 4, 20 epochs, lr / 10 at epochs 5 and 12; seed 001: beta = 500); the rest (width 1,
+/// 224 x 224 input, lambda 1, validation 10 %) are ours.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearnedConfig {
+    pub name: String,
+    pub backbone: BackboneKind,
+    pub head: HeadKind,
+    pub loss: LossKind,
+    /// Channel (and head width) multiplier.
+    pub width: f64,
+    /// Network input `[width, height]` in pixels; images are resized to it once, at load.
+    pub input: [usize; 2],
+    pub epochs: usize,
+    pub batch_size: usize,
+    pub lr: f64,
+    pub weight_decay: f64,
+    /// 0-based epochs from which the learning rate is multiplied by `lr_decay_factor` (as
+    /// PyTorch's MultiStepLR).
+    pub lr_decay_epochs: Vec<usize>,
+    pub lr_decay_factor: f64,
+    pub beta: f64,
+    pub lambda: f64,
+    /// Initial s_p and s_o of the learned loss.
+    pub s_p_init: f64,
+    pub s_o_init: f64,
+    /// The head also sees the previous frame's features (seed 000): its input is doubled.
+    pub use_prior: bool,
+    pub augment: Augment,
+    /// "flex" (default), "ndarray", "cuda" or "wgpu" (the last two need cargo features).
+    pub backend: String,
+    pub validation_fraction: f64,
+    /// A checkpoint folder to initialize the weights from (same architecture).
+    pub init_from: Option<String>,
+    pub seed: u64,
+}
+
+impl Default for LearnedConfig {
+    fn default() -> Self {
+        LearnedConfig {
+            name: "learned".into(),
+            backbone: BackboneKind::Resnet18,
+            head: HeadKind::Gelu,
+            loss: LossKind::Static,
+            width: 1.0,
+            input: [224, 224],
+            epochs: 20,
+            batch_size: 4,
+            lr: 1e-4,
+            weight_decay: 0.0,
+            lr_decay_epochs: vec![5, 12],
+            lr_decay_factor: 0.1,
+            beta: 500.0,
+            lambda: 1.0,
+            s_p_init: 0.0,
+            s_o_init: -3.0,
+            use_prior: false,
+            augment: Augment::default(),
+            backend: "flex".into(),
+            validation_fraction: 0.1,
+            init_from: None,
+            seed: 0,
+        }
+    }
+}
+
+impl LearnedConfig {
+    /// Whether the network regresses seed 002's (x, y, z, theta) instead of a 6-DoF pose.
+    pub fn is_xyztheta(&self) -> bool {
+        self.head == HeadKind::Xyztheta
+    }
+
+    pub fn validate(&self) -> anyhow::Result<()> {
+        let min = self.backbone.min_input();
+        anyhow::ensure!(
+            self.input[0] >= min && self.input[1] >= min,
+            "input must be at least {min} x {min}"
+        );
+        anyhow::ensure!(self.width > 0.0, "width must be positive");
+        anyhow::ensure!(self.batch_size > 0, "batch_size must be positive");
+        anyhow::ensure!(
+            (0.0..1.0).contains(&self.validation_fraction),
+            "validation_fraction must be in [0, 1)"
+        );
+        let pose_loss = matches!(self.loss, LossKind::Static | LossKind::Learned);
+        anyhow::ensure!(
+            pose_loss != self.is_xyztheta(),
+            "loss {:?} does not fit head {:?} (static/learned go with posenet/gelu, cosine/angular with xyztheta)",
+            self.loss,
+            self.head
+        );
+        super::device_for(&self.backend)?;
+        Ok(())
+    }
+
+    /// The learning rate in a 0-based epoch.
+    pub fn lr_at(&self, epoch: usize) -> f64 {
+        let n = self.lr_decay_epochs.iter().filter(|&&d| d <= epoch).count();
+        self.lr * self.lr_decay_factor.powi(n as i32)
+    }
+
+    /// The hash of the config (the cache key part that it contributes).
+    pub fn hash(&self) -> String {
+        crate::cache::key_of(self)
+    }
+}

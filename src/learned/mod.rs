@@ -1,0 +1,339 @@
+//! Learned absolute pose regression on burn 0.22 (runtime-dispatch API): backbones from the
+//! three seed papers, their heads and losses, a training loop on `burn::optim`, batched
+//! inference, and checkpoints in burn's file format with a JSON of the config and the
+//! normalization beside them.
+//!
+//! Stages talk through plain types: training takes `(image path, Target)` pairs and returns a
+//! [`TrainedModel`] and a [`TrainingLog`]; prediction takes image paths and returns
+//! [`Target`]s (or [`Pose`]s) with the time per image.
+
+pub mod backbone;
+pub mod config;
+pub mod images;
+pub mod layers;
+pub mod model;
+mod train;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use burn::module::Module;
+use burn::tensor::{Device, Tensor, TensorData};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+pub use backbone::BackboneKind;
+pub use config::{Augment, HeadKind, LearnedConfig, LossKind};
+pub use model::Regressor;
+pub use train::{EpochRecord, TrainOptions, TrainingLog, train};
+
+use crate::cache::{Cache, Origin};
+use crate::geometry::{Pose, canonical};
+
+/// What a network regresses for one image.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Target {
+    /// A 6-DoF camera-to-world pose.
+    Pose(Pose),
+    /// Seed 002's object position in the camera frame (metres) and yaw (degrees).
+    XyzTheta { xyz: [f64; 3], theta_deg: f64 },
+}
+
+impl Target {
+    pub fn position(&self) -> [f64; 3] {
+        match self {
+            Target::Pose(p) => [p.position.x, p.position.y, p.position.z],
+            Target::XyzTheta { xyz, .. } => *xyz,
+        }
+    }
+
+    /// The pose, if this is one.
+    pub fn pose(&self) -> Option<Pose> {
+        match self {
+            Target::Pose(p) => Some(*p),
+            _ => None,
+        }
+    }
+}
+
+/// Seed 002's labels (`labels.csv` beside a quadrotor data set) as targets, by image name.
+pub fn quadrotor_targets(root: &Path) -> Result<Vec<(PathBuf, Target)>> {
+    Ok(crate::data::generate::quadrotor::read_labels(root)?
+        .into_iter()
+        .map(|l| {
+            (
+                root.join(&l.image),
+                Target::XyzTheta {
+                    xyz: [l.x, l.y, l.z],
+                    theta_deg: l.theta_deg,
+                },
+            )
+        })
+        .collect())
+}
+
+/// Angle between two yaws in degrees, in [0, 180].
+pub fn theta_error_deg(a_deg: f64, b_deg: f64) -> f64 {
+    let d = (a_deg - b_deg).to_radians();
+    d.sin().atan2(d.cos()).abs().to_degrees()
+}
+
+/// Position error (metres) and orientation error (degrees) of an estimate.
+pub fn target_errors(gt: &Target, est: &Target) -> (f64, f64) {
+    match (gt, est) {
+        (Target::Pose(a), Target::Pose(b)) => (
+            crate::geometry::position_error(a, b),
+            crate::geometry::rotation_error_deg(a, b),
+        ),
+        (
+            Target::XyzTheta {
+                xyz: a,
+                theta_deg: ta,
+            },
+            Target::XyzTheta {
+                xyz: b,
+                theta_deg: tb,
+            },
+        ) => {
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            (d, theta_error_deg(*ta, *tb))
+        }
+        _ => (f64::INFINITY, f64::INFINITY),
+    }
+}
+
+/// The normalization a model was trained with, stored beside its weights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Normalization {
+    /// Training mean and spread of the position (or xyz) targets, per axis.
+    pub pos_mean: [f64; 3],
+    pub pos_std: [f64; 3],
+    /// Per-channel pixel mean and spread (pixels in [0, 1]).
+    pub pixel_mean: [f32; 3],
+    pub pixel_std: [f32; 3],
+}
+
+/// A trained network with what is needed to use it.
+#[derive(Debug, Clone)]
+pub struct TrainedModel {
+    pub config: LearnedConfig,
+    pub norm: Normalization,
+    /// The network in inference mode on the config's (non-autodiff) device.
+    pub model: Regressor,
+    pub device: Device,
+}
+
+/// The device for a backend name.
+pub fn device_for(backend: &str) -> Result<Device> {
+    match backend {
+        "flex" => Ok(Device::flex()),
+        #[allow(deprecated)]
+        "ndarray" => Ok(Device::ndarray()),
+        #[cfg(feature = "cuda")]
+        "cuda" => Ok(Device::cuda(0)),
+        #[cfg(feature = "wgpu")]
+        "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        "cuda" | "wgpu" => {
+            bail!("backend {backend:?} needs locbench built with the cargo feature {backend:?}")
+        }
+        other => bail!("unknown backend {other:?} (flex, ndarray, cuda, wgpu)"),
+    }
+}
+
+/// Images `[n, 3, h, w]`, normalized, from in-memory images.
+pub(crate) fn image_batch(
+    images: &[&images::Chw],
+    norm: &Normalization,
+    device: &Device,
+) -> Tensor<4> {
+    let (w, h) = (images[0].w, images[0].h);
+    let plane = w * h;
+    let mut data = Vec::with_capacity(images.len() * 3 * plane);
+    for im in images {
+        for c in 0..3 {
+            let (m, s) = (norm.pixel_mean[c], norm.pixel_std[c]);
+            data.extend(
+                im.data[c * plane..(c + 1) * plane]
+                    .iter()
+                    .map(|v| (v - m) / s),
+            );
+        }
+    }
+    Tensor::from_data(TensorData::new(data, [images.len(), 3, h, w]), device)
+}
+
+/// A target in the network's layout: standardized position, then quaternion (w, x, y, z) or
+/// theta in radians.
+pub(crate) fn target_row(t: &Target, norm: &Normalization) -> Vec<f32> {
+    let p = t.position();
+    let mut row: Vec<f32> = (0..3)
+        .map(|i| ((p[i] - norm.pos_mean[i]) / norm.pos_std[i]) as f32)
+        .collect();
+    match t {
+        Target::Pose(pose) => {
+            let q = canonical(pose.rotation);
+            row.extend([q.w as f32, q.i as f32, q.j as f32, q.k as f32]);
+        }
+        Target::XyzTheta { theta_deg, .. } => row.push(theta_deg.to_radians() as f32),
+    }
+    row
+}
+
+/// A network output row back to a target.
+pub(crate) fn row_target(row: &[f32], norm: &Normalization, xyztheta: bool) -> Target {
+    let p: Vec<f64> = (0..3)
+        .map(|i| row[i] as f64 * norm.pos_std[i] + norm.pos_mean[i])
+        .collect();
+    if xyztheta {
+        let t = row[3] as f64;
+        Target::XyzTheta {
+            xyz: [p[0], p[1], p[2]],
+            theta_deg: t.sin().atan2(t.cos()).to_degrees(),
+        }
+    } else {
+        let q = Quaternion::new(row[3] as f64, row[4] as f64, row[5] as f64, row[6] as f64);
+        let q = if q.norm() > 1e-12 {
+            UnitQuaternion::from_quaternion(q)
+        } else {
+            UnitQuaternion::identity()
+        };
+        Target::Pose(Pose::new(Vector3::new(p[0], p[1], p[2]), canonical(q)))
+    }
+}
+
+/// Predictions for a list of images, with timings.
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    pub targets: Vec<Target>,
+    /// Network time (forward pass and read-back) per image, seconds.
+    pub seconds_per_image: f64,
+    /// Image loading and resizing per image, seconds.
+    pub load_seconds_per_image: f64,
+}
+
+impl TrainedModel {
+    /// Predicts targets for images in batches of `batch_size`. With `use_prior`, each image's
+    /// previous frame is the one before it in `images` (the first sees itself).
+    pub fn predict(&self, images: &[PathBuf], batch_size: usize) -> Result<Prediction> {
+        let t0 = Instant::now();
+        let paths: Vec<&Path> = images.iter().map(|p| p.as_path()).collect();
+        let loaded = images::load_all(&paths, self.config.input)?;
+        let load = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let mut targets = Vec::with_capacity(images.len());
+        let bs = batch_size.max(1);
+        for start in (0..loaded.len()).step_by(bs) {
+            let end = (start + bs).min(loaded.len());
+            let batch: Vec<&images::Chw> = loaded[start..end].iter().collect();
+            let x = image_batch(&batch, &self.norm, &self.device);
+            let prior = self.config.use_prior.then(|| {
+                let prev: Vec<&images::Chw> =
+                    (start..end).map(|i| &loaded[i.saturating_sub(1)]).collect();
+                image_batch(&prev, &self.norm, &self.device)
+            });
+            let out = self.model.forward(x, prior);
+            let d = out.dims()[1];
+            let v: Vec<f32> = out
+                .into_data()
+                .try_to_vec::<f32>()
+                .map_err(|e| anyhow::anyhow!("reading output: {e:?}"))?;
+            for row in v.chunks(d) {
+                targets.push(row_target(row, &self.norm, self.config.is_xyztheta()));
+            }
+        }
+        let n = images.len().max(1) as f64;
+        Ok(Prediction {
+            targets,
+            seconds_per_image: t1.elapsed().as_secs_f64() / n,
+            load_seconds_per_image: load / n,
+        })
+    }
+
+    /// Poses for images (an error for an (x, y, z, theta) model).
+    pub fn predict_poses(&self, images: &[PathBuf], batch_size: usize) -> Result<(Vec<Pose>, f64)> {
+        let p = self.predict(images, batch_size)?;
+        let poses = p
+            .targets
+            .iter()
+            .map(|t| {
+                t.pose()
+                    .context("this model regresses (x, y, z, theta), not poses")
+            })
+            .collect::<Result<_>>()?;
+        Ok((poses, p.seconds_per_image))
+    }
+
+    /// Writes `model.bpk` (burn's file format) and `meta.json` (config, its hash,
+    /// normalization) into `dir`.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        self.model
+            .clone()
+            .save_file(dir.join(WEIGHTS_FILE))
+            .map_err(|e| anyhow::anyhow!("saving weights: {e:?}"))?;
+        let meta = Meta {
+            config: self.config.clone(),
+            config_hash: self.config.hash(),
+            norm: self.norm.clone(),
+        };
+        std::fs::write(dir.join(META_FILE), serde_json::to_vec_pretty(&meta)?)?;
+        Ok(())
+    }
+
+    /// Loads a checkpoint saved by [`TrainedModel::save`], on `backend` (default: the one in
+    /// its config).
+    pub fn load(dir: &Path, backend: Option<&str>) -> Result<Self> {
+        let meta: Meta = serde_json::from_slice(
+            &std::fs::read(dir.join(META_FILE))
+                .with_context(|| format!("reading {}", dir.join(META_FILE).display()))?,
+        )?;
+        let mut config = meta.config;
+        if let Some(b) = backend {
+            config.backend = b.to_string();
+        }
+        let device = device_for(&config.backend)?;
+        let model = Regressor::new(&config, &device)
+            .try_load_file(dir.join(WEIGHTS_FILE))
+            .map_err(|e| anyhow::anyhow!("loading {}: {e:?}", dir.join(WEIGHTS_FILE).display()))?
+            .valid();
+        Ok(TrainedModel {
+            config,
+            norm: meta.norm,
+            model,
+            device,
+        })
+    }
+}
+
+pub const WEIGHTS_FILE: &str = "model.bpk";
+pub const META_FILE: &str = "meta.json";
+pub const LOG_FILE: &str = "log.json";
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Meta {
+    config: LearnedConfig,
+    config_hash: String,
+    norm: Normalization,
+}
+
+/// Trains through the cache: the entry under stage `learned` is keyed by the config and the
+/// training pairs (paths and targets, not image contents) and holds the checkpoint and the
+/// log.
+pub fn train_cached(
+    cache: &Cache,
+    config: &LearnedConfig,
+    data: &[(PathBuf, Target)],
+    quiet: bool,
+) -> Result<(TrainedModel, TrainingLog, Origin)> {
+    let key = crate::cache::key_of(&(config, data));
+    let (dir, origin) = cache.get_or_build("learned", &key, |tmp| {
+        let (model, log) = train(config, data, &TrainOptions { quiet })?;
+        model.save(tmp)?;
+        std::fs::write(tmp.join(LOG_FILE), serde_json::to_vec_pretty(&log)?)?;
+        Ok(())
+    })?;
+    let model = TrainedModel::load(&dir, None)?;
+    let log: TrainingLog = serde_json::from_slice(&std::fs::read(dir.join(LOG_FILE))?)?;
+    Ok((model, log, origin))
+}

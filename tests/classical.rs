@@ -1,0 +1,94 @@
+//! The classical pipeline end to end on a small rendered atrium: PnP localizes the
+//! medium-coverage queries, the run is deterministic, and the map also works without depth
+//! (triangulated from the training poses), as it must for data sets that have none.
+
+use std::path::Path;
+
+use locbench::cache::Cache;
+use locbench::classical::pipeline::{self, ClassicalConfig, ClassicalRun, FeatureKind, PoseMethod};
+use locbench::data::prepare::prepare;
+use locbench::geometry::{position_error, rotation_error_deg};
+use locbench::suite::Suite;
+
+const SUITE: &str = r#"
+name = "classical-test"
+seed = 11
+sequences = ["medium"]
+[data.atrium]
+width = 320
+height = 240
+real = 90
+medium = 8
+low = 1
+diverge_medium = 0
+diverge_low = 0
+pedestrians = false
+[[training_sets]]
+name = "Real"
+splits = ["real"]
+"#;
+
+fn config() -> ClassicalConfig {
+    ClassicalConfig {
+        features: vec![FeatureKind::Sift],
+        methods: vec![PoseMethod::Retrieval, PoseMethod::Pnp],
+        vocabulary_samples: 20_000,
+        top_k: 5,
+        ..Default::default()
+    }
+}
+
+/// Queries that `method` put within 0.5 m and 5 degrees.
+fn good(run: &ClassicalRun, method: PoseMethod) -> usize {
+    run.queries
+        .iter()
+        .filter(|q| {
+            let e = q.estimates.iter().find(|e| e.method == method).unwrap();
+            !e.fallback && e.pose.is_some_and(|p| position_error(&q.ground_truth, &p) <= 0.5 && rotation_error_deg(&q.ground_truth, &p) <= 5.0)
+        })
+        .count()
+}
+
+fn without_times(run: &ClassicalRun) -> String {
+    let mut run = run.clone();
+    run.queries.iter_mut().for_each(|q| q.times = Default::default());
+    serde_json::to_string(&run).unwrap()
+}
+
+#[test]
+fn pnp_localizes_medium_queries_deterministically_with_and_without_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = Suite::parse(SUITE, Path::new("classical-test.toml")).unwrap();
+    let cache = Cache::new(dir.path().join("cache"));
+    let data = prepare(&suite, &cache, true).unwrap();
+    let config = config();
+    let run = || pipeline::run(&data.dataset, FeatureKind::Sift, "Real", &["real".into()], "medium", &config, suite.seed, &cache, true).unwrap();
+    let first = run();
+    assert_eq!(first.queries.len(), 8);
+    let pnp = good(&first, PoseMethod::Pnp);
+    println!("pnp with depth: {pnp}/8 within 0.5 m, 5 deg; retrieval: {}/8", good(&first, PoseMethod::Retrieval));
+    assert!(pnp >= 6, "pnp localized only {pnp} of 8 medium queries");
+    // Every query gets an estimate from every method; matches and inliers per retrieved image.
+    for q in &first.queries {
+        assert_eq!(q.estimates.len(), 2);
+        assert_eq!(q.retrieved.len(), 5);
+        assert_eq!(q.matches.len(), 5);
+        assert!(q.inliers.iter().zip(&q.matches).all(|(i, m)| i <= m));
+    }
+
+    // Seeded and cached: a second run (features, words and map from the cache) and a run
+    // from a fresh cache give the same records.
+    assert_eq!(without_times(&first), without_times(&run()));
+    let fresh = Cache::new(dir.path().join("fresh"));
+    let again = pipeline::run(&data.dataset, FeatureKind::Sift, "Real", &["real".into()], "medium", &config, suite.seed, &fresh, true).unwrap();
+    assert_eq!(without_times(&first), without_times(&again));
+
+    // The same images without depth: the map is triangulated between covisible training
+    // cameras with their known poses.
+    let mut no_depth = data.dataset.clone();
+    no_depth.frames.iter_mut().for_each(|f| f.depth = None);
+    let triangulated = pipeline::run(&no_depth, FeatureKind::Sift, "Real", &["real".into()], "medium", &config, suite.seed, &cache, true).unwrap();
+    let pnp = good(&triangulated, PoseMethod::Pnp);
+    println!("pnp with a triangulated map: {pnp}/8 within 0.5 m, 5 deg");
+    assert!(pnp >= 5, "pnp on the triangulated map localized only {pnp} of 8");
+}

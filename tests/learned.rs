@@ -1,0 +1,335 @@
+//! Learned regressors: shapes, CBAM by hand, the learned loss's gradient, a small fit,
+//! checkpoints.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Param;
+use burn::tensor::{Device, Tensor, TensorData};
+use locbench::geometry::Pose;
+use locbench::learned::backbone::{Backbone, BackboneKind, Cbam};
+use locbench::learned::layers::count_flops;
+use locbench::learned::model::learned_loss;
+use locbench::learned::{
+    HeadKind, LearnedConfig, LossKind, Regressor, Target, TrainOptions, TrainedModel, train,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+
+fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().try_to_vec::<f32>().unwrap()
+}
+
+#[test]
+fn every_backbone_gives_its_feature_length_and_the_model_seven_outputs() {
+    let device = Device::flex();
+    device.seed(1);
+    for kind in BackboneKind::ALL {
+        let width = 0.125;
+        let input = [32, 40];
+        let backbone = Backbone::new(kind, width, &device);
+        let x = Tensor::<4>::random(
+            [2, 3, input[1], input[0]],
+            burn::tensor::Distribution::Default,
+            &device,
+        );
+        let (f, flops) = count_flops(|| backbone.forward(x.clone()));
+        assert_eq!(f.dims(), [2, kind.out_dim(width, input)], "{}", kind.name());
+        assert!(flops > 0, "{}", kind.name());
+        let cfg = LearnedConfig {
+            backbone: kind,
+            width,
+            input,
+            head: HeadKind::Posenet,
+            ..Default::default()
+        };
+        let out = Regressor::new(&cfg, &device).forward(x.clone(), None);
+        assert_eq!(out.dims(), [2, 7], "{}", kind.name());
+        let v = to_vec(out);
+        for row in v.chunks(7) {
+            let n: f32 = row[3..].iter().map(|q| q * q).sum::<f32>().sqrt();
+            assert!(
+                (n - 1.0).abs() < 1e-4,
+                "{} orientation not normalized: {n}",
+                kind.name()
+            );
+        }
+    }
+    // Seed 002's head, and use_prior doubling the head's input.
+    let cfg = LearnedConfig {
+        backbone: BackboneKind::Squeezenet,
+        width: 0.125,
+        input: [32, 32],
+        head: HeadKind::Xyztheta,
+        loss: LossKind::Angular,
+        use_prior: true,
+        ..Default::default()
+    };
+    let m = Regressor::new(&cfg, &device);
+    let x = Tensor::<4>::zeros([3, 3, 32, 32], &device);
+    assert_eq!(m.forward(x.clone(), Some(x),).dims(), [3, 4]);
+}
+
+#[test]
+fn cbam_matches_a_hand_computation() {
+    let device = Device::flex();
+    let mut cbam = Cbam::new(2, &device);
+    // Shared MLP 2 -> 1 -> 2: hidden = x0 + x1, outputs (h, -h); no biases.
+    cbam.mlp1.linear.weight = Param::from_tensor(Tensor::from_floats([[1.0], [1.0]], &device));
+    cbam.mlp1.linear.bias = Some(Param::from_tensor(Tensor::from_floats([0.0], &device)));
+    cbam.mlp2.linear.weight = Param::from_tensor(Tensor::from_floats([[1.0, -1.0]], &device));
+    cbam.mlp2.linear.bias = Some(Param::from_tensor(Tensor::from_floats([0.0, 0.0], &device)));
+    // 7x7 spatial conv: only the centre taps, 1 on the average map and 0.5 on the max map.
+    let mut w = vec![0f32; 2 * 49];
+    w[24] = 1.0;
+    w[49 + 24] = 0.5;
+    cbam.spatial.conv.weight =
+        Param::from_tensor(Tensor::from_data(TensorData::new(w, [1, 2, 7, 7]), &device));
+    cbam.spatial.conv.bias = Some(Param::from_tensor(Tensor::from_floats([0.25], &device)));
+
+    let c0 = [1.0, 2.0, 3.0, 4.0];
+    let c1 = [-1.0, 0.0, 1.0, 2.0];
+    let x = Tensor::<1>::from_floats([1.0, 2.0, 3.0, 4.0, -1.0, 0.0, 1.0, 2.0], &device)
+        .reshape([1, 2, 2, 2]);
+    let got = to_vec(cbam.forward(x));
+
+    let sig = |v: f64| 1.0 / (1.0 + (-v).exp());
+    // Channel attention: avg = (2.5, 0.5), max = (4, 2); hidden 3 and 6 (ReLU keeps them);
+    // MLP outputs (3, -3) + (6, -6) = (9, -9).
+    let a = [sig(9.0), sig(-9.0)];
+    let mut want = vec![0f64; 8];
+    for p in 0..4 {
+        let y0 = c0[p] * a[0];
+        let y1 = c1[p] * a[1];
+        let s = sig(0.25 + (y0 + y1) / 2.0 + 0.5 * f64::max(y0, y1));
+        want[p] = y0 * s;
+        want[4 + p] = y1 * s;
+    }
+    for (g, w) in got.iter().zip(&want) {
+        assert!((*g as f64 - w).abs() < 1e-5, "got {got:?}, want {want:?}");
+    }
+}
+
+#[test]
+fn learned_loss_gradient_wrt_s_p_is_one_minus_lp_exp_minus_s_p() {
+    let device = Device::flex().autodiff();
+    let (sp, so, lp, lo) = (0.3f32, -1.0f32, 2.0f32, 0.5f32);
+    let s = Tensor::<1>::from_floats([sp, so], &device).require_grad();
+    let loss = learned_loss(
+        Tensor::from_floats([lp], &device),
+        Tensor::from_floats([lo], &device),
+        s.clone(),
+    );
+    let grads = loss.backward();
+    let g = to_vec(s.grad(&grads).expect("gradient of s"));
+    assert!((g[0] - (1.0 - lp * (-sp).exp())).abs() < 1e-5, "{g:?}");
+    assert!((g[1] - (1.0 - lo * (-so).exp())).abs() < 1e-5, "{g:?}");
+}
+
+/// 32 images of a bright square on a dark background; the target position is the square's
+/// centre, the orientation a yaw proportional to its size.
+fn synthetic(dir: &Path, n: usize) -> Vec<(PathBuf, Target)> {
+    let mut out = Vec::new();
+    for i in 0..n {
+        let cx = 8 + (i * 7) % 16;
+        let cy = 8 + (i * 5) % 16;
+        let r = 3 + i % 4;
+        let mut img = image::RgbImage::new(32, 32);
+        for y in 0..32usize {
+            for x in 0..32usize {
+                let inside = x.abs_diff(cx) <= r && y.abs_diff(cy) <= r;
+                let v = if inside {
+                    [230, 200, 40]
+                } else {
+                    [20, 30 + (x as u8), 60]
+                };
+                img.put_pixel(x as u32, y as u32, image::Rgb(v));
+            }
+        }
+        let path = dir.join(format!("{i:03}.png"));
+        img.save(&path).unwrap();
+        let yaw = (r as f64 - 4.5) * 0.3;
+        let pose = Pose::new(
+            Vector3::new(cx as f64 / 4.0, cy as f64 / 4.0, 1.0),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+        );
+        out.push((path, Target::Pose(pose)));
+    }
+    out
+}
+
+fn small_config() -> LearnedConfig {
+    LearnedConfig {
+        name: "tiny".into(),
+        backbone: BackboneKind::Resnet18,
+        head: HeadKind::Gelu,
+        loss: LossKind::Static,
+        beta: 1.0,
+        width: 0.125,
+        input: [32, 32],
+        epochs: 12,
+        batch_size: 8,
+        lr: 3e-3,
+        lr_decay_epochs: vec![9],
+        validation_fraction: 0.0,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_small_regressor_fits_synthetic_images_and_its_checkpoint_reloads() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic(dir.path(), 32);
+    let cfg = small_config();
+    let t = std::time::Instant::now();
+    let (model, log) = train(&cfg, &data, &TrainOptions { quiet: true }).unwrap();
+    eprintln!("trained in {:.1} s", t.elapsed().as_secs_f64());
+    assert_eq!(log.epochs.len(), cfg.epochs);
+    let first = log.epochs[0].train_loss;
+    let last = log.epochs.last().unwrap().train_loss;
+    eprintln!(
+        "train loss {first:.4} -> {last:.4}; {:.0} img/s",
+        log.epochs.last().unwrap().images_per_second
+    );
+    assert!(last < 0.5 * first, "loss {first} -> {last}");
+
+    let images: Vec<PathBuf> = data.iter().map(|(p, _)| p.clone()).collect();
+    let a = model.predict(&images, 5).unwrap();
+    let ckpt = dir.path().join("ckpt");
+    model.save(&ckpt).unwrap();
+    let loaded = TrainedModel::load(&ckpt, None).unwrap();
+    assert_eq!(loaded.norm, model.norm);
+    assert_eq!(loaded.config, model.config);
+    let b = loaded.predict(&images, 5).unwrap();
+    assert_eq!(a.targets, b.targets);
+    assert!(a.seconds_per_image > 0.0);
+    let (poses, _) = loaded.predict_poses(&images, 32).unwrap();
+    assert_eq!(poses.len(), 32);
+    for p in &poses {
+        assert!(p.rotation.w >= 0.0);
+    }
+
+    // Initialization from the checkpoint starts where it ended.
+    let again = LearnedConfig {
+        epochs: 1,
+        lr: 1e-9,
+        init_from: Some(ckpt.display().to_string()),
+        ..cfg.clone()
+    };
+    let (_, log2) = train(&again, &data, &TrainOptions { quiet: true }).unwrap();
+    assert!(
+        log2.epochs[0].train_loss < 0.7 * first,
+        "{} vs {first}",
+        log2.epochs[0].train_loss
+    );
+}
+
+#[test]
+fn learned_loss_and_xyztheta_training_record_their_components_and_are_seeded() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic(dir.path(), 16);
+    let cfg = LearnedConfig {
+        loss: LossKind::Learned,
+        epochs: 2,
+        validation_fraction: 0.25,
+        ..small_config()
+    };
+    let (_, log) = train(&cfg, &data, &TrainOptions { quiet: true }).unwrap();
+    assert_eq!((log.train_images, log.val_images), (12, 4));
+    for e in &log.epochs {
+        assert!(e.s_p.is_some() && e.s_o.is_some() && e.val_loss.is_some() && e.val_lp.is_some());
+        let deg = e.val_angle_deg.unwrap();
+        assert!(
+            (0.0..=180.0).contains(&deg) && e.val_position_m.unwrap() >= 0.0,
+            "{e:?}"
+        );
+    }
+    // s_o starts at -3; its gradient 1 - L_o e^3 is negative for L_o > 0.05, so it rises.
+    assert!(log.epochs[1].s_o.unwrap() > -3.0);
+    let (_, again) = train(&cfg, &data, &TrainOptions { quiet: true }).unwrap();
+    let losses = |l: &locbench::learned::TrainingLog| {
+        l.epochs
+            .iter()
+            .map(|e| (e.train_loss, e.val_loss))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(losses(&log), losses(&again), "same config, same curve");
+
+    let xyzt: Vec<(PathBuf, Target)> = data
+        .iter()
+        .enumerate()
+        .map(|(i, (p, t))| {
+            (
+                p.clone(),
+                Target::XyzTheta {
+                    xyz: t.position(),
+                    theta_deg: -170.0 + 20.0 * i as f64,
+                },
+            )
+        })
+        .collect();
+    for loss in [LossKind::Cosine, LossKind::Angular] {
+        let cfg = LearnedConfig {
+            backbone: BackboneKind::Mobilenetv2,
+            head: HeadKind::Xyztheta,
+            loss,
+            epochs: 1,
+            augment: locbench::learned::Augment {
+                shift: 0.1,
+                rotation_deg: 5.0,
+                jitter: 0.2,
+                randomize: true,
+            },
+            ..small_config()
+        };
+        let (m, log) = train(&cfg, &xyzt, &TrainOptions { quiet: true }).unwrap();
+        assert!(log.epochs[0].train_loss.is_finite());
+        let p = m.predict(&[xyzt[0].0.clone()], 1).unwrap();
+        assert!(
+            matches!(p.targets[0], Target::XyzTheta { theta_deg, .. } if (-180.0..=180.0).contains(&theta_deg))
+        );
+    }
+    // Through the cache: built once, then reused.
+    let cache = locbench::cache::Cache::new(dir.path().join("cache"));
+    let cfg = LearnedConfig {
+        epochs: 1,
+        ..small_config()
+    };
+    let (m1, l1, o1) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();
+    let (m2, l2, o2) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();
+    assert_eq!(
+        (o1, o2),
+        (
+            locbench::cache::Origin::Built,
+            locbench::cache::Origin::Cached
+        )
+    );
+    assert_eq!(l1, l2);
+    let img = [data[0].0.clone()];
+    assert_eq!(
+        m1.predict(&img, 1).unwrap().targets,
+        m2.predict(&img, 1).unwrap().targets
+    );
+
+    // A head that does not fit the loss is refused.
+    let bad = LearnedConfig {
+        loss: LossKind::Cosine,
+        ..small_config()
+    };
+    assert!(bad.validate().is_err());
+    assert_eq!(
+        locbench::learned::theta_error_deg(170.0, -170.0).round(),
+        20.0
+    );
+}
+
+#[test]
+fn config_parses_with_defaults_and_refuses_unknown_fields() {
+    let cfg: LearnedConfig =
+        toml::from_str("name = \"a\"\nbackbone = \"resnet50-cbam\"\ninput = [64, 48]\n").unwrap();
+    assert_eq!(cfg.backbone, BackboneKind::Resnet50Cbam);
+    assert_eq!(cfg.lr_decay_epochs, vec![5, 12]);
+    assert_eq!(cfg.lr_at(4), 1e-4);
+    assert!((cfg.lr_at(5) - 1e-5).abs() < 1e-12);
+    assert!(toml::from_str::<LearnedConfig>("nope = 1").is_err());
+    assert!(locbench::learned::device_for("ndarray").is_ok());
+    assert!(locbench::learned::device_for("tpu").is_err());
+}
