@@ -30,17 +30,53 @@ fn main() -> anyhow::Result<()> {
     let cache = Cache::from_env();
     let data = prepare(&suite, &cache, false)?;
     let config: ClassicalConfig = suite.classical.clone().unwrap_or_default();
-    println!("atrium medium sequence, {} x {}, database: Real", data.dataset.camera.width, data.dataset.camera.height);
-    println!("{:<6} {:>9} {:>10} {:>9} {:>11} {:>9} {:>9} {:>9} {:>9}", "", "queries/s", "extract", "assign", "retrieve", "match", "ransac", "pose", "features");
+    println!(
+        "atrium medium sequence, {} x {}, database: Real",
+        data.dataset.camera.width, data.dataset.camera.height
+    );
+    println!(
+        "{:<6} {:>9} {:>10} {:>9} {:>11} {:>9} {:>9} {:>9} {:>9}",
+        "", "queries/s", "extract", "assign", "retrieve", "match", "ransac", "pose", "features"
+    );
     for &feature in &config.features {
         // Extraction is cached with the features; warm the cache, then time the queries.
-        pipeline::run(&data.dataset, feature, "Real", &["real".into()], "medium", &config, suite.seed, &cache, false)?;
+        pipeline::run(
+            &data.dataset,
+            feature,
+            "Real",
+            &["real".into()],
+            "medium",
+            &config,
+            suite.seed,
+            &cache,
+            false,
+        )?;
         let start = Instant::now();
-        let run = pipeline::run(&data.dataset, feature, "Real", &["real".into()], "medium", &config, suite.seed, &cache, true)?;
+        let run = pipeline::run(
+            &data.dataset,
+            feature,
+            "Real",
+            &["real".into()],
+            "medium",
+            &config,
+            suite.seed,
+            &cache,
+            true,
+        )?;
         let wall = start.elapsed().as_secs_f64();
-        let (bank, _) = pipeline::split_features(&data.dataset, "medium", feature, &config, &cache, true)?;
-        let stage = |f: &dyn Fn(&pipeline::StageTimes) -> f64| median(&run.queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN);
-        let keypoints = median(&bank.features.iter().map(|f| f.keypoints.len() as f64).collect::<Vec<_>>()).unwrap_or(0.0);
+        let (bank, _) =
+            pipeline::split_features(&data.dataset, "medium", feature, &config, &cache, true)?;
+        let stage = |f: &dyn Fn(&pipeline::StageTimes) -> f64| {
+            median(&run.queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN)
+        };
+        let keypoints = median(
+            &bank
+                .features
+                .iter()
+                .map(|f| f.keypoints.len() as f64)
+                .collect::<Vec<_>>(),
+        )
+        .unwrap_or(0.0);
         println!(
             "{:<6} {:>9.1} {:>8.1}ms {:>7.2}ms {:>9.2}ms {:>7.1}ms {:>7.1}ms {:>7.1}ms {:>9.0}",
             feature.name(),
@@ -54,6 +90,8 @@ fn main() -> anyhow::Result<()> {
             keypoints
         );
     }
-    println!("medians per query; queries/s excludes extraction (cached) and uses all cores; extract = one image on one core");
+    println!(
+        "medians per query; queries/s excludes extraction (cached) and uses all cores; extract = one image on one core"
+    );
     Ok(())
 }

@@ -22,7 +22,12 @@ fn main() {
     let seed = 2018;
     let start = Instant::now();
     let scene = atrium::build(seed);
-    println!("atrium scene: {} surfaces, {} textures, built in {:.2} s", scene.surfaces.len(), scene.textures.len(), start.elapsed().as_secs_f64());
+    println!(
+        "atrium scene: {} surfaces, {} textures, built in {:.2} s",
+        scene.surfaces.len(),
+        scene.textures.len(),
+        start.elapsed().as_secs_f64()
+    );
     let config = AtriumConfig::default();
     let camera = config.camera();
     let plan = config.plan(&scene, seed);
@@ -30,7 +35,12 @@ fn main() {
         let start = Instant::now();
         let renderer = Renderer::new(&scene, mode);
         let prepare = start.elapsed().as_secs_f64();
-        let frames: Vec<_> = plan.iter().filter(|f| f.split == split).step_by(37).take(IMAGES).collect();
+        let frames: Vec<_> = plan
+            .iter()
+            .filter(|f| f.split == split)
+            .step_by(37)
+            .take(IMAGES)
+            .collect();
         let run = |parallel: bool| {
             let times: Vec<f64> = (0..REPS)
                 .map(|_| {
@@ -38,7 +48,11 @@ fn main() {
                     let render = |f: &&&locbench::data::generate::PlannedFrame| {
                         std::hint::black_box(renderer.render(&camera, &f.pose, &f.dynamic, f.seed));
                     };
-                    if parallel { frames.par_iter().for_each(|f| render(&f)) } else { frames.iter().for_each(|f| render(&f)) }
+                    if parallel {
+                        frames.par_iter().for_each(|f| render(&f))
+                    } else {
+                        frames.iter().for_each(|f| render(&f))
+                    }
                     frames.len() as f64 / start.elapsed().as_secs_f64()
                 })
                 .collect();

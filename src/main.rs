@@ -7,17 +7,21 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use locbench::cache::{Cache, Origin};
+use locbench::classical::{self, pipeline};
 use locbench::data::coverage::coverage;
 use locbench::data::import::{Format, ImportOptions, import};
 use locbench::data::prepare::{PreparedData, prepare};
 use locbench::data::{Dataset, manifest};
 use locbench::geometry::Pose;
-use locbench::classical::{self, pipeline};
 use locbench::report::{accuracy, table1, table3};
 use locbench::suite::Suite;
 
 #[derive(Parser)]
-#[command(name = "bench", version, about = "Benchmark camera localization methods on scenes and sequences")]
+#[command(
+    name = "bench",
+    version,
+    about = "Benchmark camera localization methods on scenes and sequences"
+)]
 struct Cli {
     /// No progress bars (for CI logs).
     #[arg(long, short, global = true)]
@@ -83,23 +87,41 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run { suite } | Command::Data(DataCommand::Generate { suite }) => {
             let suite = Suite::load(&suite)?;
             let data = prepare_reporting(&suite, &cache, cli.quiet)?;
-            println!("\nTable 1: {} ({} images)\n", suite.name, data.dataset.frames.len());
+            println!(
+                "\nTable 1: {} ({} images)\n",
+                suite.name,
+                data.dataset.frames.len()
+            );
             println!("{}", table1::build(&suite, &data).to_markdown());
             if full_run {
                 run_classical(&suite, &data, &cache, cli.quiet)?;
             }
         }
-        Command::Data(DataCommand::Import { format, path, focal }) => {
+        Command::Data(DataCommand::Import {
+            format,
+            path,
+            focal,
+        }) => {
             let dataset = import(format, &path, &ImportOptions { focal })?;
             print!("{}", summary(&dataset));
         }
-        Command::Data(DataCommand::Export { source, to: ExportFormat::Manifest, out, format, focal }) => {
+        Command::Data(DataCommand::Export {
+            source,
+            to: ExportFormat::Manifest,
+            out,
+            format,
+            focal,
+        }) => {
             let dataset = match format {
                 Some(format) => import(format, &source, &ImportOptions { focal })?,
                 None => prepare_reporting(&Suite::load(&source)?, &cache, cli.quiet)?.dataset,
             };
             export_manifest(&dataset, &out)?;
-            println!("wrote {} images as manifest v1 to {}", dataset.frames.len(), out.display());
+            println!(
+                "wrote {} images as manifest v1 to {}",
+                dataset.frames.len(),
+                out.display()
+            );
         }
     }
     Ok(())
@@ -117,7 +139,11 @@ fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<Prepar
             data.dataset.root.display()
         ),
         Some(Origin::Cached) => eprintln!("data cached at {}", data.dataset.root.display()),
-        None => eprintln!("imported {} images from {}", data.dataset.frames.len(), data.dataset.root.display()),
+        None => eprintln!(
+            "imported {} images from {}",
+            data.dataset.frames.len(),
+            data.dataset.root.display()
+        ),
     }
     Ok(data)
 }
@@ -125,7 +151,9 @@ fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<Prepar
 /// The classical pipeline for every feature type, training set and sequence: per-query
 /// logs under `reports/<suite>/`, Table 3 and the pose accuracy of each method.
 fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -> Result<()> {
-    let Some(config) = &suite.classical else { return Ok(()) };
+    let Some(config) = &suite.classical else {
+        return Ok(());
+    };
     let out = PathBuf::from("reports").join(&suite.name);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut runs = Vec::new();
@@ -133,20 +161,47 @@ fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool)
         for sequence in &suite.sequences {
             for &feature in &config.features {
                 let start = Instant::now();
-                let run = pipeline::run(&data.dataset, feature, &set.name, &set.splits_for(sequence), sequence, config, suite.seed, cache, quiet)?;
-                let log = out.join(format!("classical-{}-{}-{sequence}.csv", feature.name().to_lowercase(), set.name));
+                let run = pipeline::run(
+                    &data.dataset,
+                    feature,
+                    &set.name,
+                    &set.splits_for(sequence),
+                    sequence,
+                    config,
+                    suite.seed,
+                    cache,
+                    quiet,
+                )?;
+                let log = out.join(format!(
+                    "classical-{}-{}-{sequence}.csv",
+                    feature.name().to_lowercase(),
+                    set.name
+                ));
                 classical::log::write_csv(&run, &log)?;
-                eprintln!("{} on {} / {sequence}: {} queries in {:.1} s, log {}", feature.name(), set.name, run.queries.len(), start.elapsed().as_secs_f64(), log.display());
+                eprintln!(
+                    "{} on {} / {sequence}: {} queries in {:.1} s, log {}",
+                    feature.name(),
+                    set.name,
+                    run.queries.len(),
+                    start.elapsed().as_secs_f64(),
+                    log.display()
+                );
                 runs.push(run);
             }
         }
     }
     for set in suite.classical_training_sets() {
         let of_set: Vec<_> = runs.iter().filter(|r| r.training_set == set.name).collect();
-        println!("\nTable 3: matches and inliers with the top-{} images retrieved from {}\n", config.top_k, set.name);
+        println!(
+            "\nTable 3: matches and inliers with the top-{} images retrieved from {}\n",
+            config.top_k, set.name
+        );
         println!("{}", table3::to_markdown(&of_set, &suite.sequences));
     }
-    println!("\nRetrieval quality\n\n{}", accuracy::retrieval_markdown(&runs));
+    println!(
+        "\nRetrieval quality\n\n{}",
+        accuracy::retrieval_markdown(&runs)
+    );
     println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
     println!("{}", accuracy::to_markdown(&runs, &config.methods));
     Ok(())
@@ -156,9 +211,15 @@ fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool)
 /// that looks like a complete data set.
 fn export_manifest(dataset: &Dataset, out: &Path) -> Result<()> {
     if out.exists() && std::fs::read_dir(out)?.next().is_some() {
-        bail!("{} exists and is not empty: choose a new folder", out.display());
+        bail!(
+            "{} exists and is not empty: choose a new folder",
+            out.display()
+        );
     }
-    let name = out.file_name().context("the output needs a folder name")?.to_string_lossy();
+    let name = out
+        .file_name()
+        .context("the output needs a folder name")?
+        .to_string_lossy();
     let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
     std::fs::create_dir_all(&tmp)?;
     let written = manifest::write(dataset, &tmp);
@@ -184,8 +245,12 @@ fn summary(dataset: &Dataset) -> String {
     let train = poses("train");
     for (split, count) in dataset.split_counts() {
         let p = poses(split);
-        let lo = p.iter().fold([f64::INFINITY; 3], |m, q| std::array::from_fn(|i| m[i].min(q.position[i])));
-        let hi = p.iter().fold([f64::NEG_INFINITY; 3], |m, q| std::array::from_fn(|i| m[i].max(q.position[i])));
+        let lo = p.iter().fold([f64::INFINITY; 3], |m, q| {
+            std::array::from_fn(|i| m[i].min(q.position[i]))
+        });
+        let hi = p.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
+            std::array::from_fn(|i| m[i].max(q.position[i]))
+        });
         s += &format!(
             "split {split}: {count} images, x [{:.2}, {:.2}], y [{:.2}, {:.2}], z [{:.2}, {:.2}] m",
             lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]

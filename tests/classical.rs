@@ -44,14 +44,20 @@ fn good(run: &ClassicalRun, method: PoseMethod) -> usize {
         .iter()
         .filter(|q| {
             let e = q.estimates.iter().find(|e| e.method == method).unwrap();
-            !e.fallback && e.pose.is_some_and(|p| position_error(&q.ground_truth, &p) <= 0.5 && rotation_error_deg(&q.ground_truth, &p) <= 5.0)
+            !e.fallback
+                && e.pose.is_some_and(|p| {
+                    position_error(&q.ground_truth, &p) <= 0.5
+                        && rotation_error_deg(&q.ground_truth, &p) <= 5.0
+                })
         })
         .count()
 }
 
 fn without_times(run: &ClassicalRun) -> String {
     let mut run = run.clone();
-    run.queries.iter_mut().for_each(|q| q.times = Default::default());
+    run.queries
+        .iter_mut()
+        .for_each(|q| q.times = Default::default());
     serde_json::to_string(&run).unwrap()
 }
 
@@ -62,11 +68,27 @@ fn pnp_localizes_medium_queries_deterministically_with_and_without_depth() {
     let cache = Cache::new(dir.path().join("cache"));
     let data = prepare(&suite, &cache, true).unwrap();
     let config = config();
-    let run = || pipeline::run(&data.dataset, FeatureKind::Sift, "Real", &["real".into()], "medium", &config, suite.seed, &cache, true).unwrap();
+    let run = || {
+        pipeline::run(
+            &data.dataset,
+            FeatureKind::Sift,
+            "Real",
+            &["real".into()],
+            "medium",
+            &config,
+            suite.seed,
+            &cache,
+            true,
+        )
+        .unwrap()
+    };
     let first = run();
     assert_eq!(first.queries.len(), 8);
     let pnp = good(&first, PoseMethod::Pnp);
-    println!("pnp with depth: {pnp}/8 within 0.5 m, 5 deg; retrieval: {}/8", good(&first, PoseMethod::Retrieval));
+    println!(
+        "pnp with depth: {pnp}/8 within 0.5 m, 5 deg; retrieval: {}/8",
+        good(&first, PoseMethod::Retrieval)
+    );
     assert!(pnp >= 6, "pnp localized only {pnp} of 8 medium queries");
     // Every query gets an estimate from every method; matches and inliers per retrieved image.
     for q in &first.queries {
@@ -80,15 +102,40 @@ fn pnp_localizes_medium_queries_deterministically_with_and_without_depth() {
     // from a fresh cache give the same records.
     assert_eq!(without_times(&first), without_times(&run()));
     let fresh = Cache::new(dir.path().join("fresh"));
-    let again = pipeline::run(&data.dataset, FeatureKind::Sift, "Real", &["real".into()], "medium", &config, suite.seed, &fresh, true).unwrap();
+    let again = pipeline::run(
+        &data.dataset,
+        FeatureKind::Sift,
+        "Real",
+        &["real".into()],
+        "medium",
+        &config,
+        suite.seed,
+        &fresh,
+        true,
+    )
+    .unwrap();
     assert_eq!(without_times(&first), without_times(&again));
 
     // The same images without depth: the map is triangulated between covisible training
     // cameras with their known poses.
     let mut no_depth = data.dataset.clone();
     no_depth.frames.iter_mut().for_each(|f| f.depth = None);
-    let triangulated = pipeline::run(&no_depth, FeatureKind::Sift, "Real", &["real".into()], "medium", &config, suite.seed, &cache, true).unwrap();
+    let triangulated = pipeline::run(
+        &no_depth,
+        FeatureKind::Sift,
+        "Real",
+        &["real".into()],
+        "medium",
+        &config,
+        suite.seed,
+        &cache,
+        true,
+    )
+    .unwrap();
     let pnp = good(&triangulated, PoseMethod::Pnp);
     println!("pnp with a triangulated map: {pnp}/8 within 0.5 m, 5 deg");
-    assert!(pnp >= 5, "pnp on the triangulated map localized only {pnp} of 8");
+    assert!(
+        pnp >= 5,
+        "pnp on the triangulated map localized only {pnp} of 8"
+    );
 }

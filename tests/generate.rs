@@ -23,11 +23,26 @@ fn planned_atrium(config: &AtriumConfig, seed: u64) -> PreparedData {
     let frames = config
         .plan(&scene, seed)
         .into_iter()
-        .map(|f| Frame { image: f.image_path(), split: f.split.clone(), pose: f.pose, depth: None })
+        .map(|f| Frame {
+            image: f.image_path(),
+            split: f.split.clone(),
+            pose: f.pose,
+            depth: None,
+        })
         .collect();
-    let rendered_splits = config.splits().into_iter().filter(|(_, m)| *m == Mode::Model).map(|(s, _)| s).collect();
+    let rendered_splits = config
+        .splits()
+        .into_iter()
+        .filter(|(_, m)| *m == Mode::Model)
+        .map(|(s, _)| s)
+        .collect();
     PreparedData {
-        dataset: Dataset { name: "atrium".into(), root: PathBuf::new(), camera: config.camera(), frames },
+        dataset: Dataset {
+            name: "atrium".into(),
+            root: PathBuf::new(),
+            camera: config.camera(),
+            frames,
+        },
         rendered_splits,
         origin: None,
     }
@@ -36,13 +51,23 @@ fn planned_atrium(config: &AtriumConfig, seed: u64) -> PreparedData {
 #[test]
 fn atrium_table_1_has_the_papers_counts_and_medium_is_better_covered_than_low() {
     let suite = atrium_suite();
-    let locbench::suite::DataSpec::Atrium(config) = &suite.data else { panic!("atrium suite") };
+    let locbench::suite::DataSpec::Atrium(config) = &suite.data else {
+        panic!("atrium suite")
+    };
     let data = planned_atrium(config, suite.seed);
     let table = table1::build(&suite, &data);
     let counts: Vec<(String, Vec<(usize, usize, usize)>)> = table
         .rows
         .iter()
-        .map(|r| (r.training_set.clone(), r.cells.iter().map(|c| (c.real, c.rendered, c.all())).collect()))
+        .map(|r| {
+            (
+                r.training_set.clone(),
+                r.cells
+                    .iter()
+                    .map(|c| (c.real, c.rendered, c.all()))
+                    .collect(),
+            )
+        })
         .collect();
     // Seed 001, Table 1: (real, rendered, all) for the medium and the low sequence.
     let expected = [
@@ -58,8 +83,14 @@ fn atrium_table_1_has_the_papers_counts_and_medium_is_better_covered_than_low() 
     }
     let real = &table.rows[0].cells;
     let (medium, low) = (real[0].coverage.unwrap(), real[1].coverage.unwrap());
-    assert!(medium.median_m * 2.0 < low.median_m, "medium {medium:?} vs low {low:?}");
-    assert!(medium.p90_m < low.p90_m && medium.median_deg < low.median_deg, "medium {medium:?} vs low {low:?}");
+    assert!(
+        medium.median_m * 2.0 < low.median_m,
+        "medium {medium:?} vs low {low:?}"
+    );
+    assert!(
+        medium.p90_m < low.p90_m && medium.median_deg < low.median_deg,
+        "medium {medium:?} vs low {low:?}"
+    );
     // Coincide holds exactly the evaluation poses.
     assert!(table.rows[1].cells[0].coverage.unwrap().p90_m < 1e-9);
     println!("{}", table.to_markdown());
@@ -72,15 +103,29 @@ fn cameras_stand_in_free_space_inside_the_courtyard() {
     let mut per_split: BTreeMap<&str, usize> = BTreeMap::new();
     for f in &data.dataset.frames {
         let p = f.pose.position;
-        assert!(scene::atrium::is_free(&p, 0.3), "{} at {p:?} is not in free space", f.image.display());
+        assert!(
+            scene::atrium::is_free(&p, 0.3),
+            "{} at {p:?} is not in free space",
+            f.image.display()
+        );
         assert!(p.z > 0.2 && p.z < 17.0, "{} at {p:?}", f.image.display());
         *per_split.entry(&f.split).or_default() += 1;
     }
-    let z = |split: &str| data.dataset.split(split).map(|f| f.pose.position.z).sum::<f64>() / per_split[split] as f64;
+    let z = |split: &str| {
+        data.dataset
+            .split(split)
+            .map(|f| f.pose.position.z)
+            .sum::<f64>()
+            / per_split[split] as f64
+    };
     assert!((z("real") - 1.6).abs() < 0.1, "eye height");
     assert!(z("low") > 6.0 && z("low") < 12.0, "drone altitude");
     // The low sequence looks down: the optical axis has a negative world z component.
-    assert!(data.dataset.split("low").all(|f| (f.pose.rotation * nalgebra::Vector3::z()).z < -0.2));
+    assert!(
+        data.dataset
+            .split("low")
+            .all(|f| (f.pose.rotation * nalgebra::Vector3::z()).z < -0.2)
+    );
 }
 
 fn small_suite(cache_name: &str) -> (Suite, Cache, tempfile::TempDir) {
@@ -114,7 +159,10 @@ fn files_under(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
             if e.path().is_dir() {
                 stack.push(e.path());
             } else {
-                out.insert(e.path().strip_prefix(root).unwrap().to_path_buf(), std::fs::read(e.path()).unwrap());
+                out.insert(
+                    e.path().strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(e.path()).unwrap(),
+                );
             }
         }
     }
@@ -128,7 +176,15 @@ fn generation_is_deterministic_cached_and_reads_back_as_a_manifest() {
     let a = prepare(&suite, &cache_a, true).unwrap();
     assert_eq!(a.origin, Some(Origin::Built));
     let counts = a.dataset.split_counts();
-    let want = [("coincide-low", 3), ("coincide-medium", 3), ("diverge-low", 4), ("diverge-medium", 4), ("low", 3), ("medium", 3), ("real", 6)];
+    let want = [
+        ("coincide-low", 3),
+        ("coincide-medium", 3),
+        ("diverge-low", 4),
+        ("diverge-medium", 4),
+        ("low", 3),
+        ("medium", 3),
+        ("real", 6),
+    ];
     assert_eq!(counts.into_iter().collect::<Vec<_>>(), want.to_vec());
     // Every frame has its image and depth, of the configured size.
     for f in &a.dataset.frames {
@@ -162,8 +218,16 @@ fn quadrotor_sets_have_the_papers_counts_and_labels() {
     let norot = plan.iter().filter(|(f, _)| f.split == "norot").count();
     let rot = plan.iter().filter(|(f, _)| f.split == "rot").count();
     assert_eq!((norot, rot), (3002, 5236));
-    assert!(plan.iter().filter(|(f, _)| f.split == "norot").all(|(_, l)| l.theta_deg == 0.0));
-    let thetas: Vec<f64> = plan.iter().filter(|(f, _)| f.split == "rot").map(|(_, l)| l.theta_deg).collect();
+    assert!(
+        plan.iter()
+            .filter(|(f, _)| f.split == "norot")
+            .all(|(_, l)| l.theta_deg == 0.0)
+    );
+    let thetas: Vec<f64> = plan
+        .iter()
+        .filter(|(f, _)| f.split == "rot")
+        .map(|(_, l)| l.theta_deg)
+        .collect();
     assert!(thetas.iter().all(|t| (-180.0..180.0).contains(t)));
     assert!(thetas.iter().any(|t| *t < -90.0) && thetas.iter().any(|t| *t > 90.0));
 
@@ -174,25 +238,57 @@ fn quadrotor_sets_have_the_papers_counts_and_labels() {
     let data = prepare(&suite, &Cache::new(dir.path()), true).unwrap();
     let labels = read_labels(&data.dataset.root).unwrap();
     assert_eq!(labels.len(), 7);
-    let images: Vec<String> = data.dataset.frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect();
-    assert_eq!(labels.iter().map(|l| l.image.clone()).collect::<Vec<_>>(), images);
+    let images: Vec<String> = data
+        .dataset
+        .frames
+        .iter()
+        .map(|f| f.image.to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        labels.iter().map(|l| l.image.clone()).collect::<Vec<_>>(),
+        images
+    );
 }
 
 #[test]
 fn suite_errors_name_the_file_line_and_field() {
     let bad_key = "name = \"x\"\nsequences = [\"medium\"]\n[data.atrium]\nwidht = 640\n";
-    let e = format!("{:#}", Suite::parse(bad_key, Path::new("bad.toml")).unwrap_err());
-    assert!(e.contains("bad.toml") && e.contains("line 4") && e.contains("widht"), "{e}");
+    let e = format!(
+        "{:#}",
+        Suite::parse(bad_key, Path::new("bad.toml")).unwrap_err()
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("line 4") && e.contains("widht"),
+        "{e}"
+    );
 
     let bad_type = "name = \"x\"\nsequences = [\"medium\"]\n[data.atrium]\nwidth = \"wide\"\n";
-    let e = format!("{:#}", Suite::parse(bad_type, Path::new("bad.toml")).unwrap_err());
-    assert!(e.contains("bad.toml") && e.contains("line 4") && e.contains("field data.atrium.width"), "{e}");
+    let e = format!(
+        "{:#}",
+        Suite::parse(bad_type, Path::new("bad.toml")).unwrap_err()
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("line 4") && e.contains("field data.atrium.width"),
+        "{e}"
+    );
 
     let bad_split = "name = \"x\"\nsequences = [\"medium\"]\n[data.atrium]\n[[training_sets]]\nname = \"R\"\nsplits = [\"rael\"]\n";
-    let e = format!("{:#}", Suite::parse(bad_split, Path::new("bad.toml")).unwrap_err());
-    assert!(e.contains("bad.toml") && e.contains("\"rael\"") && e.contains("real"), "{e}");
+    let e = format!(
+        "{:#}",
+        Suite::parse(bad_split, Path::new("bad.toml")).unwrap_err()
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("\"rael\"") && e.contains("real"),
+        "{e}"
+    );
 
     let bad_path = "name = \"x\"\nsequences = [\"test\"]\n[data.import]\nformat = \"cambridge\"\npath = \"/no/such/dir\"\n[[training_sets]]\nname = \"R\"\nsplits = [\"train\"]\n";
-    let e = format!("{:#}", Suite::parse(bad_path, Path::new("bad.toml")).unwrap_err());
-    assert!(e.contains("bad.toml") && e.contains("data.import.path") && e.contains("/no/such/dir"), "{e}");
+    let e = format!(
+        "{:#}",
+        Suite::parse(bad_path, Path::new("bad.toml")).unwrap_err()
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("data.import.path") && e.contains("/no/such/dir"),
+        "{e}"
+    );
 }

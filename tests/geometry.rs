@@ -6,7 +6,10 @@ use locbench::geometry::{Pose, position_error, rotation_error_deg};
 use nalgebra::{Matrix4, Quaternion, UnitQuaternion, Vector3};
 
 fn pose_wxyz(w: f64, x: f64, y: f64, z: f64) -> Pose {
-    Pose::new(Vector3::zeros(), UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)))
+    Pose::new(
+        Vector3::zeros(),
+        UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+    )
 }
 
 fn about_z(deg: f64) -> Pose {
@@ -16,15 +19,24 @@ fn about_z(deg: f64) -> Pose {
 
 #[test]
 fn a_quarter_turn_is_ninety_degrees() {
-    let e = rotation_error_deg(&pose_wxyz(1.0, 0.0, 0.0, 0.0), &pose_wxyz(FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2));
+    let e = rotation_error_deg(
+        &pose_wxyz(1.0, 0.0, 0.0, 0.0),
+        &pose_wxyz(FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2),
+    );
     assert!((e - 90.0).abs() < 1e-9, "{e}");
 }
 
 #[test]
 fn q_and_minus_q_are_the_same_rotation() {
     let q = Quaternion::new(0.3, -0.5, 0.6, 0.2);
-    let a = Pose { position: Vector3::zeros(), rotation: UnitQuaternion::from_quaternion(q) };
-    let b = Pose { position: Vector3::zeros(), rotation: UnitQuaternion::from_quaternion(-q) };
+    let a = Pose {
+        position: Vector3::zeros(),
+        rotation: UnitQuaternion::from_quaternion(q),
+    };
+    let b = Pose {
+        position: Vector3::zeros(),
+        rotation: UnitQuaternion::from_quaternion(-q),
+    };
     assert!(rotation_error_deg(&a, &b).abs() < 1e-9);
 }
 
@@ -37,7 +49,10 @@ fn small_and_near_half_turn_angles_are_accurate() {
         let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, -2.0, 0.5));
         let base = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0);
         let a = Pose::new(Vector3::zeros(), base);
-        let b = Pose::new(Vector3::zeros(), base * UnitQuaternion::from_axis_angle(&axis, deg.to_radians()));
+        let b = Pose::new(
+            Vector3::zeros(),
+            base * UnitQuaternion::from_axis_angle(&axis, deg.to_radians()),
+        );
         let e = rotation_error_deg(&a, &b);
         assert!((e - deg).abs() < 1e-4, "oblique {deg}: {e}");
     }
@@ -81,7 +96,12 @@ fn seven_scenes_matrix_maps_to_the_hand_computed_pose() {
     let p = Pose::from_matrix(&m);
     assert_eq!(p.position, Vector3::new(1.0, 2.0, 3.0));
     let [w, x, y, z] = p.wxyz();
-    assert!((w - FRAC_1_SQRT_2).abs() < 1e-12 && (x - FRAC_1_SQRT_2).abs() < 1e-12 && y.abs() < 1e-12 && z.abs() < 1e-12);
+    assert!(
+        (w - FRAC_1_SQRT_2).abs() < 1e-12
+            && (x - FRAC_1_SQRT_2).abs() < 1e-12
+            && y.abs() < 1e-12
+            && z.abs() < 1e-12
+    );
     assert!((p.to_matrix() - m).norm() < 1e-12);
     // The optical axis (camera z) points along world -y... R e_z = third column = (0, -1, 0).
     assert!((p.rotation * Vector3::z() - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
@@ -89,7 +109,10 @@ fn seven_scenes_matrix_maps_to_the_hand_computed_pose() {
 
 #[test]
 fn kitti_and_visuallocalization_round_trip() {
-    let p = Pose::new(Vector3::new(-3.0, 0.5, 12.0), UnitQuaternion::from_euler_angles(0.2, 0.4, -2.5));
+    let p = Pose::new(
+        Vector3::new(-3.0, 0.5, 12.0),
+        UnitQuaternion::from_euler_angles(0.2, 0.4, -2.5),
+    );
     let back = Pose::from_kitti(&p.to_kitti());
     assert!(position_error(&p, &back) < 1e-12 && rotation_error_deg(&p, &back) < 1e-9);
     let (q, t) = p.to_visuallocalization();

@@ -213,11 +213,7 @@ fn back_projected_depth_lies_on_the_room_surfaces() {
             for py in (0..480).step_by(13) {
                 for px in (0..640).step_by(17) {
                     let z = r.depth_at(px, py) as f64;
-                    let p = pose.camera_to_world(&cam.back_project(
-                        px as f64,
-                        py as f64,
-                        z,
-                    ));
+                    let p = pose.camera_to_world(&cam.back_project(px as f64, py as f64, z));
                     let on = planes.iter().any(|s| {
                         let n = s.normal();
                         let rel = p - s.origin;

@@ -38,7 +38,11 @@ impl Cache {
 
     /// `LOCBENCH_CACHE`, or `cache/` in the working directory.
     pub fn from_env() -> Self {
-        Cache::new(std::env::var_os("LOCBENCH_CACHE").map(PathBuf::from).unwrap_or_else(|| "cache".into()))
+        Cache::new(
+            std::env::var_os("LOCBENCH_CACHE")
+                .map(PathBuf::from)
+                .unwrap_or_else(|| "cache".into()),
+        )
     }
 
     pub fn root(&self) -> &Path {
@@ -66,7 +70,8 @@ impl Cache {
             return Ok((path, Origin::Cached));
         }
         let parent = self.root.join(stage);
-        fs::create_dir_all(&parent).with_context(|| format!("creating cache folder {}", parent.display()))?;
+        fs::create_dir_all(&parent)
+            .with_context(|| format!("creating cache folder {}", parent.display()))?;
         remove_abandoned(&parent, key)?;
         let tmp = parent.join(format!(".tmp-{key}-{}", std::process::id()));
         if tmp.exists() {
@@ -92,7 +97,9 @@ impl Cache {
 /// Removes temporary folders that killed builds of `key` left behind (their process is gone).
 fn remove_abandoned(parent: &Path, key: &str) -> Result<()> {
     let prefix = format!(".tmp-{key}-");
-    let Ok(entries) = fs::read_dir(parent) else { return Ok(()) };
+    let Ok(entries) = fs::read_dir(parent) else {
+        return Ok(());
+    };
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
         if let Some(pid) = name.strip_prefix(&prefix) {
@@ -137,13 +144,19 @@ mod tests {
         });
         assert!(failed.is_err());
         assert!(!cache.contains("data", "k1"));
-        assert_eq!(fs::read_dir(dir.path().join("data")).unwrap().count(), 0, "temporary folder removed");
+        assert_eq!(
+            fs::read_dir(dir.path().join("data")).unwrap().count(),
+            0,
+            "temporary folder removed"
+        );
         // A build killed mid-way (a temporary folder of a process that no longer exists)
         // does not count as an entry and is cleaned up by the next build of that key.
         let abandoned = dir.path().join("data").join(".tmp-k2-999999999");
         fs::create_dir_all(&abandoned).unwrap();
         assert!(!cache.contains("data", "k2"));
-        cache.get_or_build("data", "k2", |out| Ok(fs::write(out.join("x"), "1")?)).unwrap();
+        cache
+            .get_or_build("data", "k2", |out| Ok(fs::write(out.join("x"), "1")?))
+            .unwrap();
         assert!(!abandoned.exists());
     }
 

@@ -43,10 +43,14 @@ impl Descriptors {
     /// bit (least significant bit first), as k-means needs.
     pub fn row_f64(&self, i: usize) -> Vec<f64> {
         match self {
-            Descriptors::Float { dim, data } => data[i * dim..(i + 1) * dim].iter().map(|&v| v as f64).collect(),
-            Descriptors::Binary { bytes, data } => {
-                data[i * bytes..(i + 1) * bytes].iter().flat_map(|b| (0..8).map(move |k| ((b >> k) & 1) as f64)).collect()
-            }
+            Descriptors::Float { dim, data } => data[i * dim..(i + 1) * dim]
+                .iter()
+                .map(|&v| v as f64)
+                .collect(),
+            Descriptors::Binary { bytes, data } => data[i * bytes..(i + 1) * bytes]
+                .iter()
+                .flat_map(|b| (0..8).map(move |k| ((b >> k) & 1) as f64))
+                .collect(),
         }
     }
 

@@ -11,15 +11,42 @@ use crate::geometry::{position_error, rotation_error_deg};
 
 pub fn write_csv(run: &ClassicalRun, path: &Path) -> Result<()> {
     let tmp = path.with_extension("csv.tmp");
-    let mut w = csv::Writer::from_path(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    let mut w =
+        csv::Writer::from_path(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     w.write_record([
-        "query", "method", "localized", "fallback", "support", "x", "y", "z", "qw", "qx", "qy", "qz", "position_error_m",
-        "rotation_error_deg", "retrieved", "similarity", "matches", "inliers", "extract_ms", "assign_ms", "retrieve_ms",
-        "match_ms", "ransac_ms", "pose_ms",
+        "query",
+        "method",
+        "localized",
+        "fallback",
+        "support",
+        "x",
+        "y",
+        "z",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "position_error_m",
+        "rotation_error_deg",
+        "retrieved",
+        "similarity",
+        "matches",
+        "inliers",
+        "extract_ms",
+        "assign_ms",
+        "retrieve_ms",
+        "match_ms",
+        "ransac_ms",
+        "pose_ms",
     ])?;
     let join = |v: Vec<String>| v.join(";");
     for q in &run.queries {
-        let retrieved = join(q.retrieved.iter().map(|(i, _)| run.training_images[*i].clone()).collect());
+        let retrieved = join(
+            q.retrieved
+                .iter()
+                .map(|(i, _)| run.training_images[*i].clone())
+                .collect(),
+        );
         let similarity = join(q.retrieved.iter().map(|(_, s)| format!("{s:.4}")).collect());
         let matches = join(q.matches.iter().map(|m| m.to_string()).collect());
         let inliers = join(q.inliers.iter().map(|m| m.to_string()).collect());
@@ -38,8 +65,23 @@ pub fn write_csv(run: &ClassicalRun, path: &Path) -> Result<()> {
                 }
                 None => row.extend(std::iter::repeat_n(String::new(), 9)),
             }
-            row.extend([retrieved.clone(), similarity.clone(), matches.clone(), inliers.clone()]);
-            row.extend([t.extract_ms, t.assign_ms, t.retrieve_ms, t.match_ms, t.ransac_ms, t.pose_ms].map(|v| format!("{v:.2}")));
+            row.extend([
+                retrieved.clone(),
+                similarity.clone(),
+                matches.clone(),
+                inliers.clone(),
+            ]);
+            row.extend(
+                [
+                    t.extract_ms,
+                    t.assign_ms,
+                    t.retrieve_ms,
+                    t.match_ms,
+                    t.ransac_ms,
+                    t.pose_ms,
+                ]
+                .map(|v| format!("{v:.2}")),
+            );
             w.write_record(&row)?;
         }
     }

@@ -29,7 +29,13 @@ pub struct MapConfig {
 
 impl Default for MapConfig {
     fn default() -> Self {
-        MapConfig { use_depth: true, covisible: 4, max_view_angle_deg: 40.0, max_reprojection_px: 2.0, max_depth_step: 0.03 }
+        MapConfig {
+            use_depth: true,
+            covisible: 4,
+            max_view_angle_deg: 40.0,
+            max_reprojection_px: 2.0,
+            max_depth_step: 0.03,
+        }
     }
 }
 
@@ -59,16 +65,27 @@ pub fn build(
 ) -> Result<SparseMap> {
     let has_depth = frames.iter().all(|f| f.depth.is_some());
     let points = if config.use_depth && has_depth {
-        frames.par_iter().zip(features).map(|(f, feat)| from_depth(dataset, f, feat, config)).collect::<Result<_>>()?
+        frames
+            .par_iter()
+            .zip(features)
+            .map(|(f, feat)| from_depth(dataset, f, feat, config))
+            .collect::<Result<_>>()?
     } else {
         triangulated(dataset, frames, features, ratio, ransac, config)?
     };
     Ok(SparseMap { points })
 }
 
-fn from_depth(dataset: &Dataset, frame: &Frame, features: &Features, config: &MapConfig) -> Result<Vec<Option<[f64; 3]>>> {
+fn from_depth(
+    dataset: &Dataset,
+    frame: &Frame,
+    features: &Features,
+    config: &MapConfig,
+) -> Result<Vec<Option<[f64; 3]>>> {
     let path = dataset.depth_path(frame).expect("depth present");
-    let depth = image::open(&path).with_context(|| format!("reading depth {}", path.display()))?.to_luma16();
+    let depth = image::open(&path)
+        .with_context(|| format!("reading depth {}", path.display()))?
+        .to_luma16();
     let (w, h) = depth.dimensions();
     let at = |x: i64, y: i64| -> Option<f64> {
         if x < 0 || y < 0 || x >= w as i64 || y >= h as i64 {
@@ -88,12 +105,16 @@ fn from_depth(dataset: &Dataset, frame: &Frame, features: &Features, config: &Ma
                     window.push(at(x + dx, y + dy)?);
                 }
             }
-            let (lo, hi) = window.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+            let (lo, hi) = window.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| {
+                (lo.min(d), hi.max(d))
+            });
             let d = window[4];
             if hi - lo > config.max_depth_step * d {
                 return None;
             }
-            let p = frame.pose.camera_to_world(&dataset.camera.back_project(k.x as f64, k.y as f64, d));
+            let p = frame
+                .pose
+                .camera_to_world(&dataset.camera.back_project(k.x as f64, k.y as f64, d));
             Some(p.into())
         })
         .collect())
@@ -114,7 +135,9 @@ fn triangulated(
         .map(|i| -> Result<Vec<(usize, [f64; 3], f64)>> {
             let pi = &frames[i].pose;
             let mut neighbours: Vec<(f64, usize)> = (0..frames.len())
-                .filter(|&j| j != i && rotation_error_deg(pi, &frames[j].pose) < config.max_view_angle_deg)
+                .filter(|&j| {
+                    j != i && rotation_error_deg(pi, &frames[j].pose) < config.max_view_angle_deg
+                })
                 .map(|j| ((frames[j].pose.position - pi.position).norm(), j))
                 .filter(|(d, _)| *d > 0.05)
                 .collect();
@@ -124,11 +147,17 @@ fn triangulated(
                 let m = cv::match_ratio(&features[i].descriptors, &features[j].descriptors, ratio)?;
                 let p1: Vec<[f64; 2]> = m.iter().map(|m| kp(&features[i], m.query)).collect();
                 let p2: Vec<[f64; 2]> = m.iter().map(|m| kp(&features[j], m.train)).collect();
-                let Some(model) = cv::two_view(&p1, &p2, Geometry::Fundamental, camera, ransac)? else { continue };
+                let Some(model) = cv::two_view(&p1, &p2, Geometry::Fundamental, camera, ransac)?
+                else {
+                    continue;
+                };
                 let keep: Vec<usize> = (0..m.len()).filter(|&k| model.inliers[k]).collect();
                 let a: Vec<[f64; 2]> = keep.iter().map(|&k| p1[k]).collect();
                 let b: Vec<[f64; 2]> = keep.iter().map(|&k| p2[k]).collect();
-                for (&k, (x, err, front)) in keep.iter().zip(cv::triangulate(pi, &frames[j].pose, camera, &a, &b)?) {
+                for (&k, (x, err, front)) in
+                    keep.iter()
+                        .zip(cv::triangulate(pi, &frames[j].pose, camera, &a, &b)?)
+                {
                     if front && err < config.max_reprojection_px {
                         out.push((m[k].query, x, err));
                     }

@@ -109,7 +109,12 @@ impl Default for ClassicalConfig {
         ClassicalConfig {
             features: vec![FeatureKind::Surf, FeatureKind::Orb, FeatureKind::Sift],
             training_sets: Vec::new(),
-            methods: vec![PoseMethod::Retrieval, PoseMethod::RetrievalWeighted, PoseMethod::Essential, PoseMethod::Pnp],
+            methods: vec![
+                PoseMethod::Retrieval,
+                PoseMethod::RetrievalWeighted,
+                PoseMethod::Essential,
+                PoseMethod::Pnp,
+            ],
             words: 50,
             vocabulary_samples: 100_000,
             kmeans_iterations: 100,
@@ -170,26 +175,47 @@ pub fn split_features(
     quiet: bool,
 ) -> Result<(FeatureBank, String)> {
     let frames: Vec<&Frame> = dataset.split(split).collect();
-    let images: Vec<String> = frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect();
-    let code = source_hash(&[include_str!("features.rs"), include_str!("surf.rs"), include_str!("cv.rs")]);
+    let images: Vec<String> = frames
+        .iter()
+        .map(|f| f.image.to_string_lossy().into_owned())
+        .collect();
+    let code = source_hash(&[
+        include_str!("features.rs"),
+        include_str!("surf.rs"),
+        include_str!("cv.rs"),
+    ]);
     let root = dataset.root.canonicalize().unwrap_or(dataset.root.clone());
     let key = key_of(&(root, &images, kind, config.feature_params(kind), code));
     let (path, _) = cache.get_or_build("features", &key, |out| {
-        let bar = progress_bar(frames.len() as u64, &format!("{} {split}", kind.name()), quiet);
+        let bar = progress_bar(
+            frames.len() as u64,
+            &format!("{} {split}", kind.name()),
+            quiet,
+        );
         let extracted: Vec<(Features, f64)> = frames
             .par_iter()
             .map(|f| {
                 let path = dataset.image_path(f);
                 let start = Instant::now();
-                let image = image::open(&path).with_context(|| format!("reading {}", path.display()))?.to_luma8();
-                let features = config.extract(kind, &image).with_context(|| format!("{} features of {}", kind.name(), path.display()))?;
+                let image = image::open(&path)
+                    .with_context(|| format!("reading {}", path.display()))?
+                    .to_luma8();
+                let features = config
+                    .extract(kind, &image)
+                    .with_context(|| format!("{} features of {}", kind.name(), path.display()))?;
                 bar.inc(1);
                 Ok((features, start.elapsed().as_secs_f64() * 1e3))
             })
             .collect::<Result<_>>()?;
         bar.finish_and_clear();
         let (features, extract_ms) = extracted.into_iter().unzip();
-        write_postcard(&out.join("features.bin"), &FeatureBank { features, extract_ms })
+        write_postcard(
+            &out.join("features.bin"),
+            &FeatureBank {
+                features,
+                extract_ms,
+            },
+        )
     })?;
     Ok((read_postcard(&path.join("features.bin"))?, key))
 }
@@ -262,7 +288,8 @@ impl ClassicalRun {
             .iter()
             .filter(|q| {
                 q.retrieved.iter().any(|(i, _)| {
-                    position_error(&q.ground_truth, &training[*i]) <= metres && rotation_error_deg(&q.ground_truth, &training[*i]) <= degrees
+                    position_error(&q.ground_truth, &training[*i]) <= metres
+                        && rotation_error_deg(&q.ground_truth, &training[*i]) <= degrees
                 })
             })
             .count();
@@ -294,10 +321,22 @@ pub fn run(
     quiet: bool,
 ) -> Result<ClassicalRun> {
     cv::set_opencv_threads(1)?;
-    let db = database(dataset, feature, training_splits, config, seed, cache, quiet)?;
+    let db = database(
+        dataset,
+        feature,
+        training_splits,
+        config,
+        seed,
+        cache,
+        quiet,
+    )?;
     let (queries, _) = split_features(dataset, sequence, feature, config, cache, quiet)?;
     let query_frames: Vec<&Frame> = dataset.split(sequence).collect();
-    let bar = progress_bar(query_frames.len() as u64, &format!("{} {training_set} {sequence}", feature.name()), quiet);
+    let bar = progress_bar(
+        query_frames.len() as u64,
+        &format!("{} {training_set} {sequence}", feature.name()),
+        quiet,
+    );
     let records = query_frames
         .par_iter()
         .zip(queries.features.par_iter().zip(&queries.extract_ms))
@@ -312,7 +351,11 @@ pub fn run(
         feature,
         training_set: training_set.to_string(),
         sequence: sequence.to_string(),
-        training_images: db.frames.iter().map(|f| f.image.to_string_lossy().into_owned()).collect(),
+        training_images: db
+            .frames
+            .iter()
+            .map(|f| f.image.to_string_lossy().into_owned())
+            .collect(),
         training_poses: db.frames.iter().map(|f| f.pose).collect(),
         queries: records,
     })
@@ -337,27 +380,64 @@ fn database<'a>(
         keys.push(key);
     }
     let code = source_hash(&[include_str!("vocabulary.rs")]);
-    let vocab_key = key_of(&(&keys, config.words, config.vocabulary_samples, config.kmeans_iterations, seed, code));
+    let vocab_key = key_of(&(
+        &keys,
+        config.words,
+        config.vocabulary_samples,
+        config.kmeans_iterations,
+        seed,
+        code,
+    ));
     let (path, _) = cache.get_or_build("vocabulary", &vocab_key, |out| {
         let refs: Vec<&Features> = features.iter().collect();
-        let v = Vocabulary::train(&refs, config.words, config.vocabulary_samples, config.kmeans_iterations, seed)?;
+        let v = Vocabulary::train(
+            &refs,
+            config.words,
+            config.vocabulary_samples,
+            config.kmeans_iterations,
+            seed,
+        )?;
         write_postcard(&out.join("vocabulary.bin"), &v)
     })?;
     let vocabulary: Vocabulary = read_postcard(&path.join("vocabulary.bin"))?;
-    let histograms = features.par_iter().map(|f| vocabulary.histogram(&f.descriptors)).collect();
+    let histograms = features
+        .par_iter()
+        .map(|f| vocabulary.histogram(&f.descriptors))
+        .collect();
     let map = if config.methods.contains(&PoseMethod::Pnp) {
         let code = source_hash(&[include_str!("map.rs"), include_str!("cv.rs")]);
         let depth: Vec<_> = frames.iter().map(|f| &f.depth).collect();
-        let map_key = key_of(&(&keys, &config.map, config.ratio, &config.ransac, &dataset.camera, depth, code));
+        let map_key = key_of(&(
+            &keys,
+            &config.map,
+            config.ratio,
+            &config.ransac,
+            &dataset.camera,
+            depth,
+            code,
+        ));
         let (path, _) = cache.get_or_build("map", &map_key, |out| {
-            let m = map::build(dataset, &frames, &features, config.ratio, &config.ransac, &config.map)?;
+            let m = map::build(
+                dataset,
+                &frames,
+                &features,
+                config.ratio,
+                &config.ransac,
+                &config.map,
+            )?;
             write_postcard(&out.join("map.bin"), &m)
         })?;
         Some(read_postcard(&path.join("map.bin"))?)
     } else {
         None
     };
-    Ok(Database { frames, features, vocabulary, histograms, map })
+    Ok(Database {
+        frames,
+        features,
+        vocabulary,
+        histograms,
+        map,
+    })
 }
 
 fn ms_since(start: Instant) -> f64 {
@@ -378,7 +458,10 @@ fn localize(
     config: &ClassicalConfig,
 ) -> Result<QueryRecord> {
     let camera = &dataset.camera;
-    let mut times = StageTimes { extract_ms, ..Default::default() };
+    let mut times = StageTimes {
+        extract_ms,
+        ..Default::default()
+    };
     let t = Instant::now();
     let histogram = db.vocabulary.histogram(&features.descriptors);
     times.assign_ms = ms_since(t);
@@ -389,7 +472,13 @@ fn localize(
     let t = Instant::now();
     let matches: Vec<Vec<cv::Match>> = retrieved
         .iter()
-        .map(|(i, _)| cv::match_ratio(&features.descriptors, &db.features[*i].descriptors, config.ratio))
+        .map(|(i, _)| {
+            cv::match_ratio(
+                &features.descriptors,
+                &db.features[*i].descriptors,
+                config.ratio,
+            )
+        })
         .collect::<Result<_>>()?;
     times.match_ms = ms_since(t);
 
@@ -397,14 +486,33 @@ fn localize(
     // matrices for the `essential` method.
     let t = Instant::now();
     let points = |m: &[cv::Match], train: usize| -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
-        m.iter().map(|m| (pixel(features, m.query), pixel(&db.features[train], m.train))).unzip()
+        m.iter()
+            .map(|m| {
+                (
+                    pixel(features, m.query),
+                    pixel(&db.features[train], m.train),
+                )
+            })
+            .unzip()
     };
-    let mut inliers = Vec::new();
-    for ((train, _), m) in retrieved.iter().zip(&matches) {
-        let (pq, pt) = points(m, *train);
-        let model = cv::two_view(&pt, &pq, config.geometry, camera, &config.ransac)?;
-        inliers.push(model.map_or(0, |v| v.inliers.iter().filter(|&&b| b).count()));
-    }
+    let models = |geometry: Geometry| -> Result<Vec<Option<cv::TwoView>>> {
+        retrieved
+            .iter()
+            .zip(&matches)
+            .map(|((train, _), m)| {
+                let (pq, pt) = points(m, *train);
+                cv::two_view(&pt, &pq, geometry, camera, &config.ransac)
+            })
+            .collect()
+    };
+    let counted = models(config.geometry)?;
+    let inliers = counted
+        .iter()
+        .map(|v| {
+            v.as_ref()
+                .map_or(0, |v| v.inliers.iter().filter(|&&b| b).count())
+        })
+        .collect();
     times.ransac_ms = ms_since(t);
 
     let t = Instant::now();
@@ -414,16 +522,43 @@ fn localize(
         let (pose, support) = match method {
             PoseMethod::Retrieval => (top1, retrieved.len().min(1)),
             PoseMethod::RetrievalWeighted => {
-                let poses: Vec<(Pose, f64)> = retrieved.iter().map(|(i, s)| (db.frames[*i].pose, *s)).collect();
+                let poses: Vec<(Pose, f64)> = retrieved
+                    .iter()
+                    .map(|(i, s)| (db.frames[*i].pose, *s))
+                    .collect();
                 (weighted_mean(&poses), poses.len())
             }
-            PoseMethod::Essential => essential_pose(db, features, &retrieved, &matches, camera, config)?,
+            PoseMethod::Essential => {
+                let essential = if config.geometry == Geometry::Essential {
+                    counted.clone()
+                } else {
+                    models(Geometry::Essential)?
+                };
+                essential_pose(
+                    db, features, &retrieved, &matches, &essential, camera, config,
+                )?
+            }
             PoseMethod::Pnp => pnp_pose(db, features, &retrieved, &matches, camera, config)?,
         };
         let estimate = match (pose, config.fallback) {
-            (Some(pose), _) => Estimate { method, pose: Some(pose), fallback: false, support },
-            (None, Fallback::Retrieval) => Estimate { method, pose: top1, fallback: true, support },
-            (None, Fallback::None) => Estimate { method, pose: None, fallback: false, support },
+            (Some(pose), _) => Estimate {
+                method,
+                pose: Some(pose),
+                fallback: false,
+                support,
+            },
+            (None, Fallback::Retrieval) => Estimate {
+                method,
+                pose: top1,
+                fallback: true,
+                support,
+            },
+            (None, Fallback::None) => Estimate {
+                method,
+                pose: None,
+                fallback: false,
+                support,
+            },
         };
         estimates.push(estimate);
     }
@@ -446,19 +581,31 @@ fn essential_pose(
     features: &Features,
     retrieved: &[(usize, f64)],
     matches: &[Vec<cv::Match>],
+    essential: &[Option<cv::TwoView>],
     camera: &crate::data::Camera,
     config: &ClassicalConfig,
 ) -> Result<(Option<Pose>, usize)> {
     let mut rays = Vec::new();
     let mut rotations = Vec::new();
-    for ((train, _), m) in retrieved.iter().zip(matches) {
-        let (pt, pq): (Vec<[f64; 2]>, Vec<[f64; 2]>) = m.iter().map(|m| (pixel(&db.features[*train], m.train), pixel(features, m.query))).unzip();
-        let Some(model) = cv::two_view(&pt, &pq, Geometry::Essential, camera, &config.ransac)? else { continue };
+    for (((train, _), m), model) in retrieved.iter().zip(matches).zip(essential) {
+        let (pt, pq): (Vec<[f64; 2]>, Vec<[f64; 2]>) = m
+            .iter()
+            .map(|m| {
+                (
+                    pixel(&db.features[*train], m.train),
+                    pixel(features, m.query),
+                )
+            })
+            .unzip();
+        let Some(model) = model else { continue };
         if model.inliers.iter().filter(|&&b| b).count() < config.min_inliers {
             continue;
         }
         // x_query = R x_train + t (camera frames).
-        let Some((r, t, good)) = cv::recover_pose(&model.matrix, &pt, &pq, &model.inliers, camera)? else { continue };
+        let Some((r, t, good)) = cv::recover_pose(&model.matrix, &pt, &pq, &model.inliers, camera)?
+        else {
+            continue;
+        };
         if good < config.min_inliers {
             continue;
         }
@@ -472,8 +619,13 @@ fn essential_pose(
         rays.push((train_pose.position, direction));
     }
     let support = rays.len();
-    let Some(centre) = intersect_rays(&rays) else { return Ok((None, support)) };
-    Ok((Some(Pose::new(centre, average_rotation(&rotations))), support))
+    let Some(centre) = intersect_rays(&rays) else {
+        return Ok((None, support));
+    };
+    Ok((
+        Some(Pose::new(centre, average_rotation(&rotations))),
+        support,
+    ))
 }
 
 /// 2D-3D correspondences through the retrieved images' map points, then PnP with RANSAC.
@@ -500,8 +652,10 @@ fn pnp_pose(
     }
     let world: Vec<[f64; 3]> = best.values().map(|(_, x)| *x).collect();
     let pixels: Vec<[f64; 2]> = best.keys().map(|&q| pixel(features, q)).collect();
-    Ok(match cv::pnp_ransac(&world, &pixels, camera, &config.pnp)? {
-        Some((pose, inliers)) => (Some(pose), inliers.len()),
-        None => (None, 0),
-    })
+    Ok(
+        match cv::pnp_ransac(&world, &pixels, camera, &config.pnp)? {
+            Some((pose, inliers)) => (Some(pose), inliers.len()),
+            None => (None, 0),
+        },
+    )
 }

@@ -26,8 +26,17 @@ pub fn weighted_mean(poses: &[(Pose, f64)]) -> Option<Pose> {
     if poses.is_empty() || total <= 0.0 {
         return None;
     }
-    let position = poses.iter().map(|(p, w)| p.position * *w).sum::<Vector3<f64>>() / total;
-    let rotation = average_rotation(&poses.iter().map(|(p, w)| (p.rotation, *w)).collect::<Vec<_>>());
+    let position = poses
+        .iter()
+        .map(|(p, w)| p.position * *w)
+        .sum::<Vector3<f64>>()
+        / total;
+    let rotation = average_rotation(
+        &poses
+            .iter()
+            .map(|(p, w)| (p.rotation, *w))
+            .collect::<Vec<_>>(),
+    );
     Some(Pose::new(position, rotation))
 }
 
@@ -63,17 +72,25 @@ mod tests {
     #[test]
     fn rays_through_a_point_intersect_there() {
         let x = Vector3::new(1.0, 2.0, 3.0);
-        let origins = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(5.0, 0.0, 1.0), Vector3::new(0.0, 7.0, -2.0)];
+        let origins = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(5.0, 0.0, 1.0),
+            Vector3::new(0.0, 7.0, -2.0),
+        ];
         let rays: Vec<_> = origins.iter().map(|o| (*o, x - o)).collect();
         assert!((intersect_rays(&rays).unwrap() - x).norm() < 1e-9);
         // Two parallel rays do not determine a point.
-        let parallel = [(Vector3::zeros(), Vector3::x()), (Vector3::y(), Vector3::x())];
+        let parallel = [
+            (Vector3::zeros(), Vector3::x()),
+            (Vector3::y(), Vector3::x()),
+        ];
         assert!(intersect_rays(&parallel).is_none());
     }
 
     #[test]
     fn averages_of_rotations_and_poses() {
-        let about_z = |deg: f64| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg.to_radians());
+        let about_z =
+            |deg: f64| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg.to_radians());
         // Equal weights of +10 and -10 degrees about z average to the identity, also when
         // one quaternion has its sign flipped.
         let flipped = UnitQuaternion::new_unchecked(-about_z(-10.0).into_inner());

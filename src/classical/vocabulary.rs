@@ -24,11 +24,28 @@ pub struct Vocabulary {
 impl Vocabulary {
     /// k-means with `words` clusters on at most `samples` descriptors drawn (seeded) from
     /// all training images' descriptors.
-    pub fn train(images: &[&Features], words: usize, samples: usize, max_iterations: u64, seed: u64) -> Result<Vocabulary> {
-        let all: Vec<(usize, usize)> =
-            images.iter().enumerate().flat_map(|(i, f)| (0..f.descriptors.len()).map(move |k| (i, k))).collect();
-        anyhow::ensure!(all.len() >= words, "{} descriptors in the training images, fewer than {words} words", all.len());
-        let dim = images.iter().find(|f| !f.descriptors.is_empty()).map(|f| f.descriptors.row_dim()).unwrap_or(0);
+    pub fn train(
+        images: &[&Features],
+        words: usize,
+        samples: usize,
+        max_iterations: u64,
+        seed: u64,
+    ) -> Result<Vocabulary> {
+        let all: Vec<(usize, usize)> = images
+            .iter()
+            .enumerate()
+            .flat_map(|(i, f)| (0..f.descriptors.len()).map(move |k| (i, k)))
+            .collect();
+        anyhow::ensure!(
+            all.len() >= words,
+            "{} descriptors in the training images, fewer than {words} words",
+            all.len()
+        );
+        let dim = images
+            .iter()
+            .find(|f| !f.descriptors.is_empty())
+            .map(|f| f.descriptors.row_dim())
+            .unwrap_or(0);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut picked = sample(&mut rng, all.len(), samples.min(all.len())).into_vec();
         picked.sort_unstable();
@@ -37,7 +54,8 @@ impl Vocabulary {
             let (i, k) = all[p];
             data.extend(images[i].descriptors.row_f64(k));
         }
-        let array = ndarray::Array2::from_shape_vec((picked.len(), dim), data).context("descriptor matrix")?;
+        let array = ndarray::Array2::from_shape_vec((picked.len(), dim), data)
+            .context("descriptor matrix")?;
         // One seeded run: linfa's default of 10 restarts multiplies the cost by 10.
         let model = KMeans::params_with_rng(words, Xoshiro256Plus::seed_from_u64(seed))
             .n_runs(1)
@@ -45,7 +63,10 @@ impl Vocabulary {
             .tolerance(1e-4)
             .fit(&DatasetBase::from(array))
             .context("k-means on the training descriptors")?;
-        Ok(Vocabulary { dim, centroids: model.centroids().iter().copied().collect() })
+        Ok(Vocabulary {
+            dim,
+            centroids: model.centroids().iter().copied().collect(),
+        })
     }
 
     pub fn words(&self) -> usize {
@@ -85,7 +106,11 @@ pub fn intersection(a: &[f64], b: &[f64]) -> f64 {
 
 /// The `k` database histograms most similar to `query`, best first (ties: lower index).
 pub fn top_k(query: &[f64], database: &[Vec<f64>], k: usize) -> Vec<(usize, f64)> {
-    let mut scored: Vec<(usize, f64)> = database.iter().enumerate().map(|(i, h)| (i, intersection(query, h))).collect();
+    let mut scored: Vec<(usize, f64)> = database
+        .iter()
+        .enumerate()
+        .map(|(i, h)| (i, intersection(query, h)))
+        .collect();
     scored.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     scored.truncate(k);
     scored
@@ -97,10 +122,20 @@ mod tests {
     use crate::classical::features::Keypoint;
 
     fn features(rows: &[[f32; 2]]) -> Features {
-        let kp = Keypoint { x: 0.0, y: 0.0, size: 1.0, angle: -1.0, response: 1.0, octave: 0 };
+        let kp = Keypoint {
+            x: 0.0,
+            y: 0.0,
+            size: 1.0,
+            angle: -1.0,
+            response: 1.0,
+            octave: 0,
+        };
         Features {
             keypoints: vec![kp; rows.len()],
-            descriptors: Descriptors::Float { dim: 2, data: rows.iter().flatten().copied().collect() },
+            descriptors: Descriptors::Float {
+                dim: 2,
+                data: rows.iter().flatten().copied().collect(),
+            },
         }
     }
 
@@ -124,7 +159,10 @@ mod tests {
 
     #[test]
     fn binary_descriptors_cluster_as_bits() {
-        let d = Descriptors::Binary { bytes: 1, data: vec![0b0000_0101] };
+        let d = Descriptors::Binary {
+            bytes: 1,
+            data: vec![0b0000_0101],
+        };
         assert_eq!(d.row_f64(0), vec![1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         assert_eq!(d.row_dim(), 8);
     }

@@ -20,16 +20,23 @@ pub struct Coverage {
 /// Nearest training camera (by position) for each query: (distance in m, angle in degrees).
 pub fn nearest(train: &[Pose], queries: &[Pose]) -> Vec<(f64, f64)> {
     if train.is_empty() {
-        return queries.iter().map(|_| (f64::INFINITY, f64::INFINITY)).collect();
+        return queries
+            .iter()
+            .map(|_| (f64::INFINITY, f64::INFINITY))
+            .collect();
     }
     let points: Vec<[f64; 3]> = train.iter().map(|p| p.position.into()).collect();
     let tree: ImmutableKdTree<f64, 3> = ImmutableKdTree::new_from_slice(&points);
     queries
         .iter()
         .map(|q| {
-            let found = tree.nearest_n::<SquaredEuclidean>(&q.position.into(), NonZero::new(1).unwrap());
+            let found =
+                tree.nearest_n::<SquaredEuclidean>(&q.position.into(), NonZero::new(1).unwrap());
             let best = &found[0];
-            (best.distance.sqrt(), rotation_error_deg(&train[best.item as usize], q))
+            (
+                best.distance.sqrt(),
+                rotation_error_deg(&train[best.item as usize], q),
+            )
         })
         .collect()
 }

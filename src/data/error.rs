@@ -13,15 +13,26 @@ pub struct DataError {
 
 impl DataError {
     pub fn file(file: &Path, message: impl Into<String>) -> Self {
-        DataError { file: file.to_path_buf(), line: None, field: None, message: message.into() }
+        DataError {
+            file: file.to_path_buf(),
+            line: None,
+            field: None,
+            message: message.into(),
+        }
     }
 
     pub fn line(file: &Path, line: usize, message: impl Into<String>) -> Self {
-        DataError { line: Some(line), ..DataError::file(file, message) }
+        DataError {
+            line: Some(line),
+            ..DataError::file(file, message)
+        }
     }
 
     pub fn field(file: &Path, line: usize, field: &str, message: impl Into<String>) -> Self {
-        DataError { field: Some(field.to_string()), ..DataError::line(file, line, message) }
+        DataError {
+            field: Some(field.to_string()),
+            ..DataError::line(file, line, message)
+        }
     }
 }
 

@@ -74,7 +74,11 @@ impl Camera {
 
     /// The camera-frame point at pixel (u, v) with z-depth `depth`.
     pub fn back_project(&self, u: f64, v: f64, depth: f64) -> nalgebra::Vector3<f64> {
-        nalgebra::Vector3::new((u - self.cx) / self.fx * depth, (v - self.cy) / self.fy * depth, depth)
+        nalgebra::Vector3::new(
+            (u - self.cx) / self.fx * depth,
+            (v - self.cy) / self.fy * depth,
+            depth,
+        )
     }
 }
 
@@ -142,9 +146,18 @@ pub fn check_files_exist(root: &Path, file: &Path, frames: &[Frame]) -> Result<(
     if missing.is_empty() {
         return Ok(());
     }
-    let first: Vec<String> = missing.iter().take(5).map(|p| p.display().to_string()).collect();
+    let first: Vec<String> = missing
+        .iter()
+        .take(5)
+        .map(|p| p.display().to_string())
+        .collect();
     Err(DataError::file(
         file,
-        format!("{} image file(s) missing under {}, first: {}", missing.len(), root.display(), first.join(", ")),
+        format!(
+            "{} image file(s) missing under {}, first: {}",
+            missing.len(),
+            root.display(),
+            first.join(", ")
+        ),
     ))
 }

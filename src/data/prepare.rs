@@ -43,7 +43,9 @@ const GENERATOR_SOURCE: [&str; 12] = [
 
 /// The cache key of a suite's generated data (None for imported data).
 pub fn data_key(suite: &Suite) -> Option<String> {
-    let source = blake3::hash(GENERATOR_SOURCE.concat().as_bytes()).to_hex().to_string();
+    let source = blake3::hash(GENERATOR_SOURCE.concat().as_bytes())
+        .to_hex()
+        .to_string();
     match &suite.data {
         DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed, source))),
         DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed, source))),
@@ -56,9 +58,19 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
     let seed = suite.seed;
     let (path, origin, rendered_splits) = match &suite.data {
         DataSpec::Import(spec) => {
-            let dataset = import(spec.format, &spec.path, &ImportOptions { focal: spec.focal })?;
-            suite.check_splits(&split_names(&dataset)).context("the suite does not fit its data")?;
-            return Ok(PreparedData { dataset, rendered_splits: BTreeSet::new(), origin: None });
+            let dataset = import(
+                spec.format,
+                &spec.path,
+                &ImportOptions { focal: spec.focal },
+            )?;
+            suite
+                .check_splits(&split_names(&dataset))
+                .context("the suite does not fit its data")?;
+            return Ok(PreparedData {
+                dataset,
+                rendered_splits: BTreeSet::new(),
+                origin: None,
+            });
         }
         DataSpec::Atrium(config) => {
             let key = data_key(suite).expect("generated");
@@ -69,14 +81,20 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
             })?;
-            let rendered = config.splits().into_iter().filter(|(_, m)| *m == Mode::Model).map(|(s, _)| s).collect();
+            let rendered = config
+                .splits()
+                .into_iter()
+                .filter(|(_, m)| *m == Mode::Model)
+                .map(|(s, _)| s)
+                .collect();
             (path, origin, rendered)
         }
         DataSpec::Quadrotor(config) => {
             let key = data_key(suite).expect("generated");
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
                 let scene = scene::quadrotor::build(seed);
-                let (frames, labels): (Vec<_>, Vec<_>) = config.plan(&scene, seed).into_iter().unzip();
+                let (frames, labels): (Vec<_>, Vec<_>) =
+                    config.plan(&scene, seed).into_iter().unzip();
                 let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
                 quadrotor::write_labels(out, &labels)?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
@@ -87,9 +105,17 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
     };
     let mut dataset = manifest::read(&path)?;
     dataset.name = name.clone();
-    Ok(PreparedData { dataset, rendered_splits, origin: Some(origin) })
+    Ok(PreparedData {
+        dataset,
+        rendered_splits,
+        origin: Some(origin),
+    })
 }
 
 pub fn split_names(dataset: &Dataset) -> Vec<String> {
-    dataset.split_counts().keys().map(|s| s.to_string()).collect()
+    dataset
+        .split_counts()
+        .keys()
+        .map(|s| s.to_string())
+        .collect()
 }

@@ -21,20 +21,29 @@ struct PoseRecord {
 
 impl From<Pose> for PoseRecord {
     fn from(p: Pose) -> Self {
-        PoseRecord { position: p.position.into(), wxyz: p.wxyz() }
+        PoseRecord {
+            position: p.position.into(),
+            wxyz: p.wxyz(),
+        }
     }
 }
 
 impl From<PoseRecord> for Pose {
     fn from(r: PoseRecord) -> Self {
         let [w, x, y, z] = r.wxyz;
-        Pose::new(Vector3::from(r.position), UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)))
+        Pose::new(
+            Vector3::from(r.position),
+            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+        )
     }
 }
 
 impl Pose {
     pub fn new(position: Vector3<f64>, rotation: UnitQuaternion<f64>) -> Self {
-        Pose { position, rotation: canonical(rotation) }
+        Pose {
+            position,
+            rotation: canonical(rotation),
+        }
     }
 
     /// A camera at `eye` whose optical axis points at `target`, with image "up" towards `up`.
@@ -43,7 +52,10 @@ impl Pose {
         let right = forward.cross(&up).normalize();
         let down = forward.cross(&right);
         let m = Matrix3::from_columns(&[right, down, forward]);
-        Pose::new(eye, UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)))
+        Pose::new(
+            eye,
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(m)),
+        )
     }
 
     /// (w, x, y, z) with w >= 0.
@@ -69,7 +81,8 @@ impl Pose {
     /// 4x4 camera-to-world matrix (7-Scenes `.pose.txt`).
     pub fn to_matrix(&self) -> Matrix4<f64> {
         let mut m = Matrix4::identity();
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotation_matrix());
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&self.rotation_matrix());
         m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.position);
         m
     }
@@ -85,7 +98,8 @@ impl Pose {
     /// Cambridge Landmarks: `X Y Z` is the camera centre, `W P Q R` the world-to-camera
     /// rotation in w, x, y, z order.
     pub fn from_cambridge(xyz: [f64; 3], wpqr: [f64; 4]) -> Self {
-        let q_wc = UnitQuaternion::from_quaternion(Quaternion::new(wpqr[0], wpqr[1], wpqr[2], wpqr[3]));
+        let q_wc =
+            UnitQuaternion::from_quaternion(Quaternion::new(wpqr[0], wpqr[1], wpqr[2], wpqr[3]));
         Pose::new(Vector3::from(xyz), q_wc.inverse())
     }
 
@@ -114,7 +128,8 @@ impl Pose {
     /// visuallocalization.net (Aachen, RobotCar Seasons, ...): `qw qx qy qz tx ty tz`, the
     /// world-to-camera rotation and translation, so that x_cam = R x_world + t.
     pub fn from_visuallocalization(wxyz: [f64; 4], t: [f64; 3]) -> Self {
-        let q_wc = UnitQuaternion::from_quaternion(Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]));
+        let q_wc =
+            UnitQuaternion::from_quaternion(Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]));
         let rotation = q_wc.inverse();
         let position = -(rotation.transform_vector(&Vector3::from(t)));
         Pose::new(position, rotation)
@@ -130,7 +145,11 @@ impl Pose {
 
 /// The representative with w >= 0 (q and -q are the same rotation).
 pub fn canonical(q: UnitQuaternion<f64>) -> UnitQuaternion<f64> {
-    if q.quaternion().w < 0.0 { UnitQuaternion::new_unchecked(-q.into_inner()) } else { q }
+    if q.quaternion().w < 0.0 {
+        UnitQuaternion::new_unchecked(-q.into_inner())
+    } else {
+        q
+    }
 }
 
 /// |c_est - c_gt| in metres.
@@ -153,6 +172,9 @@ pub fn quaternion_angle_deg(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) ->
 /// Spherical interpolation of poses: linear in position, slerp in rotation.
 pub fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
     let position = a.position.lerp(&b.position, t);
-    let rotation = a.rotation.try_slerp(&b.rotation, t, 1e-9).unwrap_or(a.rotation);
+    let rotation = a
+        .rotation
+        .try_slerp(&b.rotation, t, 1e-9)
+        .unwrap_or(a.rotation);
     Pose::new(position, rotation)
 }

@@ -293,7 +293,11 @@ impl Renderer {
     /// in capture mode. `seed` drives every random effect of the image, so the same inputs
     /// give identical bytes whatever thread renders them.
     pub fn render(&self, camera: &Camera, pose: &Pose, dynamic: &[Surface], seed: u64) -> Rendered {
-        let camera = &Camera { cx: camera.cx + 0.5, cy: camera.cy + 0.5, ..camera.clone() };
+        let camera = &Camera {
+            cx: camera.cx + 0.5,
+            cy: camera.cy + 0.5,
+            ..camera.clone()
+        };
         let (w, h) = (camera.width as usize, camera.height as usize);
         let rt: Matrix3<f64> = pose.rotation_matrix().transpose();
         let mut inv_z = vec![0.0f32; w * h];

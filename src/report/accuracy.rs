@@ -26,18 +26,25 @@ pub fn accuracy(run: &ClassicalRun, method: PoseMethod) -> Accuracy {
     let mut errors = Vec::new();
     let (mut localized, mut fallbacks) = (0, 0);
     for q in &run.queries {
-        let Some(e) = q.estimates.iter().find(|e| e.method == method) else { continue };
+        let Some(e) = q.estimates.iter().find(|e| e.method == method) else {
+            continue;
+        };
         localized += usize::from(e.pose.is_some() && !e.fallback);
         fallbacks += usize::from(e.fallback);
         errors.push(match &e.pose {
-            Some(p) => (position_error(&q.ground_truth, p), rotation_error_deg(&q.ground_truth, p)),
+            Some(p) => (
+                position_error(&q.ground_truth, p),
+                rotation_error_deg(&q.ground_truth, p),
+            ),
             None => (f64::INFINITY, f64::INFINITY),
         });
     }
     let n = errors.len();
     let pos: Vec<f64> = errors.iter().map(|e| e.0).collect();
     let rot: Vec<f64> = errors.iter().map(|e| e.1).collect();
-    let within = THRESHOLDS.map(|(m, d)| errors.iter().filter(|e| e.0 <= m && e.1 <= d).count() as f64 / n.max(1) as f64);
+    let within = THRESHOLDS.map(|(m, d)| {
+        errors.iter().filter(|e| e.0 <= m && e.1 <= d).count() as f64 / n.max(1) as f64
+    });
     Accuracy {
         queries: n,
         localized,
@@ -80,10 +87,20 @@ pub fn to_markdown(runs: &[ClassicalRun], methods: &[PoseMethod]) -> String {
 /// Retrieval quality (seed 001 retrieves, this measures): the share of queries whose top k
 /// holds a training image within 5 m and 20 degrees of the query.
 pub fn retrieval_markdown(runs: &[ClassicalRun]) -> String {
-    let mut s = String::from("| features | training set | sequence | top-k within 5 m, 20° |\n|---|---|---|---:|\n");
+    let mut s = String::from(
+        "| features | training set | sequence | top-k within 5 m, 20° |\n|---|---|---|---:|\n",
+    );
     for run in runs {
         let q = run.retrieval_quality(5.0, 20.0);
-        writeln!(s, "| {} | {} | {} | {:.1}% |", run.feature.name(), run.training_set, run.sequence, 100.0 * q).unwrap();
+        writeln!(
+            s,
+            "| {} | {} | {} | {:.1}% |",
+            run.feature.name(),
+            run.training_set,
+            run.sequence,
+            100.0 * q
+        )
+        .unwrap();
     }
     s
 }

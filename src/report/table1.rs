@@ -38,7 +38,8 @@ impl Cell {
 }
 
 pub fn build(suite: &Suite, data: &PreparedData) -> Table1 {
-    let poses_of = |split: &str| -> Vec<Pose> { data.dataset.split(split).map(|f| f.pose).collect() };
+    let poses_of =
+        |split: &str| -> Vec<Pose> { data.dataset.split(split).map(|f| f.pose).collect() };
     let rows = suite
         .training_sets
         .iter()
@@ -58,12 +59,19 @@ pub fn build(suite: &Suite, data: &PreparedData) -> Table1 {
                         }
                         train.extend(poses);
                     }
-                    Cell { real, rendered, coverage: coverage(&train, &poses_of(seq)) }
+                    Cell {
+                        real,
+                        rendered,
+                        coverage: coverage(&train, &poses_of(seq)),
+                    }
                 })
                 .collect(),
         })
         .collect();
-    Table1 { sequences: suite.sequences.clone(), rows }
+    Table1 {
+        sequences: suite.sequences.clone(),
+        rows,
+    }
 }
 
 impl Table1 {
@@ -74,19 +82,39 @@ impl Table1 {
         let mut header = String::from("| training set |");
         let mut rule = String::from("|---|");
         for seq in &self.sequences {
-            write!(header, " {seq}: real | rendered | all | nearest (m) | rotation (°) |").unwrap();
+            write!(
+                header,
+                " {seq}: real | rendered | all | nearest (m) | rotation (°) |"
+            )
+            .unwrap();
             rule.push_str("---:|---:|---:|---:|---:|");
         }
         writeln!(s, "{header}\n{rule}").unwrap();
         for row in &self.rows {
             write!(s, "| {} |", row.training_set).unwrap();
             for c in &row.cells {
-                let count = |n: usize| if n == 0 { "–".to_string() } else { n.to_string() };
+                let count = |n: usize| {
+                    if n == 0 {
+                        "–".to_string()
+                    } else {
+                        n.to_string()
+                    }
+                };
                 let cov = match &c.coverage {
-                    Some(v) => format!(" {:.2} / {:.2} | {:.1} / {:.1} |", v.median_m, v.p90_m, v.median_deg, v.p90_deg),
+                    Some(v) => format!(
+                        " {:.2} / {:.2} | {:.1} / {:.1} |",
+                        v.median_m, v.p90_m, v.median_deg, v.p90_deg
+                    ),
                     None => " – | – |".to_string(),
                 };
-                write!(s, " {} | {} | {} |{cov}", count(c.real), count(c.rendered), c.all()).unwrap();
+                write!(
+                    s,
+                    " {} | {} | {} |{cov}",
+                    count(c.real),
+                    count(c.rendered),
+                    c.all()
+                )
+                .unwrap();
             }
             s.push('\n');
         }

@@ -17,8 +17,16 @@ pub struct Counts {
 
 /// Over all (query, retrieved image) pairs of a run.
 pub fn counts(run: &ClassicalRun) -> Counts {
-    let matches: Vec<usize> = run.queries.iter().flat_map(|q| q.matches.iter().copied()).collect();
-    let inliers: Vec<usize> = run.queries.iter().flat_map(|q| q.inliers.iter().copied()).collect();
+    let matches: Vec<usize> = run
+        .queries
+        .iter()
+        .flat_map(|q| q.matches.iter().copied())
+        .collect();
+    let inliers: Vec<usize> = run
+        .queries
+        .iter()
+        .flat_map(|q| q.inliers.iter().copied())
+        .collect();
     let avg = |v: &[usize]| v.iter().sum::<usize>() as f64 / v.len().max(1) as f64;
     Counts {
         matches_max: matches.iter().copied().max().unwrap_or(0),
@@ -47,10 +55,18 @@ pub fn to_markdown(runs: &[&ClassicalRun], sequences: &[String]) -> String {
     for feature in features {
         write!(s, "| {} |", feature.name()).unwrap();
         for seq in sequences {
-            match runs.iter().find(|r| r.feature == feature && &r.sequence == seq) {
+            match runs
+                .iter()
+                .find(|r| r.feature == feature && &r.sequence == seq)
+            {
                 Some(run) => {
                     let c = counts(run);
-                    write!(s, " {} | {:.1} | {} | {:.1} |", c.matches_max, c.matches_avg, c.inliers_max, c.inliers_avg).unwrap();
+                    write!(
+                        s,
+                        " {} | {:.1} | {} | {:.1} |",
+                        c.matches_max, c.matches_avg, c.inliers_max, c.inliers_avg
+                    )
+                    .unwrap();
                 }
                 None => s.push_str(" – | – | – | – |"),
             }

@@ -19,7 +19,11 @@ pub struct Texture {
 impl Texture {
     pub fn new(width: u32, height: u32, texels: Vec<[f32; 3]>) -> Self {
         assert_eq!(texels.len(), (width * height) as usize, "texture size");
-        Texture { width, height, texels }
+        Texture {
+            width,
+            height,
+            texels,
+        }
     }
 
     pub fn filled(width: u32, height: u32, colour: [f32; 3]) -> Self {

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::classical::pipeline::ClassicalConfig;
+use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::data::import::Format;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -63,30 +63,42 @@ pub struct TrainingSet {
 impl TrainingSet {
     /// The splits this set holds when evaluated on `sequence`.
     pub fn splits_for(&self, sequence: &str) -> Vec<String> {
-        self.splits.iter().map(|s| s.replace("{sequence}", sequence)).collect()
+        self.splits
+            .iter()
+            .map(|s| s.replace("{sequence}", sequence))
+            .collect()
     }
 }
 
 impl Suite {
     pub fn load(path: &Path) -> Result<Suite> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading suite {}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading suite {}", path.display()))?;
         Suite::parse(&text, path)
     }
 
     /// Parses and checks a suite; `path` names the file in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Suite> {
-        let suite: Suite = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), located(&e, text)))?;
-        suite.check().with_context(|| format!("{}: invalid suite", path.display()))?;
+        let suite: Suite = toml::from_str(text)
+            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), located(&e, text)))?;
+        suite
+            .check()
+            .with_context(|| format!("{}: invalid suite", path.display()))?;
         Ok(suite)
     }
 
     /// The training sets the classical methods use: those named, else the first.
     pub fn classical_training_sets(&self) -> Vec<&TrainingSet> {
-        let Some(c) = &self.classical else { return Vec::new() };
+        let Some(c) = &self.classical else {
+            return Vec::new();
+        };
         if c.training_sets.is_empty() {
             return self.training_sets.iter().take(1).collect();
         }
-        c.training_sets.iter().filter_map(|n| self.training_sets.iter().find(|t| &t.name == n)).collect()
+        c.training_sets
+            .iter()
+            .filter_map(|n| self.training_sets.iter().find(|t| &t.name == n))
+            .collect()
     }
 
     /// The hash of everything in the suite: results carry it so that only runs of the same
@@ -123,8 +135,12 @@ impl Suite {
         if let Some(c) = &self.classical {
             for name in &c.training_sets {
                 if !self.training_sets.iter().any(|t| &t.name == name) {
-                    let known: Vec<&str> = self.training_sets.iter().map(|t| t.name.as_str()).collect();
-                    bail!("field classical.training_sets: unknown training set {name:?}; the suite has {}", known.join(", "));
+                    let known: Vec<&str> =
+                        self.training_sets.iter().map(|t| t.name.as_str()).collect();
+                    bail!(
+                        "field classical.training_sets: unknown training set {name:?}; the suite has {}",
+                        known.join(", ")
+                    );
                 }
             }
             if c.features.is_empty() || c.methods.is_empty() {
@@ -145,14 +161,21 @@ impl Suite {
         let known = || splits.join(", ");
         for s in &self.sequences {
             if !splits.contains(s) {
-                bail!("field sequences: unknown split {s:?}; the data has {}", known());
+                bail!(
+                    "field sequences: unknown split {s:?}; the data has {}",
+                    known()
+                );
             }
         }
         for set in &self.training_sets {
             for seq in &self.sequences {
                 for split in set.splits_for(seq) {
                     if !splits.contains(&split) {
-                        bail!("training set {:?}: unknown split {split:?}; the data has {}", set.name, known());
+                        bail!(
+                            "training set {:?}: unknown split {split:?}; the data has {}",
+                            set.name,
+                            known()
+                        );
                     }
                 }
             }
@@ -164,13 +187,19 @@ impl Suite {
 /// toml's error with its line, column and the field it is about spelled out.
 fn located(e: &toml::de::Error, text: &str) -> String {
     let message = e.message();
-    let Some(span) = e.span() else { return message.to_string() };
+    let Some(span) = e.span() else {
+        return message.to_string();
+    };
     let before = &text[..span.start.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
     let lines: Vec<&str> = text.lines().collect();
     // `key = value` on that line, inside the last `[table]` above it.
-    let key = lines.get(line - 1).and_then(|l| l.split_once('=')).map(|(k, _)| k.trim()).filter(|k| !k.is_empty());
+    let key = lines
+        .get(line - 1)
+        .and_then(|l| l.split_once('='))
+        .map(|(k, _)| k.trim())
+        .filter(|k| !k.is_empty());
     let table = lines[..line.min(lines.len())]
         .iter()
         .rev()

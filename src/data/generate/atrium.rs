@@ -68,7 +68,11 @@ impl AtriumConfig {
         let mut splits = vec![("real".to_string(), Mode::Capture)];
         splits.extend(SEQUENCES.iter().map(|s| (s.to_string(), Mode::Capture)));
         for kind in ["coincide", "diverge"] {
-            splits.extend(SEQUENCES.iter().map(|s| (format!("{kind}-{s}"), Mode::Model)));
+            splits.extend(
+                SEQUENCES
+                    .iter()
+                    .map(|s| (format!("{kind}-{s}"), Mode::Model)),
+            );
         }
         splits
     }
@@ -121,14 +125,26 @@ impl AtriumConfig {
         let quaternion = Normal::new(0.0, self.diverge_quaternion_sigma).expect("finite sigma");
         (0..count)
             .map(|i| {
-                let t = if count > 1 { i as f64 * (sequence.len() - 1) as f64 / (count - 1) as f64 } else { 0.0 };
+                let t = if count > 1 {
+                    i as f64 * (sequence.len() - 1) as f64 / (count - 1) as f64
+                } else {
+                    0.0
+                };
                 let k = (t.floor() as usize).min(sequence.len().saturating_sub(2));
-                let base = if sequence.len() > 1 { interpolate(&sequence[k], &sequence[k + 1], t - k as f64) } else { sequence[0] };
+                let base = if sequence.len() > 1 {
+                    interpolate(&sequence[k], &sequence[k + 1], t - k as f64)
+                } else {
+                    sequence[0]
+                };
                 let mut rng = item_rng(seed, split, i);
                 (0..50)
                     .map(|_| {
                         let p = base.position + Vector3::from_fn(|_, _| position.sample(&mut rng));
-                        let q = base.rotation.into_inner() + nalgebra::Quaternion::from_parts(quaternion.sample(&mut rng), Vector3::from_fn(|_, _| quaternion.sample(&mut rng)));
+                        let q = base.rotation.into_inner()
+                            + nalgebra::Quaternion::from_parts(
+                                quaternion.sample(&mut rng),
+                                Vector3::from_fn(|_, _| quaternion.sample(&mut rng)),
+                            );
                         Pose::new(p, UnitQuaternion::from_quaternion(q))
                     })
                     .find(|p| p.position.z > 0.3 && atrium::is_free(&p.position, 0.5))
@@ -142,7 +158,11 @@ impl AtriumConfig {
 /// pitched up by `pitch` and rolled by `roll` about its optical axis.
 pub fn camera_pose(position: Vector3<f64>, yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> Pose {
     let (yaw, pitch) = (yaw_deg.to_radians(), pitch_deg.to_radians());
-    let forward = Vector3::new(pitch.cos() * yaw.cos(), pitch.cos() * yaw.sin(), pitch.sin());
+    let forward = Vector3::new(
+        pitch.cos() * yaw.cos(),
+        pitch.cos() * yaw.sin(),
+        pitch.sin(),
+    );
     let level = Pose::look_at(position, position + forward, Vector3::z());
     let roll = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll_deg.to_radians());
     Pose::new(position, level.rotation * roll)
@@ -166,16 +186,28 @@ fn loop_point(centre: [f64; 2], half: [f64; 2], radius: f64, u: f64) -> (Vector3
         let end = corners[side];
         // The straight part runs one radius outside the corner centres.
         let outward = [dir[1], -dir[0]];
-        let start = [end[0] - dir[0] * straight[side], end[1] - dir[1] * straight[side]];
+        let start = [
+            end[0] - dir[0] * straight[side],
+            end[1] - dir[1] * straight[side],
+        ];
         if d <= straight[side] {
-            let p = [start[0] + dir[0] * d + outward[0] * radius, start[1] + dir[1] * d + outward[1] * radius];
-            return (Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0), headings[side]);
+            let p = [
+                start[0] + dir[0] * d + outward[0] * radius,
+                start[1] + dir[1] * d + outward[1] * radius,
+            ];
+            return (
+                Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0),
+                headings[side],
+            );
         }
         d -= straight[side];
         if d <= arc {
             let a = h - 0.5 * std::f64::consts::PI + d / radius;
             let p = [end[0] + radius * a.cos(), end[1] + radius * a.sin()];
-            return (Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0), headings[side] + (d / radius).to_degrees());
+            return (
+                Vector3::new(centre[0] + p[0], centre[1] + p[1], 0.0),
+                headings[side] + (d / radius).to_degrees(),
+            );
         }
         d -= arc;
     }
@@ -212,7 +244,12 @@ fn medium_sequence(count: usize, seed: u64) -> Vec<Pose> {
             let (mut p, heading) = loop_point([17.0, 17.5], [10.5 + offset, 12.0 + offset], 4.0, u);
             p.z = 1.5 + rng.gen_range(-0.05..0.05);
             let yaw = heading + 35.0 * (TAU * 5.0 * u).sin() + rng.gen_range(-5.0..5.0);
-            camera_pose(p, yaw, 3.0 + rng.gen_range(-3.0..3.0), rng.gen_range(-1.5..1.5))
+            camera_pose(
+                p,
+                yaw,
+                3.0 + rng.gen_range(-3.0..3.0),
+                rng.gen_range(-1.5..1.5),
+            )
         })
         .collect()
 }
@@ -226,7 +263,11 @@ fn low_sequence(count: usize, seed: u64) -> Vec<Pose> {
             let u = i as f64 / count.max(1) as f64;
             // A figure-of-eight over x in [25, 35], y in [5, 31].
             let a = TAU * u;
-            let p = Vector3::new(30.5 + 4.5 * (2.0 * a).sin(), 18.0 + 12.0 * a.sin(), 9.0 + 3.0 * (3.0 * a).sin());
+            let p = Vector3::new(
+                30.5 + 4.5 * (2.0 * a).sin(),
+                18.0 + 12.0 * a.sin(),
+                9.0 + 3.0 * (3.0 * a).sin(),
+            );
             let velocity = Vector3::new(9.0 * (2.0 * a).cos(), 12.0 * a.cos(), 0.0);
             let heading = velocity.y.atan2(velocity.x).to_degrees();
             let yaw = heading + 40.0 * (TAU * 3.0 * u).cos() + rng.gen_range(-6.0..6.0);
@@ -244,16 +285,30 @@ mod tests {
     fn the_loop_is_closed_and_continuous() {
         let (centre, half, radius) = ([17.0, 17.5], [10.5, 12.0], 4.0);
         let n = 2000;
-        let points: Vec<Vector3<f64>> = (0..=n).map(|i| loop_point(centre, half, radius, i as f64 / n as f64).0).collect();
+        let points: Vec<Vector3<f64>> = (0..=n)
+            .map(|i| loop_point(centre, half, radius, i as f64 / n as f64).0)
+            .collect();
         // Perimeter of a rounded rectangle: 2 (2 sx + 2 sy) + 2 pi r.
         let perimeter = 4.0 * (half[0] - radius) + 4.0 * (half[1] - radius) + TAU * radius;
         for w in points.windows(2) {
-            assert!((w[1] - w[0]).norm() < 2.0 * perimeter / n as f64, "jump from {:?} to {:?}", w[0], w[1]);
+            assert!(
+                (w[1] - w[0]).norm() < 2.0 * perimeter / n as f64,
+                "jump from {:?} to {:?}",
+                w[0],
+                w[1]
+            );
         }
         assert!((points[0] - points[n]).norm() < 1e-9);
         // It touches the rectangle's sides: x spans centre +- half.
         let xs: Vec<f64> = points.iter().map(|p| p.x).collect();
-        let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        assert!((lo - 6.5).abs() < 1e-6 && (hi - 27.5).abs() < 1e-6, "{lo} {hi}");
+        let (lo, hi) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        assert!(
+            (lo - 6.5).abs() < 1e-6 && (hi - 27.5).abs() < 1e-6,
+            "{lo} {hi}"
+        );
     }
 }

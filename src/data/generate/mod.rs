@@ -99,7 +99,12 @@ pub fn render_frames(
         camera: camera.clone(),
         frames: frames
             .iter()
-            .map(|f| Frame { image: f.image_path(), split: f.split.clone(), pose: f.pose, depth: Some(f.depth_path()) })
+            .map(|f| Frame {
+                image: f.image_path(),
+                split: f.split.clone(),
+                pose: f.pose,
+                depth: Some(f.depth_path()),
+            })
             .collect(),
     })
 }
@@ -118,19 +123,37 @@ pub fn progress_bar(len: u64, message: &str, quiet: bool) -> ProgressBar {
 }
 
 fn png_encoder(path: &Path) -> Result<PngEncoder<std::io::BufWriter<std::fs::File>>> {
-    let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    Ok(PngEncoder::new_with_quality(std::io::BufWriter::new(file), CompressionType::Fast, FilterType::Adaptive))
+    let file =
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    Ok(PngEncoder::new_with_quality(
+        std::io::BufWriter::new(file),
+        CompressionType::Fast,
+        FilterType::Adaptive,
+    ))
 }
 
 fn write_png_rgb(path: &Path, img: &image::RgbImage) -> Result<()> {
     png_encoder(path)?
-        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn write_png_depth(path: &Path, img: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>) -> Result<()> {
+fn write_png_depth(
+    path: &Path,
+    img: &image::ImageBuffer<image::Luma<u16>, Vec<u16>>,
+) -> Result<()> {
     let bytes: Vec<u8> = img.as_raw().iter().flat_map(|v| v.to_ne_bytes()).collect();
     png_encoder(path)?
-        .write_image(&bytes, img.width(), img.height(), image::ExtendedColorType::L16)
+        .write_image(
+            &bytes,
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::L16,
+        )
         .with_context(|| format!("writing {}", path.display()))
 }

@@ -28,7 +28,14 @@ pub struct QuadrotorConfig {
 
 impl Default for QuadrotorConfig {
     fn default() -> Self {
-        QuadrotorConfig { width: 640, height: 360, hfov_deg: 70.0, norot: 3002, rot: 5236, randomized: 0 }
+        QuadrotorConfig {
+            width: 640,
+            height: 360,
+            hfov_deg: 70.0,
+            norot: 3002,
+            rot: 5236,
+            randomized: 0,
+        }
     }
 }
 
@@ -48,11 +55,15 @@ impl QuadrotorConfig {
     }
 
     pub fn splits(&self) -> Vec<(String, usize)> {
-        [("norot", self.norot), ("rot", self.rot), ("randomized", self.randomized)]
-            .into_iter()
-            .filter(|(_, n)| *n > 0)
-            .map(|(s, n)| (s.to_string(), n))
-            .collect()
+        [
+            ("norot", self.norot),
+            ("rot", self.rot),
+            ("randomized", self.randomized),
+        ]
+        .into_iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(s, n)| (s.to_string(), n))
+        .collect()
     }
 
     /// Every frame with its label.
@@ -60,7 +71,8 @@ impl QuadrotorConfig {
         let mut out = Vec::new();
         for (split, count) in self.splits() {
             for index in 0..count {
-                let sample = quadrotor::sample(scene, split != "norot", &mut item_rng(seed, &split, index));
+                let sample =
+                    quadrotor::sample(scene, split != "norot", &mut item_rng(seed, &split, index));
                 let frame = PlannedFrame {
                     split: split.clone(),
                     index,
@@ -72,7 +84,16 @@ impl QuadrotorConfig {
                 };
                 let l = &sample.label;
                 let image = frame.image_path().to_string_lossy().into_owned();
-                out.push((frame, LabelRow { image, x: l.x, y: l.y, z: l.z, theta_deg: l.theta_deg }));
+                out.push((
+                    frame,
+                    LabelRow {
+                        image,
+                        x: l.x,
+                        y: l.y,
+                        z: l.z,
+                        theta_deg: l.theta_deg,
+                    },
+                ));
             }
         }
         out
@@ -83,7 +104,8 @@ pub const LABELS_FILE: &str = "labels.csv";
 
 pub fn write_labels(out: &Path, labels: &[LabelRow]) -> Result<()> {
     let path = out.join(LABELS_FILE);
-    let mut w = csv::Writer::from_path(&path).with_context(|| format!("creating {}", path.display()))?;
+    let mut w =
+        csv::Writer::from_path(&path).with_context(|| format!("creating {}", path.display()))?;
     for l in labels {
         w.serialize(l)?;
     }
@@ -93,6 +115,10 @@ pub fn write_labels(out: &Path, labels: &[LabelRow]) -> Result<()> {
 
 pub fn read_labels(root: &Path) -> Result<Vec<LabelRow>> {
     let path = root.join(LABELS_FILE);
-    let mut r = csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
-    r.deserialize().enumerate().map(|(i, row)| row.with_context(|| format!("{}:{}", path.display(), i + 2))).collect()
+    let mut r =
+        csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+    r.deserialize()
+        .enumerate()
+        .map(|(i, row)| row.with_context(|| format!("{}:{}", path.display(), i + 2)))
+        .collect()
 }
