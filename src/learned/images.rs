@@ -156,8 +156,8 @@ pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> Chw {
                 let sat = grey + (rot - grey) * saturation;
                 v[ch] = (((sat - mean) * contrast + mean) * brightness).clamp(0.0, 1.0);
             }
-            for ch in 0..3 {
-                out.data[ch * plane + i] = v[ch];
+            for (ch, value) in v.into_iter().enumerate() {
+                out.data[ch * plane + i] = value;
             }
         }
     }

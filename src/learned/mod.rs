@@ -134,9 +134,10 @@ pub fn device_for(backend: &str) -> Result<Device> {
         "cuda" => Ok(Device::cuda(0)),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
-        "cuda" | "wgpu" => {
-            bail!("backend {backend:?} needs locbench built with the cargo feature {backend:?}")
-        }
+        #[cfg(not(feature = "cuda"))]
+        "cuda" => bail!("backend \"cuda\" needs locbench built with the cargo feature \"cuda\""),
+        #[cfg(not(feature = "wgpu"))]
+        "wgpu" => bail!("backend \"wgpu\" needs locbench built with the cargo feature \"wgpu\""),
         other => bail!("unknown backend {other:?} (flex, ndarray, cuda, wgpu)"),
     }
 }

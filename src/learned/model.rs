@@ -154,8 +154,8 @@ pub struct LossParts {
 /// Seed 000's learned weighting: `L_p exp(-s_p) + s_p + L_o exp(-s_o) + s_o` with
 /// `s = [s_p, s_o]`.
 pub fn learned_loss(lp: Tensor<1>, lo: Tensor<1>, s: Tensor<1>) -> Tensor<1> {
-    let sp = s.clone().slice([0..1]);
-    let so = s.slice([1..2]);
+    let sp = s.clone().narrow(0, 0, 1);
+    let so = s.narrow(0, 1, 1);
     lp * sp.clone().neg().exp() + sp + lo * so.clone().neg().exp() + so
 }
 
