@@ -12,7 +12,9 @@ use locbench::data::coverage::coverage;
 use locbench::data::import::{Format, ImportOptions, import};
 use locbench::data::prepare::{PreparedData, prepare};
 use locbench::data::{Dataset, manifest};
+use locbench::eval::median;
 use locbench::geometry::Pose;
+use locbench::learned::{self, LearnedConfig, Target};
 use locbench::report::{accuracy, table1, table3};
 use locbench::suite::Suite;
 
@@ -95,6 +97,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", table1::build(&suite, &data).to_markdown());
             if full_run {
                 run_classical(&suite, &data, &cache, cli.quiet)?;
+                run_learned(&suite, &data, &cache, cli.quiet)?;
             }
         }
         Command::Data(DataCommand::Import {
@@ -204,6 +207,113 @@ fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool)
     );
     println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
     println!("{}", accuracy::to_markdown(&runs, &config.methods));
+    Ok(())
+}
+
+/// Every learned regressor on each of its training sets, evaluated on every sequence.
+/// Augmented sets may start from the same regressor trained on another set (`init_from_set`).
+fn run_learned(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -> Result<()> {
+    if suite.learned.is_empty() {
+        return Ok(());
+    }
+    let dataset = &data.dataset;
+    // Seed 002's regressors learn the object's (x, y, z, theta) from the labels file.
+    let labels: std::collections::HashMap<PathBuf, Target> =
+        if suite.learned.iter().any(|l| l.is_xyztheta()) {
+            learned::quadrotor_targets(&dataset.root)?
+                .into_iter()
+                .collect()
+        } else {
+            Default::default()
+        };
+    let pairs = |l: &LearnedConfig, splits: &[String]| -> Result<Vec<(PathBuf, Target)>> {
+        let mut out = Vec::new();
+        for split in splits {
+            for f in dataset.split(split) {
+                let path = dataset.image_path(f);
+                let target = match l.is_xyztheta() {
+                    true => labels
+                        .get(&path)
+                        .cloned()
+                        .with_context(|| format!("no label for {}", path.display()))?,
+                    false => Target::Pose(f.pose),
+                };
+                out.push((path, target));
+            }
+        }
+        Ok(out)
+    };
+    let mut table = String::from(
+        "| regressor | training set | sequence | median | mean | ≤0.5 m, 5° | ≤5 m, 10° | best epoch | val loss | train s | ms/img |\n|---|---|---|---|---|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for l in &suite.learned {
+        for set in suite.learned_training_sets(l) {
+            for sequence in &suite.sequences {
+                let mut config = l.clone();
+                if let Some(init) = l.init_from_set.as_ref().filter(|init| **init != set.name) {
+                    let init_set = suite
+                        .training_sets
+                        .iter()
+                        .find(|t| &t.name == init)
+                        .expect("checked by the suite");
+                    let (_, _, _, dir) = learned::train_cached(
+                        cache,
+                        l,
+                        &pairs(l, &init_set.splits_for(sequence))?,
+                        quiet,
+                    )?;
+                    config.init_from = Some(dir.to_string_lossy().into_owned());
+                }
+                let start = Instant::now();
+                let (model, log, _, _) = learned::train_cached(
+                    cache,
+                    &config,
+                    &pairs(l, &set.splits_for(sequence))?,
+                    quiet,
+                )?;
+                let train_s = log.epochs.iter().map(|e| e.seconds).sum::<f64>();
+                let test = pairs(l, std::slice::from_ref(sequence))?;
+                let images: Vec<PathBuf> = test.iter().map(|(p, _)| p.clone()).collect();
+                let prediction = model.predict(&images, config.batch_size)?;
+                let errors: Vec<(f64, f64)> = test
+                    .iter()
+                    .zip(&prediction.targets)
+                    .map(|((_, gt), est)| learned::target_errors(gt, est))
+                    .collect();
+                let within = |m: f64, d: f64| {
+                    100.0 * errors.iter().filter(|e| e.0 <= m && e.1 <= d).count() as f64
+                        / errors.len().max(1) as f64
+                };
+                let pos: Vec<f64> = errors.iter().map(|e| e.0).collect();
+                let rot: Vec<f64> = errors.iter().map(|e| e.1).collect();
+                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+                let best = log.epochs.iter().find(|e| e.epoch == log.best_epoch);
+                table += &format!(
+                    "| {} | {} | {sequence} | {:.2} m, {:.2}° | {:.2} m, {:.2}° | {:.1}% | {:.1}% | {} | {:.4} | {train_s:.1} | {:.2} |\n",
+                    l.name,
+                    set.name,
+                    median(&pos).unwrap_or(f64::NAN),
+                    median(&rot).unwrap_or(f64::NAN),
+                    mean(&pos),
+                    mean(&rot),
+                    within(0.5, 5.0),
+                    within(5.0, 10.0),
+                    log.best_epoch,
+                    best.and_then(|e| e.val_loss).unwrap_or(f64::NAN),
+                    1e3 * (prediction.seconds_per_image + prediction.load_seconds_per_image),
+                );
+                eprintln!(
+                    "{} on {} / {sequence}: done in {:.1} s",
+                    l.name,
+                    set.name,
+                    start.elapsed().as_secs_f64()
+                );
+            }
+        }
+    }
+    println!(
+        "\nLearned regressors (errors per query: position, rotation or 4-DoF angle)\n\n{table}"
+    );
     Ok(())
 }
 

@@ -282,6 +282,25 @@ fn suite_errors_name_the_file_line_and_field() {
         "{e}"
     );
 
+    let bad_learned = "name = \"x\"\nsequences = [\"medium\"]\n[data.atrium]\n[[training_sets]]\nname = \"Real\"\nsplits = [\"real\"]\n[[learned]]\nname = \"v\"\nbackbone = \"vgg16\"\ninit_from_set = \"Rael\"\n";
+    let e = format!(
+        "{:#}",
+        Suite::parse(bad_learned, Path::new("bad.toml")).unwrap_err()
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("learned[0]") && e.contains("\"Rael\""),
+        "{e}"
+    );
+    let bad_backbone = "name = \"x\"\nsequences = [\"medium\"]\n[data.atrium]\n[[training_sets]]\nname = \"Real\"\nsplits = [\"real\"]\n[[learned]]\nname = \"v\"\nbackbone = \"vgg61\"\n";
+    let e = format!(
+        "{:#}",
+        Suite::parse(bad_backbone, Path::new("bad.toml")).unwrap_err()
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("line 9") && e.contains("vgg61"),
+        "{e}"
+    );
+
     let bad_path = "name = \"x\"\nsequences = [\"test\"]\n[data.import]\nformat = \"cambridge\"\npath = \"/no/such/dir\"\n[[training_sets]]\nname = \"R\"\nsplits = [\"train\"]\n";
     let e = format!(
         "{:#}",

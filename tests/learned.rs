@@ -293,8 +293,8 @@ fn learned_loss_and_xyztheta_training_record_their_components_and_are_seeded() {
         epochs: 1,
         ..small_config()
     };
-    let (m1, l1, o1) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();
-    let (m2, l2, o2) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();
+    let (m1, l1, o1, _) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();
+    let (m2, l2, o2, _) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();
     assert_eq!(
         (o1, o2),
         (

@@ -101,6 +101,11 @@ pub struct LearnedConfig {
     pub validation_fraction: f64,
     /// A checkpoint folder to initialize the weights from (same architecture).
     pub init_from: Option<String>,
+    /// In a suite: the training sets (by name) this regressor is trained on; empty: all.
+    pub training_sets: Vec<String>,
+    /// In a suite: initialize from this same regressor trained on another training set
+    /// (seed 001 starts the augmented sets from the weights trained on Real).
+    pub init_from_set: Option<String>,
     pub seed: u64,
 }
 
@@ -128,6 +133,8 @@ impl Default for LearnedConfig {
             backend: "flex".into(),
             validation_fraction: 0.1,
             init_from: None,
+            training_sets: Vec::new(),
+            init_from_set: None,
             seed: 0,
         }
     }

@@ -326,8 +326,23 @@ pub fn train_cached(
     config: &LearnedConfig,
     data: &[(PathBuf, Target)],
     quiet: bool,
-) -> Result<(TrainedModel, TrainingLog, Origin)> {
-    let key = crate::cache::key_of(&(config, data));
+) -> Result<(TrainedModel, TrainingLog, Origin, PathBuf)> {
+    // The regressor's own source is part of the key, so that a change to the networks or
+    // the training loop retrains instead of reusing a stale checkpoint.
+    let source = [
+        include_str!("backbone.rs"),
+        include_str!("config.rs"),
+        include_str!("images.rs"),
+        include_str!("layers.rs"),
+        include_str!("model.rs"),
+        include_str!("train.rs"),
+    ]
+    .concat();
+    let key = crate::cache::key_of(&(
+        config,
+        data,
+        blake3::hash(source.as_bytes()).to_hex().as_str(),
+    ));
     let (dir, origin) = cache.get_or_build("learned", &key, |tmp| {
         let (model, log) = train(config, data, &TrainOptions { quiet })?;
         model.save(tmp)?;
@@ -336,5 +351,5 @@ pub fn train_cached(
     })?;
     let model = TrainedModel::load(&dir, None)?;
     let log: TrainingLog = serde_json::from_slice(&std::fs::read(dir.join(LOG_FILE))?)?;
-    Ok((model, log, origin))
+    Ok((model, log, origin, dir))
 }

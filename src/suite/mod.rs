@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::classical::pipeline::ClassicalConfig;
 use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::data::import::Format;
+use crate::learned::LearnedConfig;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -26,6 +27,9 @@ pub struct Suite {
     pub training_sets: Vec<TrainingSet>,
     /// The classical pipeline (features, vocabulary, retrieval, matching, pose).
     pub classical: Option<ClassicalConfig>,
+    /// Learned regressors, each trained on its training sets and evaluated on every sequence.
+    #[serde(default)]
+    pub learned: Vec<LearnedConfig>,
 }
 
 /// Where a suite's data comes from: one table under `[data]`, `[data.atrium]`,
@@ -101,6 +105,14 @@ impl Suite {
             .collect()
     }
 
+    /// The training sets a learned regressor is trained on: those named, else all.
+    pub fn learned_training_sets<'a>(&'a self, l: &'a LearnedConfig) -> Vec<&'a TrainingSet> {
+        self.training_sets
+            .iter()
+            .filter(|t| l.training_sets.is_empty() || l.training_sets.contains(&t.name))
+            .collect()
+    }
+
     /// The hash of everything in the suite: results carry it so that only runs of the same
     /// suite are compared.
     pub fn hash(&self) -> String {
@@ -148,6 +160,21 @@ impl Suite {
             }
             if c.words == 0 || c.top_k == 0 {
                 bail!("field classical: words and top_k must be positive");
+            }
+        }
+        for (i, l) in self.learned.iter().enumerate() {
+            let field = format!("learned[{i}] ({:?})", l.name);
+            l.validate().with_context(|| format!("field {field}"))?;
+            for name in l.training_sets.iter().chain(&l.init_from_set) {
+                if !self.training_sets.iter().any(|t| &t.name == name) {
+                    bail!("field {field}: unknown training set {name:?}");
+                }
+            }
+            if self.learned[..i].iter().any(|o| o.name == l.name) {
+                bail!(
+                    "field {field}: two learned entries share the name {:?}",
+                    l.name
+                );
             }
         }
         if let Some(splits) = self.known_splits() {
