@@ -27,19 +27,7 @@ const NVM_EXTENT_SLACK: f64 = 0.02;
 /// Reads a Cambridge Landmarks scene. The focal length comes from `reconstruction.nvm`
 /// when the scene has one, else from `focal` (pixels, for the images on disk).
 pub fn read(root: &Path, focal: Option<f64>) -> Result<Dataset, DataError> {
-    let lists: Vec<(&str, &str)> = [(TRAIN_FILE, "train"), (TEST_FILE, "test")]
-        .into_iter()
-        .filter(|(f, _)| root.join(f).is_file())
-        .collect();
-    if lists.is_empty() {
-        return Err(DataError::file(
-            &root.join(TRAIN_FILE),
-            format!(
-                "not found, and neither is {TEST_FILE}: {} is not a Cambridge Landmarks scene",
-                root.display()
-            ),
-        ));
-    }
+    let lists = super::import::split_lists(root, TRAIN_FILE, TEST_FILE, "Cambridge Landmarks")?;
     let mut unique = UniqueImages::new();
     let mut frames = Vec::new();
     for (file, split) in lists {

@@ -368,3 +368,28 @@ pub fn image_size(root: &Path, image: &Path) -> Result<(u32, u32), DataError> {
     image::image_dimensions(&path)
         .map_err(|e| DataError::file(&path, format!("cannot read the image size: {e}")))
 }
+
+/// The split lists of a scene that has a train and a test list, as (file name, split), for
+/// those present; an error naming the train list when neither is, so that a wrong folder is
+/// refused with what was expected there.
+pub fn split_lists<'a>(
+    root: &Path,
+    train: &'a str,
+    test: &'a str,
+    kind: &str,
+) -> Result<Vec<(&'a str, &'static str)>, DataError> {
+    let lists: Vec<(&str, &str)> = [(train, "train"), (test, "test")]
+        .into_iter()
+        .filter(|(f, _)| root.join(f).is_file())
+        .collect();
+    if lists.is_empty() {
+        return Err(DataError::file(
+            &root.join(train),
+            format!(
+                "not found, and neither is {test}: {} is not a {kind} scene",
+                root.display()
+            ),
+        ));
+    }
+    Ok(lists)
+}

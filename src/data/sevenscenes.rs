@@ -35,19 +35,7 @@ const LAST_ROW_TOLERANCE: f64 = 1e-6;
 /// either list may be absent but not both. Depth maps are required for every frame unless
 /// the scene has none at all (then frames have no depth).
 pub fn read(root: &Path) -> Result<Dataset, DataError> {
-    let lists: Vec<(&str, &str)> = [(TRAIN_FILE, "train"), (TEST_FILE, "test")]
-        .into_iter()
-        .filter(|(f, _)| root.join(f).is_file())
-        .collect();
-    if lists.is_empty() {
-        return Err(DataError::file(
-            &root.join(TRAIN_FILE),
-            format!(
-                "not found, and neither is {TEST_FILE}: {} is not a 7-Scenes scene",
-                root.display()
-            ),
-        ));
-    }
+    let lists = super::import::split_lists(root, TRAIN_FILE, TEST_FILE, "7-Scenes")?;
     // A sequence listed twice (in one list or both) would list its images twice.
     let mut listed: HashMap<u32, (PathBuf, usize)> = HashMap::new();
     let mut groups: Vec<(PathBuf, Vec<Frame>)> = Vec::new();
