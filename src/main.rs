@@ -12,7 +12,9 @@ use locbench::data::coverage::coverage;
 use locbench::data::import::{Format, ImportOptions, import};
 use locbench::data::prepare::{PreparedData, prepare};
 use locbench::data::{Dataset, manifest};
-use locbench::eval::median;
+use locbench::eval::compare::{self, Tolerances, Verdict};
+use locbench::eval::results::{self, Results};
+use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, classical_queries};
 use locbench::geometry::Pose;
 use locbench::learned::{self, LearnedConfig, Target};
 use locbench::report::{accuracy, table1, table3};
@@ -34,8 +36,44 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a suite: prepare its data and print Table 1.
-    Run { suite: PathBuf },
+    /// Run a suite: prepare its data, print Table 1, run its methods and write
+    /// `<reports>/<suite>/results.json` with a per-query CSV per method.
+    Run {
+        suite: PathBuf,
+        /// Compare the results against this baseline afterwards (exit 2 on a regression,
+        /// 3 when not comparable).
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Copy the results to `<baselines>/<suite>.json` afterwards.
+        #[arg(long)]
+        accept: bool,
+        /// Where runs write (`<reports>/<suite>/`).
+        #[arg(long, default_value = "reports")]
+        reports: PathBuf,
+        /// Where `--accept` writes baselines.
+        #[arg(long, default_value = "baselines")]
+        baselines: PathBuf,
+        #[command(flatten)]
+        tolerances: ToleranceFlags,
+    },
+    /// Compare two results.json side by side: exit 0 when no tracked metric is worse than its
+    /// tolerance, 2 on a regression, 3 when the results are not comparable.
+    Compare {
+        baseline: PathBuf,
+        new: PathBuf,
+        /// Take the tolerances from this suite's `[compare]` table.
+        #[arg(long)]
+        suite: Option<PathBuf>,
+        #[command(flatten)]
+        tolerances: ToleranceFlags,
+    },
+    /// Copy a run's results.json to `<baselines>/<suite>.json`, the reference that later runs
+    /// are compared against.
+    Accept {
+        results: PathBuf,
+        #[arg(long, default_value = "baselines")]
+        baselines: PathBuf,
+    },
     /// Generate, import and export data sets.
     #[command(subcommand)]
     Data(DataCommand),
@@ -69,6 +107,34 @@ enum DataCommand {
     },
 }
 
+/// Overrides of the suite's (or the default) comparison tolerances.
+#[derive(clap::Args, Clone, Copy, Default)]
+struct ToleranceFlags {
+    /// Relative tolerance on median errors (default 0.05 = 5%).
+    #[arg(long)]
+    tol_relative: Option<f64>,
+    /// Absolute floor on the median position error tolerance, metres (default 0.01).
+    #[arg(long)]
+    tol_position_m: Option<f64>,
+    /// Absolute floor on the median rotation error tolerance, degrees (default 0.1).
+    #[arg(long)]
+    tol_rotation_deg: Option<f64>,
+    /// Tolerance on the within-(0.5 m, 5°) share, percentage points (default 1).
+    #[arg(long)]
+    tol_fraction_pp: Option<f64>,
+}
+
+impl ToleranceFlags {
+    fn apply(self, base: Option<Tolerances>) -> Tolerances {
+        let mut t = base.unwrap_or_default();
+        t.relative = self.tol_relative.unwrap_or(t.relative);
+        t.position_m = self.tol_position_m.unwrap_or(t.position_m);
+        t.rotation_deg = self.tol_rotation_deg.unwrap_or(t.rotation_deg);
+        t.fraction_pp = self.tol_fraction_pp.unwrap_or(t.fraction_pp);
+        t
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum ExportFormat {
     Manifest,
@@ -76,29 +142,95 @@ enum ExportFormat {
 
 fn main() {
     let cli = Cli::parse();
-    if let Err(e) = run(cli) {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
+    match run(cli) {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+/// The exit status: 0, or a comparison's (see `Verdict::exit_code`).
+fn run(cli: Cli) -> Result<i32> {
     let cache = Cache::from_env();
-    let full_run = matches!(cli.command, Command::Run { .. });
     match cli.command {
-        Command::Run { suite } | Command::Data(DataCommand::Generate { suite }) => {
+        Command::Data(DataCommand::Generate { suite }) => {
             let suite = Suite::load(&suite)?;
             let data = prepare_reporting(&suite, &cache, cli.quiet)?;
+            print_table1(&suite, &data);
+        }
+        Command::Run {
+            suite,
+            baseline,
+            accept,
+            reports,
+            baselines,
+            tolerances,
+        } => {
+            let suite = Suite::load(&suite)?;
+            let data = prepare_reporting(&suite, &cache, cli.quiet)?;
+            print_table1(&suite, &data);
+            let out = reports.join(&suite.name);
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            let mut methods = run_classical(&suite, &data, &cache, &out, cli.quiet)?;
+            methods.extend(run_learned(&suite, &data, &cache, cli.quiet)?);
+            let (path, results) = results::write_run(&out, &suite, methods)?;
             println!(
-                "\nTable 1: {} ({} images)\n",
-                suite.name,
-                data.dataset.frames.len()
+                "\nresults of {} methods: {}",
+                results.methods.len(),
+                path.display()
             );
-            println!("{}", table1::build(&suite, &data).to_markdown());
-            if full_run {
-                run_classical(&suite, &data, &cache, cli.quiet)?;
-                run_learned(&suite, &data, &cache, cli.quiet)?;
+            let mut code = 0;
+            if let Some(baseline) = baseline {
+                println!("\nCompared with {}\n", baseline.display());
+                code = match read_comparable(&baseline)? {
+                    Err(message) => {
+                        println!("{message}");
+                        Verdict::NotComparable.exit_code()
+                    }
+                    Ok(base) => {
+                        let c = compare::compare(&base, &results, &tolerances.apply(suite.compare));
+                        print!("{}", c.text);
+                        c.verdict.exit_code()
+                    }
+                };
             }
+            if accept {
+                let to = accept_results(&path, &baselines)?;
+                println!("accepted as the baseline {}", to.display());
+            }
+            return Ok(code);
+        }
+        Command::Compare {
+            baseline,
+            new,
+            suite,
+            tolerances,
+        } => {
+            let suite_tol = match suite {
+                Some(s) => Suite::load(&s)?.compare,
+                None => None,
+            };
+            let tol = tolerances.apply(suite_tol);
+            let (base, new) = match (read_comparable(&baseline)?, read_comparable(&new)?) {
+                (Ok(b), Ok(n)) => (b, n),
+                (Err(message), _) | (_, Err(message)) => {
+                    println!("{message}");
+                    return Ok(Verdict::NotComparable.exit_code());
+                }
+            };
+            let c = compare::compare(&base, &new, &tol);
+            print!("{}", c.text);
+            return Ok(c.verdict.exit_code());
+        }
+        Command::Accept { results, baselines } => {
+            let to = accept_results(&results, &baselines)?;
+            println!(
+                "accepted {} as the baseline {}",
+                results.display(),
+                to.display()
+            );
         }
         Command::Data(DataCommand::Import {
             format,
@@ -127,7 +259,38 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
     }
-    Ok(())
+    Ok(0)
+}
+
+fn print_table1(suite: &Suite, data: &PreparedData) {
+    println!(
+        "\nTable 1: {} ({} images)\n",
+        suite.name,
+        data.dataset.frames.len()
+    );
+    println!("{}", table1::build(suite, data).to_markdown());
+}
+
+/// A results file, Ok(Err(message)) when it has another format version (not comparable),
+/// and an error when it cannot be read or is not a results file at all.
+fn read_comparable(path: &Path) -> Result<std::result::Result<Results, String>> {
+    match Results::read(path) {
+        Ok(r) => Ok(Ok(r)),
+        Err(e) if format!("{e:#}").contains("not comparable") => {
+            Ok(Err(format!("NOT COMPARABLE: {e:#}")))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Copies a results.json (checked to be one) to `<baselines>/<suite>.json`, atomically.
+fn accept_results(path: &Path, baselines: &Path) -> Result<PathBuf> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let r = Results::from_json(&text).with_context(|| format!("reading {}", path.display()))?;
+    let to = baselines.join(format!("{}.json", r.suite));
+    results::write_atomic(&to, text.as_bytes())?;
+    Ok(to)
 }
 
 fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData> {
@@ -151,14 +314,21 @@ fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<Prepar
     Ok(data)
 }
 
+/// Per-method results with their per-query results.
+type Evaluated = Vec<(MethodResult, Vec<QueryResult>)>;
+
 /// The classical pipeline for every feature type, training set and sequence: per-query
-/// logs under `reports/<suite>/`, Table 3 and the pose accuracy of each method.
-fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -> Result<()> {
+/// logs under `out` (`reports/<suite>/`), Table 3, and the results of each pose method.
+fn run_classical(
+    suite: &Suite,
+    data: &PreparedData,
+    cache: &Cache,
+    out: &Path,
+    quiet: bool,
+) -> Result<Evaluated> {
     let Some(config) = &suite.classical else {
-        return Ok(());
+        return Ok(Vec::new());
     };
-    let out = PathBuf::from("reports").join(&suite.name);
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut runs = Vec::new();
     for set in suite.classical_training_sets() {
         for sequence in &suite.sequences {
@@ -205,17 +375,50 @@ fn run_classical(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool)
         "\nRetrieval quality\n\n{}",
         accuracy::retrieval_markdown(&runs)
     );
+    let mut evaluated = Vec::new();
+    for run in &runs {
+        // The stages are shared by the pose methods: their sum per query, averaged.
+        let ms = run
+            .queries
+            .iter()
+            .map(|q| {
+                let t = &q.times;
+                t.extract_ms + t.assign_ms + t.retrieve_ms + t.match_ms + t.ransac_ms + t.pose_ms
+            })
+            .sum::<f64>()
+            / run.queries.len().max(1) as f64;
+        for &method in &config.methods {
+            let queries = classical_queries(run, method);
+            let mut r = MethodResult::new(
+                format!("{}/{}", method.name(), run.feature.name()),
+                Family::Classical,
+                run.training_set.clone(),
+                run.sequence.clone(),
+                &queries,
+                &DEFAULT_THRESHOLDS,
+            );
+            r.inference_ms_per_image = (!run.queries.is_empty()).then_some(ms);
+            evaluated.push((r, queries));
+        }
+    }
+    let results: Vec<MethodResult> = evaluated.iter().map(|(r, _)| r.clone()).collect();
     println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
-    println!("{}", accuracy::to_markdown(&runs, &config.methods));
-    Ok(())
+    println!("{}", accuracy::to_markdown(&results));
+    Ok(evaluated)
 }
 
 /// Every learned regressor on each of its training sets, evaluated on every sequence.
 /// Augmented sets may start from the same regressor trained on another set (`init_from_set`).
-fn run_learned(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -> Result<()> {
+fn run_learned(
+    suite: &Suite,
+    data: &PreparedData,
+    cache: &Cache,
+    quiet: bool,
+) -> Result<Evaluated> {
     if suite.learned.is_empty() {
-        return Ok(());
+        return Ok(Vec::new());
     }
+    let mut evaluated = Vec::new();
     let dataset = &data.dataset;
     // Seed 002's regressors learn the object's (x, y, z, theta) from the labels file.
     let labels: std::collections::HashMap<PathBuf, Target> =
@@ -275,33 +478,47 @@ fn run_learned(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -
                 let test = pairs(l, std::slice::from_ref(sequence))?;
                 let images: Vec<PathBuf> = test.iter().map(|(p, _)| p.clone()).collect();
                 let prediction = model.predict(&images, config.batch_size)?;
-                let errors: Vec<(f64, f64)> = test
+                let queries: Vec<QueryResult> = test
                     .iter()
                     .zip(&prediction.targets)
-                    .map(|((_, gt), est)| learned::target_errors(gt, est))
+                    .map(|((path, gt), est)| {
+                        let name = path.strip_prefix(&dataset.root).unwrap_or(path);
+                        QueryResult::new(
+                            name.to_string_lossy().into_owned(),
+                            *gt,
+                            Some(*est),
+                            false,
+                        )
+                    })
                     .collect();
-                let within = |m: f64, d: f64| {
-                    100.0 * errors.iter().filter(|e| e.0 <= m && e.1 <= d).count() as f64
-                        / errors.len().max(1) as f64
-                };
-                let pos: Vec<f64> = errors.iter().map(|e| e.0).collect();
-                let rot: Vec<f64> = errors.iter().map(|e| e.1).collect();
-                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+                let mut r = MethodResult::new(
+                    l.name.clone(),
+                    Family::Learned,
+                    set.name.clone(),
+                    sequence.clone(),
+                    &queries,
+                    &DEFAULT_THRESHOLDS,
+                );
+                r.training_seconds = Some(train_s);
+                r.inference_ms_per_image =
+                    Some(1e3 * (prediction.seconds_per_image + prediction.load_seconds_per_image));
+                let pct = |m: f64, d: f64| 100.0 * r.within(m, d).unwrap_or(f64::NAN);
                 let best = log.epochs.iter().find(|e| e.epoch == log.best_epoch);
                 table += &format!(
                     "| {} | {} | {sequence} | {:.2} m, {:.2}° | {:.2} m, {:.2}° | {:.1}% | {:.1}% | {} | {:.4} | {train_s:.1} | {:.2} |\n",
                     l.name,
                     set.name,
-                    median(&pos).unwrap_or(f64::NAN),
-                    median(&rot).unwrap_or(f64::NAN),
-                    mean(&pos),
-                    mean(&rot),
-                    within(0.5, 5.0),
-                    within(5.0, 10.0),
+                    r.all.median_position_m,
+                    r.all.median_rotation_deg,
+                    r.all.mean_position_m,
+                    r.all.mean_rotation_deg,
+                    pct(0.5, 5.0),
+                    pct(5.0, 10.0),
                     log.best_epoch,
                     best.and_then(|e| e.val_loss).unwrap_or(f64::NAN),
-                    1e3 * (prediction.seconds_per_image + prediction.load_seconds_per_image),
+                    r.inference_ms_per_image.unwrap_or(f64::NAN),
                 );
+                evaluated.push((r, queries));
                 eprintln!(
                     "{} on {} / {sequence}: done in {:.1} s",
                     l.name,
@@ -314,7 +531,7 @@ fn run_learned(suite: &Suite, data: &PreparedData, cache: &Cache, quiet: bool) -
     println!(
         "\nLearned regressors (errors per query: position, rotation or 4-DoF angle)\n\n{table}"
     );
-    Ok(())
+    Ok(evaluated)
 }
 
 /// Writes into a temporary sibling first, so that an interrupted export leaves no folder

@@ -1,4 +1,17 @@
-//! Evaluation: statistics over per-query errors.
+//! Evaluation: per-query results of every method, the statistics over them (one function
+//! for classical and learned methods alike), `results.json` and the comparison of two runs.
+//!
+//! A query a method does not localize is counted, not dropped: its errors are infinite, so
+//! that statistics "over all queries" punish failures, and the same statistics "over
+//! localized queries" show how good the poses that were given are.
+
+pub mod compare;
+pub mod results;
+
+use serde::{Deserialize, Serialize};
+
+use crate::classical::pipeline::{ClassicalRun, PoseMethod};
+use crate::learned::Target;
 
 /// The `p`-th percentile (0-100) with linear interpolation between order statistics;
 /// infinite values (failed queries) sort last. None for an empty slice.
@@ -18,6 +31,290 @@ pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
 
 pub fn median(values: &[f64]) -> Option<f64> {
     percentile(values, 50.0)
+}
+
+/// The arithmetic mean (infinite as soon as one value is); None for an empty slice.
+pub fn mean(values: &[f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    Some(values.iter().sum::<f64>() / values.len() as f64)
+}
+
+/// Position and rotation thresholds that tables and results report the share of queries
+/// within, by default: (0.25 m, 2°), (0.5 m, 5°), (5 m, 10°).
+pub const DEFAULT_THRESHOLDS: [(f64, f64); 3] = [(0.25, 2.0), (0.5, 5.0), (5.0, 10.0)];
+
+/// One method's answer for one query, with its errors against the ground truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QueryResult {
+    /// The query image (path relative to the data set root).
+    pub query: String,
+    /// A 6-DoF pose, or seed 002's object (x, y, z, theta).
+    pub ground_truth: Target,
+    /// None: not localized.
+    pub estimate: Option<Target>,
+    /// Metres; infinite when not localized.
+    pub position_error_m: f64,
+    /// Degrees (the yaw difference for (x, y, z, theta)); infinite when not localized.
+    pub rotation_error_deg: f64,
+    /// Whether the method itself gave the pose (a fallback does not count).
+    pub localized: bool,
+    /// Whether the pose came from the method's fallback (e.g. the top-1 retrieved pose).
+    pub fallback: bool,
+}
+
+impl QueryResult {
+    /// A result from an estimate (or none); the errors follow from the two targets.
+    pub fn new(
+        query: String,
+        ground_truth: Target,
+        estimate: Option<Target>,
+        fallback: bool,
+    ) -> Self {
+        let (p, r) = match &estimate {
+            Some(e) => crate::learned::target_errors(&ground_truth, e),
+            None => (f64::INFINITY, f64::INFINITY),
+        };
+        let localized = estimate.is_some() && !fallback && p.is_finite() && r.is_finite();
+        QueryResult {
+            query,
+            ground_truth,
+            estimate,
+            position_error_m: p,
+            rotation_error_deg: r,
+            localized,
+            fallback,
+        }
+    }
+}
+
+/// The per-query results of one classical pose method in one run.
+pub fn classical_queries(run: &ClassicalRun, method: PoseMethod) -> Vec<QueryResult> {
+    run.queries
+        .iter()
+        .filter_map(|q| {
+            let e = q.estimates.iter().find(|e| e.method == method)?;
+            Some(QueryResult::new(
+                q.image.clone(),
+                Target::Pose(q.ground_truth),
+                e.pose.map(Target::Pose),
+                e.fallback,
+            ))
+        })
+        .collect()
+}
+
+/// Whether a method is a classical pipeline or a learned regressor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Family {
+    Classical,
+    Learned,
+}
+
+/// Median, mean and 90th percentile of the position (m) and rotation (°) errors of a set of
+/// queries. In JSON an infinite value is the string `"inf"` and an undefined one (no
+/// queries) is `null`; see [`json_f64`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorStats {
+    #[serde(with = "json_f64")]
+    pub median_position_m: f64,
+    #[serde(with = "json_f64")]
+    pub mean_position_m: f64,
+    #[serde(with = "json_f64")]
+    pub p90_position_m: f64,
+    #[serde(with = "json_f64")]
+    pub median_rotation_deg: f64,
+    #[serde(with = "json_f64")]
+    pub mean_rotation_deg: f64,
+    #[serde(with = "json_f64")]
+    pub p90_rotation_deg: f64,
+}
+
+impl ErrorStats {
+    /// NaN (undefined) for no values.
+    pub fn of(errors: &[(f64, f64)]) -> Self {
+        let pos: Vec<f64> = errors.iter().map(|e| e.0).collect();
+        let rot: Vec<f64> = errors.iter().map(|e| e.1).collect();
+        let or_nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        ErrorStats {
+            median_position_m: or_nan(median(&pos)),
+            mean_position_m: or_nan(mean(&pos)),
+            p90_position_m: or_nan(percentile(&pos, 90.0)),
+            median_rotation_deg: or_nan(median(&rot)),
+            mean_rotation_deg: or_nan(mean(&rot)),
+            p90_rotation_deg: or_nan(percentile(&rot, 90.0)),
+        }
+    }
+}
+
+/// The share of queries within a position and a rotation threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Within {
+    pub position_m: f64,
+    pub rotation_deg: f64,
+    /// 0 to 1, over all queries (failed ones are never within); null when there are none.
+    #[serde(with = "json_f64")]
+    pub fraction: f64,
+}
+
+/// The statistics of a list of per-query (position error, rotation error, localized):
+/// the one function both families' numbers come from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub queries: usize,
+    pub localized: usize,
+    /// Over all queries, as given (a failed query has infinite errors).
+    pub all: ErrorStats,
+    /// Over the localized queries only.
+    pub localized_only: ErrorStats,
+    pub within: Vec<Within>,
+}
+
+pub fn summarize(errors: &[(f64, f64, bool)], thresholds: &[(f64, f64)]) -> Summary {
+    let all: Vec<(f64, f64)> = errors.iter().map(|e| (e.0, e.1)).collect();
+    let loc: Vec<(f64, f64)> = errors.iter().filter(|e| e.2).map(|e| (e.0, e.1)).collect();
+    let n = errors.len();
+    Summary {
+        queries: n,
+        localized: loc.len(),
+        all: ErrorStats::of(&all),
+        localized_only: ErrorStats::of(&loc),
+        within: thresholds
+            .iter()
+            .map(|&(m, d)| Within {
+                position_m: m,
+                rotation_deg: d,
+                fraction: match n {
+                    0 => f64::NAN,
+                    _ => all.iter().filter(|e| e.0 <= m && e.1 <= d).count() as f64 / n as f64,
+                },
+            })
+            .collect(),
+    }
+}
+
+/// One method on one training set and evaluation sequence: what `results.json` lists.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodResult {
+    /// `<pose method>/<features>` for classical methods (`pnp/SIFT`), the `[[learned]]`
+    /// entry's name for learned ones.
+    pub method: String,
+    pub family: Family,
+    pub training_set: String,
+    pub sequence: String,
+    pub queries: usize,
+    /// Queries the method itself localized.
+    pub localized: usize,
+    /// Queries whose pose came from the fallback.
+    pub fallbacks: usize,
+    /// Over all queries (failures infinite).
+    pub all: ErrorStats,
+    /// Over localized queries only.
+    pub localized_only: ErrorStats,
+    /// Share of all queries within each threshold.
+    pub within: Vec<Within>,
+    /// Seconds spent training (learned), None when not measured.
+    pub training_seconds: Option<f64>,
+    /// Milliseconds per query image at inference (learned: loading and network; classical:
+    /// the sum of the pipeline's stages, shared by its pose methods).
+    pub inference_ms_per_image: Option<f64>,
+    /// The per-query CSV beside `results.json` (file name), when written.
+    #[serde(default)]
+    pub per_query_csv: Option<String>,
+}
+
+impl MethodResult {
+    /// Statistics of `queries` through [`summarize`].
+    pub fn new(
+        method: String,
+        family: Family,
+        training_set: String,
+        sequence: String,
+        queries: &[QueryResult],
+        thresholds: &[(f64, f64)],
+    ) -> Self {
+        let errors: Vec<(f64, f64, bool)> = queries
+            .iter()
+            .map(|q| (q.position_error_m, q.rotation_error_deg, q.localized))
+            .collect();
+        let s = summarize(&errors, thresholds);
+        MethodResult {
+            method,
+            family,
+            training_set,
+            sequence,
+            queries: s.queries,
+            localized: s.localized,
+            fallbacks: queries.iter().filter(|q| q.fallback).count(),
+            all: s.all,
+            localized_only: s.localized_only,
+            within: s.within,
+            training_seconds: None,
+            inference_ms_per_image: None,
+            per_query_csv: None,
+        }
+    }
+
+    /// The share within (`m`, `d`), if it was computed.
+    pub fn within(&self, m: f64, d: f64) -> Option<f64> {
+        self.within
+            .iter()
+            .find(|w| w.position_m == m && w.rotation_deg == d)
+            .map(|w| w.fraction)
+    }
+
+    /// What identifies it across runs: method, training set, sequence.
+    pub fn key(&self) -> (String, String, String) {
+        (
+            self.method.clone(),
+            self.training_set.clone(),
+            self.sequence.clone(),
+        )
+    }
+}
+
+/// serde for an f64 in JSON, which has no infinity: a finite value is a number, +infinity
+/// is the string `"inf"` (-infinity `"-inf"`), NaN (undefined) is `null`.
+pub mod json_f64 {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_nan() {
+            s.serialize_none()
+        } else if *v == f64::INFINITY {
+            s.serialize_str("inf")
+        } else if *v == f64::NEG_INFINITY {
+            s.serialize_str("-inf")
+        } else {
+            s.serialize_f64(*v)
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Number(f64),
+        Text(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Option::<Repr>::deserialize(d)? {
+            None => Ok(f64::NAN),
+            Some(Repr::Number(v)) => Ok(v),
+            Some(Repr::Text(t)) => match t.as_str() {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                other => Err(D::Error::custom(format!(
+                    "expected a number, \"inf\", \"-inf\" or null, got {other:?}"
+                ))),
+            },
+        }
+    }
 }
 
 #[cfg(test)]

@@ -1,85 +1,74 @@
-//! Pose accuracy of the classical methods per feature type, method, training set and
-//! sequence: how many queries the method itself localized (not its fallback), median
-//! errors over all queries (a query without a pose counts as an infinite error), and the
-//! share within thresholds.
+//! Pose accuracy per method, training set and sequence, from [`MethodResult`]s (the same
+//! numbers `results.json` holds): how many queries the method itself localized (not its
+//! fallback), median errors over all queries (a query without a pose counts as an infinite
+//! error) and over the localized ones, and the share within each threshold.
 
 use std::fmt::Write;
 
-use crate::classical::pipeline::{ClassicalRun, PoseMethod};
-use crate::eval::median;
-use crate::geometry::{position_error, rotation_error_deg};
+use crate::classical::pipeline::ClassicalRun;
+use crate::eval::MethodResult;
 
-#[derive(Debug, Clone, PartialEq)]
-pub struct Accuracy {
-    pub queries: usize,
-    pub localized: usize,
-    pub fallbacks: usize,
-    pub median_m: f64,
-    pub median_deg: f64,
-    /// Share of queries within (0.25 m, 2°), (0.5 m, 5°), (5 m, 10°).
-    pub within: [f64; 3],
-}
-
-pub const THRESHOLDS: [(f64, f64); 3] = [(0.25, 2.0), (0.5, 5.0), (5.0, 10.0)];
-
-pub fn accuracy(run: &ClassicalRun, method: PoseMethod) -> Accuracy {
-    let mut errors = Vec::new();
-    let (mut localized, mut fallbacks) = (0, 0);
-    for q in &run.queries {
-        let Some(e) = q.estimates.iter().find(|e| e.method == method) else {
-            continue;
-        };
-        localized += usize::from(e.pose.is_some() && !e.fallback);
-        fallbacks += usize::from(e.fallback);
-        errors.push(match &e.pose {
-            Some(p) => (
-                position_error(&q.ground_truth, p),
-                rotation_error_deg(&q.ground_truth, p),
-            ),
-            None => (f64::INFINITY, f64::INFINITY),
-        });
-    }
-    let n = errors.len();
-    let pos: Vec<f64> = errors.iter().map(|e| e.0).collect();
-    let rot: Vec<f64> = errors.iter().map(|e| e.1).collect();
-    let within = THRESHOLDS.map(|(m, d)| {
-        errors.iter().filter(|e| e.0 <= m && e.1 <= d).count() as f64 / n.max(1) as f64
-    });
-    Accuracy {
-        queries: n,
-        localized,
-        fallbacks,
-        median_m: median(&pos).unwrap_or(f64::NAN),
-        median_deg: median(&rot).unwrap_or(f64::NAN),
-        within,
+fn m(v: f64) -> String {
+    match v {
+        v if v.is_nan() => "–".into(),
+        v if v.is_infinite() => "inf".into(),
+        v => format!("{v:.2}"),
     }
 }
 
-pub fn to_markdown(runs: &[ClassicalRun], methods: &[PoseMethod]) -> String {
+/// "1.00 m, 2.00°", or "–" when undefined (no localized queries).
+fn pair(p: f64, r: f64) -> String {
+    if p.is_nan() && r.is_nan() {
+        return "–".into();
+    }
+    format!("{} m, {}°", m(p), m(r))
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".into(), |v| format!("{v:.digits$}"))
+}
+
+/// One row per result; the threshold columns are those of the first result.
+pub fn to_markdown(results: &[MethodResult]) -> String {
+    let thresholds = results.first().map_or(Vec::new(), |r| r.within.clone());
     let mut s = String::from(
-        "| features | training set | sequence | method | localized | fallback | median | ≤0.25 m, 2° | ≤0.5 m, 5° | ≤5 m, 10° |\n|---|---|---|---|---:|---:|---|---:|---:|---:|\n",
+        "| method | training set | sequence | localized | fallback | median (all) | median (localized) | p90 (all) |",
     );
-    for run in runs {
-        for &method in methods {
-            let a = accuracy(run, method);
-            writeln!(
-                s,
-                "| {} | {} | {} | {} | {}/{} | {} | {:.2} m, {:.2}° | {:.1}% | {:.1}% | {:.1}% |",
-                run.feature.name(),
-                run.training_set,
-                run.sequence,
-                method.name(),
-                a.localized,
-                a.queries,
-                a.fallbacks,
-                a.median_m,
-                a.median_deg,
-                100.0 * a.within[0],
-                100.0 * a.within[1],
-                100.0 * a.within[2]
-            )
-            .unwrap();
+    for w in &thresholds {
+        write!(s, " ≤{} m, {}° |", w.position_m, w.rotation_deg).unwrap();
+    }
+    s += " train s | ms/img |\n|---|---|---|---:|---:|---|---|---|";
+    s += &"---:|".repeat(thresholds.len());
+    s += "---:|---:|\n";
+    for r in results {
+        write!(
+            s,
+            "| {} | {} | {} | {}/{} | {} | {} | {} | {} |",
+            r.method,
+            r.training_set,
+            r.sequence,
+            r.localized,
+            r.queries,
+            r.fallbacks,
+            pair(r.all.median_position_m, r.all.median_rotation_deg),
+            pair(
+                r.localized_only.median_position_m,
+                r.localized_only.median_rotation_deg
+            ),
+            pair(r.all.p90_position_m, r.all.p90_rotation_deg),
+        )
+        .unwrap();
+        for w in &thresholds {
+            let f = r.within(w.position_m, w.rotation_deg);
+            write!(s, " {} |", opt(f.map(|f| 100.0 * f), 1) + "%").unwrap();
         }
+        writeln!(
+            s,
+            " {} | {} |",
+            opt(r.training_seconds, 1),
+            opt(r.inference_ms_per_image, 2)
+        )
+        .unwrap();
     }
     s
 }

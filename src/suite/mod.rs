@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::classical::pipeline::ClassicalConfig;
 use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::data::import::Format;
+use crate::eval::compare::Tolerances;
 use crate::learned::LearnedConfig;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -30,6 +31,10 @@ pub struct Suite {
     /// Learned regressors, each trained on its training sets and evaluated on every sequence.
     #[serde(default)]
     pub learned: Vec<LearnedConfig>,
+    /// Tolerances of `bench compare` against a baseline (optional `[compare]` table; not part
+    /// of the suite's hash, so that changing them keeps baselines comparable).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare: Option<Tolerances>,
 }
 
 /// Where a suite's data comes from: one table under `[data]`, `[data.atrium]`,
@@ -116,7 +121,9 @@ impl Suite {
     /// The hash of everything in the suite: results carry it so that only runs of the same
     /// suite are compared.
     pub fn hash(&self) -> String {
-        crate::cache::key_of(self)
+        let mut s = self.clone();
+        s.compare = None;
+        crate::cache::key_of(&s)
     }
 
     /// The splits that the data of this suite will have, when known before it is prepared

@@ -1,0 +1,274 @@
+//! `results.json`: what a run measured, the file that baselines are made of and that
+//! `bench compare` reads.
+//!
+//! Format 1 (the `format` field; a reader refuses any other value):
+//!
+//! ```json
+//! {
+//!   "format": 1,
+//!   "suite": "smoke",                 // the suite's name
+//!   "suite_hash": "3f…",              // Suite::hash: only runs with equal hashes compare
+//!   "locbench_version": "0.1.0",
+//!   "git_revision": "844136b…",       // `git rev-parse HEAD` at run time, or null
+//!   "git_dirty": false,               // uncommitted changes, or null without git
+//!   "seed": 7,
+//!   "machine": { "cores": 2, "cpu_model": "AMD EPYC …", "os": "linux", "arch": "x86_64" },
+//!   "methods": [
+//!     {
+//!       "method": "pnp/SIFT",         // <pose method>/<features>, or a [[learned]] name
+//!       "family": "classical",        // or "learned"
+//!       "training_set": "Real", "sequence": "medium",
+//!       "queries": 12, "localized": 11, "fallbacks": 1,
+//!       "all":            { "median_position_m": 0.21, "mean_position_m": "inf", "p90_position_m": "inf",
+//!                           "median_rotation_deg": 1.2, "mean_rotation_deg": "inf", "p90_rotation_deg": "inf" },
+//!       "localized_only": { ...the same six over localized queries... },
+//!       "within": [ { "position_m": 0.25, "rotation_deg": 2.0, "fraction": 0.5 }, ... ],
+//!       "training_seconds": null,      // learned: seconds of training
+//!       "inference_ms_per_image": 35.1,
+//!       "per_query_csv": "queries-pnp-sift-Real-medium.csv"
+//!     }
+//!   ]
+//! }
+//! ```
+//!
+//! Errors are metres and degrees. JSON has no infinity: an infinite statistic (a failed query
+//! counts as an infinite error, so a mean over all queries with one failure is infinite) is
+//! the string `"inf"`, and an undefined one (no queries, or none localized) is `null`.
+//! Fractions are 0 to 1 over all queries. Each method's per-query CSV lies beside the file:
+//! `query,localized,fallback,position_error_m,rotation_error_deg`, then the ground truth and
+//! the estimate as `gt_x,gt_y,gt_z,gt_qw,gt_qx,gt_qy,gt_qz,gt_theta_deg` and the same with
+//! `est_` (empty cells where a value does not apply; errors `inf` when not localized).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use super::{MethodResult, QueryResult};
+use crate::learned::Target;
+use crate::suite::Suite;
+
+pub const FORMAT: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Results {
+    pub format: u32,
+    pub suite: String,
+    pub suite_hash: String,
+    pub locbench_version: String,
+    pub git_revision: Option<String>,
+    pub git_dirty: Option<bool>,
+    pub seed: u64,
+    pub machine: Machine,
+    pub methods: Vec<MethodResult>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Machine {
+    pub cores: Option<usize>,
+    pub cpu_model: Option<String>,
+    pub os: String,
+    pub arch: String,
+}
+
+impl Machine {
+    /// This machine: cores from `available_parallelism`, the CPU model from /proc/cpuinfo.
+    pub fn current() -> Self {
+        let cpu_model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        });
+        Machine {
+            cores: std::thread::available_parallelism().ok().map(|n| n.get()),
+            cpu_model,
+            os: std::env::consts::OS.to_string(),
+            arch: std::env::consts::ARCH.to_string(),
+        }
+    }
+}
+
+/// `git rev-parse HEAD` and whether the work tree has changes, in the current directory;
+/// None when git or a repository is not there.
+pub fn git_revision() -> (Option<String>, Option<bool>) {
+    let run = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .stderr(std::process::Stdio::null())
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let Some(rev) = run(&["rev-parse", "HEAD"]).filter(|r| !r.is_empty()) else {
+        return (None, None);
+    };
+    let dirty = run(&["status", "--porcelain", "--untracked-files=no"]).map(|s| !s.is_empty());
+    (Some(rev), dirty)
+}
+
+impl Results {
+    /// The results of a run of `suite` on this machine, now.
+    pub fn new(suite: &Suite, methods: Vec<MethodResult>) -> Self {
+        let (git_revision, git_dirty) = git_revision();
+        Results {
+            format: FORMAT,
+            suite: suite.name.clone(),
+            suite_hash: suite.hash(),
+            locbench_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_revision,
+            git_dirty,
+            seed: suite.seed,
+            machine: Machine::current(),
+            methods,
+        }
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("results serialize")
+    }
+
+    /// Parses a results file, refusing another format version with a message that says so.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let value: serde_json::Value = serde_json::from_str(text).context("not JSON")?;
+        match value.get("format").and_then(|f| f.as_u64()) {
+            Some(f) if f == FORMAT as u64 => {}
+            Some(f) => {
+                bail!("results format {f}, this locbench reads format {FORMAT}: not comparable")
+            }
+            None => bail!("no \"format\" field: not a locbench results.json"),
+        }
+        serde_json::from_value(value).context("not a locbench results.json (format 1)")
+    }
+
+    pub fn read(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        Results::from_json(&text).with_context(|| format!("reading {}", path.display()))
+    }
+
+    /// Writes `results.json` into `dir` (temporary file, then rename).
+    pub fn write(&self, dir: &Path) -> Result<PathBuf> {
+        let path = dir.join("results.json");
+        write_atomic(&path, self.to_json().as_bytes())?;
+        Ok(path)
+    }
+}
+
+/// Writes `bytes` to a temporary sibling of `path`, then renames it over `path`, so that a
+/// reader never sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let name = path
+        .file_name()
+        .context("a file name is needed")?
+        .to_string_lossy();
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("moving into {}", path.display()))
+}
+
+/// The file name of a method's per-query CSV: `queries-<method>-<set>-<sequence>.csv`, with
+/// the method lowercased and `/` as `-`.
+pub fn per_query_name(r: &MethodResult) -> String {
+    let clean = |s: &str| {
+        s.chars()
+            .map(|c| match c {
+                'a'..='z' | 'A'..='Z' | '0'..='9' | '-' | '_' | '.' => c,
+                _ => '-',
+            })
+            .collect::<String>()
+    };
+    format!(
+        "queries-{}-{}-{}.csv",
+        clean(&r.method.to_lowercase()),
+        clean(&r.training_set),
+        clean(&r.sequence)
+    )
+}
+
+fn cells(t: Option<&Target>) -> [String; 8] {
+    let f = |v: f64| format!("{v}");
+    match t {
+        None => Default::default(),
+        Some(Target::Pose(p)) => {
+            let q = p.wxyz();
+            [
+                f(p.position.x),
+                f(p.position.y),
+                f(p.position.z),
+                f(q[0]),
+                f(q[1]),
+                f(q[2]),
+                f(q[3]),
+                String::new(),
+            ]
+        }
+        Some(Target::XyzTheta { xyz, theta_deg }) => [
+            f(xyz[0]),
+            f(xyz[1]),
+            f(xyz[2]),
+            String::new(),
+            String::new(),
+            String::new(),
+            String::new(),
+            f(*theta_deg),
+        ],
+    }
+}
+
+/// The per-query CSV of one method (see the module documentation for its columns).
+pub fn per_query_csv(queries: &[QueryResult]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec![
+        "query".to_string(),
+        "localized".into(),
+        "fallback".into(),
+        "position_error_m".into(),
+        "rotation_error_deg".into(),
+    ];
+    for p in ["gt", "est"] {
+        for c in ["x", "y", "z", "qw", "qx", "qy", "qz", "theta_deg"] {
+            header.push(format!("{p}_{c}"));
+        }
+    }
+    w.write_record(&header)?;
+    for q in queries {
+        let mut row = vec![
+            q.query.clone(),
+            q.localized.to_string(),
+            q.fallback.to_string(),
+            format!("{}", q.position_error_m),
+            format!("{}", q.rotation_error_deg),
+        ];
+        row.extend(cells(Some(&q.ground_truth)));
+        row.extend(cells(q.estimate.as_ref()));
+        w.write_record(&row)?;
+    }
+    Ok(w.into_inner().context("finishing a CSV")?)
+}
+
+/// Writes each method's per-query CSV (recording its name in the result), then
+/// `results.json`, into `dir`; every file goes through a temporary file and a rename, and
+/// `results.json` comes last, so that it only ever names CSVs that are complete.
+pub fn write_run(
+    dir: &Path,
+    suite: &Suite,
+    methods: Vec<(MethodResult, Vec<QueryResult>)>,
+) -> Result<(PathBuf, Results)> {
+    let mut list = Vec::new();
+    for (mut r, queries) in methods {
+        let name = per_query_name(&r);
+        write_atomic(&dir.join(&name), &per_query_csv(&queries)?)?;
+        r.per_query_csv = Some(name);
+        list.push(r);
+    }
+    let results = Results::new(suite, list);
+    let path = results.write(dir)?;
+    Ok((path, results))
+}

@@ -1,0 +1,483 @@
+//! Evaluation results: statistics on hand-made errors (answers worked out by hand),
+//! results.json round trips, and `bench compare` / `bench accept` / `bench run --baseline`
+//! as a user calls them.
+
+use std::path::Path;
+use std::process::Command;
+
+use locbench::eval::compare::{Tolerances, error_regressed, fraction_regressed};
+use locbench::eval::results::{FORMAT, Machine, Results};
+use locbench::eval::{
+    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, mean, median, percentile, summarize,
+};
+use locbench::geometry::Pose;
+use locbench::learned::Target;
+use locbench::suite::Suite;
+use nalgebra::{UnitQuaternion, Vector3};
+
+const INF: f64 = f64::INFINITY;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-12 || a == b
+}
+
+#[test]
+fn statistics_count_a_failed_query_as_infinite() {
+    // Three localized queries and one failure.
+    let e = [
+        (1.0, 2.0, true),
+        (3.0, 1.0, true),
+        (0.2, 0.5, true),
+        (INF, INF, false),
+    ];
+    let s = summarize(&e, &DEFAULT_THRESHOLDS);
+    assert_eq!((s.queries, s.localized), (4, 3));
+    // All queries, sorted: 0.2, 1, 3, inf -> median (1 + 3) / 2; rotation 0.5, 1, 2, inf.
+    assert!(close(s.all.median_position_m, 2.0), "{:?}", s.all);
+    assert!(close(s.all.median_rotation_deg, 1.5));
+    // A mean with one infinite value is infinite; p90 (rank 2.7) lies between 3 and inf.
+    assert_eq!(s.all.mean_position_m, INF);
+    assert_eq!(s.all.mean_rotation_deg, INF);
+    assert_eq!(s.all.p90_position_m, INF);
+    // Localized only: 0.2, 1, 3 -> median 1, mean 4.2 / 3, p90 (rank 1.8) 1 + 0.8 * 2 = 2.6.
+    let l = s.localized_only;
+    assert!(close(l.median_position_m, 1.0));
+    assert!(close(l.mean_position_m, 1.4));
+    assert!(close(l.p90_position_m, 2.6));
+    // Rotation 0.5, 1, 2 -> median 1, mean 3.5 / 3, p90 1 + 0.8 * 1 = 1.8.
+    assert!(close(l.median_rotation_deg, 1.0));
+    assert!(close(l.mean_rotation_deg, 3.5 / 3.0));
+    assert!(close(l.p90_rotation_deg, 1.8));
+    // (0.25 m, 2°): only (0.2, 0.5); (0.5 m, 5°): the same; (5 m, 10°): the three localized.
+    let f: Vec<f64> = s.within.iter().map(|w| w.fraction).collect();
+    assert_eq!(f, vec![0.25, 0.25, 0.75]);
+}
+
+#[test]
+fn a_majority_of_failures_makes_the_median_infinite() {
+    let s = summarize(
+        &[(1.0, 1.0, true), (INF, INF, false), (INF, INF, false)],
+        &DEFAULT_THRESHOLDS,
+    );
+    assert_eq!(s.all.median_position_m, INF);
+    assert_eq!(s.all.median_rotation_deg, INF);
+    assert!(close(s.localized_only.median_position_m, 1.0));
+    assert!(close(s.within[2].fraction, 1.0 / 3.0));
+}
+
+#[test]
+fn thresholds_are_inclusive_and_need_both_errors() {
+    let e = [
+        (0.5, 5.0, true),  // on both thresholds: within
+        (0.5, 5.01, true), // rotation over
+        (0.51, 1.0, true), // position over
+        (INF, INF, false), // failed
+    ];
+    let s = summarize(&e, &[(0.5, 5.0)]);
+    assert_eq!(s.within[0].fraction, 0.25);
+    assert_eq!(s.within[0].position_m, 0.5);
+    assert_eq!(s.within[0].rotation_deg, 5.0);
+}
+
+#[test]
+fn a_fallback_counts_over_all_queries_but_not_as_localized() {
+    let s = summarize(&[(1.0, 1.0, true), (3.0, 3.0, false)], &[(5.0, 10.0)]);
+    assert_eq!(s.localized, 1);
+    assert!(close(s.all.median_position_m, 2.0));
+    assert!(close(s.localized_only.median_position_m, 1.0));
+    assert_eq!(s.within[0].fraction, 1.0);
+}
+
+#[test]
+fn no_queries_give_undefined_statistics() {
+    let s = summarize(&[], &DEFAULT_THRESHOLDS);
+    assert_eq!(s.queries, 0);
+    assert!(s.all.median_position_m.is_nan() && s.within[0].fraction.is_nan());
+    let s = summarize(&[(INF, INF, false)], &DEFAULT_THRESHOLDS);
+    assert!(s.localized_only.median_position_m.is_nan());
+    assert_eq!(s.within[1].fraction, 0.0);
+    assert_eq!(mean(&[]), None);
+    assert_eq!(mean(&[1.0, 2.0, 6.0]), Some(3.0));
+    assert_eq!(median(&[5.0, INF, 1.0, 2.0]), Some(3.5));
+    assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0, 5.0], 90.0), Some(4.6));
+}
+
+fn pose(x: f64, yaw_deg: f64) -> Pose {
+    Pose::new(
+        Vector3::new(x, 0.0, 0.0),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_deg.to_radians()),
+    )
+}
+
+#[test]
+fn query_results_measure_errors_and_failures() {
+    let q = QueryResult::new(
+        "a.png".into(),
+        Target::Pose(pose(0.0, 0.0)),
+        Some(Target::Pose(pose(3.0, 10.0))),
+        false,
+    );
+    assert!(close(q.position_error_m, 3.0));
+    assert!((q.rotation_error_deg - 10.0).abs() < 1e-9);
+    assert!(q.localized && !q.fallback);
+    let f = QueryResult::new("b.png".into(), Target::Pose(pose(0.0, 0.0)), None, false);
+    assert_eq!((f.position_error_m, f.rotation_error_deg), (INF, INF));
+    assert!(!f.localized);
+    let fb = QueryResult::new(
+        "c.png".into(),
+        Target::Pose(pose(0.0, 0.0)),
+        Some(Target::Pose(pose(1.0, 0.0))),
+        true,
+    );
+    assert!(!fb.localized && fb.fallback && close(fb.position_error_m, 1.0));
+    // (x, y, z, theta): position distance and yaw difference across +-180.
+    let t = QueryResult::new(
+        "d.png".into(),
+        Target::XyzTheta {
+            xyz: [0.0, 0.0, 1.0],
+            theta_deg: 175.0,
+        },
+        Some(Target::XyzTheta {
+            xyz: [0.0, 0.0, 3.0],
+            theta_deg: -175.0,
+        }),
+        false,
+    );
+    assert!(close(t.position_error_m, 2.0));
+    assert!((t.rotation_error_deg - 10.0).abs() < 1e-9);
+    let r = MethodResult::new(
+        "m".into(),
+        Family::Classical,
+        "Real".into(),
+        "medium".into(),
+        &[q, f, fb, t],
+        &DEFAULT_THRESHOLDS,
+    );
+    assert_eq!((r.queries, r.localized, r.fallbacks), (4, 2, 1));
+    // All: 1, 2, 3, inf.
+    assert!(close(r.all.median_position_m, 2.5));
+}
+
+/// A results file with two methods, one of them with a failure (infinite mean).
+fn sample(hash: &str) -> Results {
+    let q = |x: f64, ok: bool| {
+        QueryResult::new(
+            format!("{x}.png"),
+            Target::Pose(pose(0.0, 0.0)),
+            ok.then(|| Target::Pose(pose(x, 1.0))),
+            false,
+        )
+    };
+    let a = MethodResult::new(
+        "pnp/SIFT".into(),
+        Family::Classical,
+        "Real".into(),
+        "medium".into(),
+        &[q(0.1, true), q(0.3, true), q(1.0, true), q(0.0, false)],
+        &DEFAULT_THRESHOLDS,
+    );
+    let mut b = MethodResult::new(
+        "squeezeposenet".into(),
+        Family::Learned,
+        "Real".into(),
+        "low".into(),
+        &[q(2.0, true), q(4.0, true), q(0.4, true)],
+        &DEFAULT_THRESHOLDS,
+    );
+    b.training_seconds = Some(12.5);
+    b.inference_ms_per_image = Some(3.25);
+    Results {
+        format: FORMAT,
+        suite: "smoke".into(),
+        suite_hash: hash.into(),
+        locbench_version: "0.1.0".into(),
+        git_revision: None,
+        git_dirty: None,
+        seed: 7,
+        machine: Machine::current(),
+        methods: vec![a, b],
+    }
+}
+
+#[test]
+fn results_round_trip_through_json_with_infinite_values() {
+    let r = sample("abc");
+    let json = r.to_json();
+    assert!(json.contains("\"format\": 1"), "{json}");
+    assert!(json.contains("\"mean_position_m\": \"inf\""), "{json}");
+    let back = Results::from_json(&json).unwrap();
+    assert_eq!(back, r);
+    assert_eq!(back.to_json(), json);
+    // An undefined statistic (nothing localized) is null and comes back as NaN.
+    let mut u = sample("abc");
+    u.methods[0] = MethodResult::new(
+        "none".into(),
+        Family::Classical,
+        "Real".into(),
+        "low".into(),
+        &[],
+        &DEFAULT_THRESHOLDS,
+    );
+    let json = u.to_json();
+    assert!(json.contains("\"median_position_m\": null"), "{json}");
+    let back = Results::from_json(&json).unwrap();
+    assert!(back.methods[0].all.median_position_m.is_nan());
+    assert_eq!(back.to_json(), json);
+    // Another format version is refused with a message that says so.
+    let other = r.to_json().replace("\"format\": 1", "\"format\": 2");
+    let e = Results::from_json(&other).unwrap_err();
+    assert!(format!("{e:#}").contains("not comparable"), "{e:#}");
+}
+
+#[test]
+fn tolerances_have_a_relative_part_and_an_absolute_floor() {
+    // 5% of 1 m is 0.05 m; the floor 0.01 m matters below 0.2 m.
+    assert!(!error_regressed(1.0, 1.05, 0.05, 0.01));
+    assert!(error_regressed(1.0, 1.051, 0.05, 0.01));
+    assert!(!error_regressed(0.1, 0.109, 0.05, 0.01));
+    assert!(error_regressed(0.1, 0.111, 0.05, 0.01));
+    assert!(!error_regressed(1.0, 0.5, 0.05, 0.01));
+    assert!(error_regressed(1.0, INF, 0.05, 0.01));
+    assert!(!error_regressed(INF, INF, 0.05, 0.01));
+    assert!(!error_regressed(INF, 3.0, 0.05, 0.01));
+    // Shares: 1 percentage point.
+    assert!(!fraction_regressed(0.5, 0.49, 1.0));
+    assert!(fraction_regressed(0.5, 0.485, 1.0));
+    assert!(!fraction_regressed(0.5, 0.9, 1.0));
+}
+
+fn bench(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn write(dir: &Path, name: &str, r: &Results) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, r.to_json()).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn compare_passes_on_identical_and_better_results_and_fails_on_worse() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &sample("abc"));
+
+    let (code, out, err) = bench(&["compare", &base, &base]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("PASS"), "{out}");
+    assert!(out.contains("| pnp/SIFT | Real | medium |"), "{out}");
+
+    let mut better = sample("abc");
+    better.methods[0].all.median_position_m *= 0.5;
+    better.methods[1].within[1].fraction += 0.2;
+    let better = write(dir.path(), "better.json", &better);
+    let (code, out, _) = bench(&["compare", &base, &better]);
+    assert_eq!(code, 0, "{out}");
+
+    // 10% worse median position: beyond 5%, within a relative tolerance of 20%.
+    let mut worse = sample("abc");
+    worse.methods[1].all.median_position_m *= 1.10;
+    let worse = write(dir.path(), "worse.json", &worse);
+    let (code, out, _) = bench(&["compare", &base, &worse]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        out.contains("REGRESSED (position)") && out.contains("REGRESSION"),
+        "{out}"
+    );
+    let (code, out, _) = bench(&["compare", &base, &worse, "--tol-relative", "0.2"]);
+    assert_eq!(code, 0, "{out}");
+
+    // 3% worse: within the default tolerance.
+    let mut slightly = sample("abc");
+    slightly.methods[1].all.median_rotation_deg *= 1.03;
+    let slightly = write(dir.path(), "slightly.json", &slightly);
+    assert_eq!(bench(&["compare", &base, &slightly]).0, 0);
+
+    // 2 percentage points fewer within (0.5 m, 5°).
+    let mut fewer = sample("abc");
+    fewer.methods[0].within[1].fraction -= 0.02;
+    let fewer = write(dir.path(), "fewer.json", &fewer);
+    let (code, out, _) = bench(&["compare", &base, &fewer]);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("REGRESSED (within)"), "{out}");
+    assert_eq!(
+        bench(&["compare", &base, &fewer, "--tol-fraction-pp", "3"]).0,
+        0
+    );
+
+    // An infinite median (half the queries failed) where it was finite.
+    let mut failing = sample("abc");
+    failing.methods[0].all.median_rotation_deg = INF;
+    let failing = write(dir.path(), "failing.json", &failing);
+    assert_eq!(bench(&["compare", &base, &failing]).0, 2);
+}
+
+#[test]
+fn compare_reports_other_suites_and_missing_methods_as_not_comparable() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &sample("abc"));
+    let other = write(dir.path(), "other.json", &sample("def"));
+    let (code, out, _) = bench(&["compare", &base, &other]);
+    assert_eq!(code, 3, "{out}");
+    assert!(
+        out.contains("NOT COMPARABLE") && out.contains("suite hash"),
+        "{out}"
+    );
+    assert!(!out.contains("PASS"), "{out}");
+
+    let mut missing = sample("abc");
+    missing.methods.pop();
+    let missing = write(dir.path(), "missing.json", &missing);
+    let (code, out, _) = bench(&["compare", &base, &missing]);
+    assert_eq!(code, 3, "{out}");
+    assert!(out.contains("missing in the new run"), "{out}");
+    let (code, out, _) = bench(&["compare", &missing, &base]);
+    assert_eq!(code, 3, "{out}");
+    assert!(out.contains("missing in the baseline"), "{out}");
+
+    let v2 = dir.path().join("v2.json");
+    std::fs::write(
+        &v2,
+        sample("abc")
+            .to_json()
+            .replace("\"format\": 1", "\"format\": 2"),
+    )
+    .unwrap();
+    let (code, out, _) = bench(&["compare", &base, v2.to_str().unwrap()]);
+    assert_eq!(code, 3, "{out}");
+    assert!(
+        out.contains("NOT COMPARABLE") && out.contains("format 2"),
+        "{out}"
+    );
+
+    // An unreadable file is an error (1), not a verdict.
+    let (code, _, err) = bench(&["compare", &base, "/no/such/results.json"]);
+    assert_eq!(code, 1, "{err}");
+}
+
+#[test]
+fn a_suite_sets_tolerances_without_changing_its_hash() {
+    let text = std::fs::read_to_string("suites/smoke.toml").unwrap();
+    let plain = Suite::parse(&text, Path::new("smoke.toml")).unwrap();
+    let with = format!("{text}\n[compare]\nrelative = 0.2\nfraction_pp = 5.0\n");
+    let tuned = Suite::parse(&with, Path::new("smoke.toml")).unwrap();
+    let t = tuned.compare.unwrap();
+    assert_eq!(t.relative, 0.2);
+    assert_eq!(t.fraction_pp, 5.0);
+    assert_eq!(t.position_m, Tolerances::default().position_m);
+    assert_eq!(plain.hash(), tuned.hash());
+    let bad = format!("{text}\n[compare]\nrelativ = 0.2\n");
+    let e = Suite::parse(&bad, Path::new("smoke.toml")).unwrap_err();
+    assert!(format!("{e:#}").contains("relativ"), "{e:#}");
+
+    // `bench compare --suite` takes them: 10% worse passes with relative = 0.2.
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("tuned.toml");
+    std::fs::write(&suite, &with).unwrap();
+    let base = write(dir.path(), "base.json", &sample("abc"));
+    let mut worse = sample("abc");
+    worse.methods[1].all.median_position_m *= 1.10;
+    let worse = write(dir.path(), "worse.json", &worse);
+    assert_eq!(bench(&["compare", &base, &worse]).0, 2);
+    let (code, out, _) = bench(&["compare", &base, &worse, "--suite", suite.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    // A flag overrides the suite.
+    let args = [
+        "compare",
+        &base,
+        &worse,
+        "--suite",
+        suite.to_str().unwrap(),
+        "--tol-relative",
+        "0.05",
+    ];
+    assert_eq!(bench(&args).0, 2);
+}
+
+#[test]
+fn accept_copies_results_to_the_baselines() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = write(dir.path(), "results.json", &sample("abc"));
+    let baselines = dir.path().join("baselines");
+    let (code, out, err) = bench(&["accept", &r, "--baselines", baselines.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    let copied = std::fs::read_to_string(baselines.join("smoke.json")).unwrap();
+    assert_eq!(copied, std::fs::read_to_string(&r).unwrap());
+    // Not a results file: refused.
+    let junk = dir.path().join("junk.json");
+    std::fs::write(&junk, "{}").unwrap();
+    let (code, _, _) = bench(&[
+        "accept",
+        junk.to_str().unwrap(),
+        "--baselines",
+        baselines.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+}
+
+/// `bench run --accept` then `bench run --baseline` on a tiny imported scene (no methods:
+/// the plumbing, not the numbers).
+#[test]
+fn run_writes_results_accepts_and_compares() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("scene");
+    std::fs::create_dir_all(root.join("images")).unwrap();
+    let mut poses = String::from("image,split,x,y,z,qw,qx,qy,qz\n");
+    for i in 0..4 {
+        let name = format!("images/{i}.png");
+        image::RgbImage::from_pixel(16, 12, image::Rgb([i as u8 * 50, 90, 30]))
+            .save(root.join(&name))
+            .unwrap();
+        let split = if i < 3 { "train" } else { "test" };
+        poses += &format!("{name},{split},{i},0,0,1,0,0,0\n");
+    }
+    std::fs::write(root.join("poses.csv"), poses).unwrap();
+    std::fs::write(
+        root.join("camera.toml"),
+        "width = 16\nheight = 12\nfx = 10.0\nfy = 10.0\ncx = 8.0\ncy = 6.0\n",
+    )
+    .unwrap();
+    let suite = dir.path().join("tiny.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "name = \"tiny\"\nsequences = [\"test\"]\n[data.import]\nformat = \"manifest\"\npath = {:?}\n[[training_sets]]\nname = \"Train\"\nsplits = [\"train\"]\n",
+            root.display().to_string()
+        ),
+    )
+    .unwrap();
+    let reports = dir.path().join("reports");
+    let baselines = dir.path().join("baselines");
+    let common = [
+        "-q",
+        "run",
+        suite.to_str().unwrap(),
+        "--reports",
+        reports.to_str().unwrap(),
+        "--baselines",
+        baselines.to_str().unwrap(),
+    ];
+    let mut first = common.to_vec();
+    first.push("--accept");
+    let (code, out, err) = bench(&first);
+    assert_eq!(code, 0, "{out}{err}");
+    let results = reports.join("tiny/results.json");
+    assert!(out.contains(&results.display().to_string()), "{out}");
+    let r = Results::read(&results).unwrap();
+    assert_eq!((r.format, r.suite.as_str()), (1, "tiny"));
+    assert_eq!(r.suite_hash, Suite::load(&suite).unwrap().hash());
+    assert!(baselines.join("tiny.json").exists());
+    let baseline = baselines.join("tiny.json");
+    let mut second = common.to_vec();
+    second.extend(["--baseline", baseline.to_str().unwrap()]);
+    let (code, out, err) = bench(&second);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("PASS"), "{out}");
+}
