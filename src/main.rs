@@ -17,7 +17,9 @@ use locbench::eval::results::{self, Results};
 use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, classical_queries};
 use locbench::geometry::Pose;
 use locbench::learned::{self, LearnedConfig, Target};
-use locbench::report::{accuracy, table1, table3};
+use locbench::report::document::Report;
+use locbench::report::table::Table;
+use locbench::report::{accuracy, summary, table_i, table1, table2, table3};
 use locbench::suite::Suite;
 
 #[derive(Parser)]
@@ -173,7 +175,7 @@ fn run(cli: Cli) -> Result<i32> {
             print_table1(&suite, &data);
             let out = reports.join(&suite.name);
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            let mut methods = run_classical(&suite, &data, &cache, &out, cli.quiet)?;
+            let (mut methods, table3s) = run_classical(&suite, &data, &cache, &out, cli.quiet)?;
             methods.extend(run_learned(&suite, &data, &cache, cli.quiet)?);
             let (path, results) = results::write_run(&out, &suite, methods)?;
             println!(
@@ -181,6 +183,14 @@ fn run(cli: Cli) -> Result<i32> {
                 results.methods.len(),
                 path.display()
             );
+            let report = build_report(&suite, &data, &results, table3s);
+            for sec in report.sections.iter().skip(1) {
+                if sec.file == "table2" || sec.file == "tableI" || sec.file == "summary" {
+                    println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
+                }
+            }
+            let report_path = report.write(&out)?;
+            println!("report: {}", report_path.display());
             let mut code = 0;
             if let Some(baseline) = baseline {
                 println!("\nCompared with {}\n", baseline.display());
@@ -271,6 +281,105 @@ fn print_table1(suite: &Suite, data: &PreparedData) {
     println!("{}", table1::build(suite, data).to_markdown());
 }
 
+/// `report.md`'s tables: Table 1, Table 2, Table 3 per classical training set, Table I when
+/// a regressor learns seed 002's 4-DoF targets, and the classical-against-learned summary.
+fn build_report(
+    suite: &Suite,
+    data: &PreparedData,
+    results: &Results,
+    table3s: Vec<(String, Table)>,
+) -> Report {
+    let mut report = Report::new(format!("locbench report: {}", suite.name));
+    let mut files = format!(
+        "Results: `results.json` (suite hash {}); per-query CSVs:",
+        results.suite_hash
+    );
+    for r in &results.methods {
+        if let Some(name) = &r.per_query_csv {
+            files += &format!(" `{name}`");
+        }
+    }
+    if results.methods.is_empty() {
+        files += " none (no methods ran)";
+    }
+    report.preamble.push(files);
+    report.add(
+        format!(
+            "Table 1: {} ({} images)",
+            suite.name,
+            data.dataset.frames.len()
+        ),
+        "table1",
+        table1::build(suite, data).to_table(),
+    );
+    let sets: Vec<String> = suite.training_sets.iter().map(|t| t.name.clone()).collect();
+    // As the paper, the learned regressors' table; the classical methods' when none ran.
+    let learned: Vec<MethodResult> = results
+        .methods
+        .iter()
+        .filter(|r| r.family == Family::Learned)
+        .cloned()
+        .collect();
+    let (of, which) = match learned.is_empty() {
+        true => (results.methods.clone(), "classical methods"),
+        false => (learned, "learned regressors"),
+    };
+    report.add(
+        format!("Table 2: median position and rotation errors per training set ({which})"),
+        "table2",
+        table2::build(&of, &sets, &suite.sequences),
+    );
+    let top_k = suite.classical.as_ref().map_or(0, |c| c.top_k);
+    let single = table3s.len() == 1;
+    for (set, table) in table3s {
+        let file = match single {
+            true => "table3".to_string(),
+            false => format!(
+                "table3-{}",
+                set.chars()
+                    .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                        c
+                    } else {
+                        '-'
+                    })
+                    .collect::<String>()
+            ),
+        };
+        report.add(
+            format!(
+                "Table 3: matches and inliers with the top-{top_k} images retrieved from {set}"
+            ),
+            file,
+            table,
+        );
+    }
+    let four_dof: Vec<(String, String)> = suite
+        .learned
+        .iter()
+        .filter(|l| l.is_xyztheta())
+        .map(|l| {
+            let backbone = serde_json::to_value(l.backbone)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_else(|| format!("{:?}", l.backbone));
+            (l.name.clone(), backbone)
+        })
+        .collect();
+    if !four_dof.is_empty() {
+        report.add(
+            "Table I: validation loss for each data set",
+            "tableI",
+            table_i::build(&results.methods, &four_dof, &sets, &suite.sequences),
+        );
+    }
+    report.add(
+        "Classical against learned",
+        "summary",
+        summary::build(&results.methods, &suite.sequences),
+    );
+    report
+}
+
 /// A results file, Ok(Err(message)) when it has another format version (not comparable),
 /// and an error when it cannot be read or is not a results file at all.
 fn read_comparable(path: &Path) -> Result<std::result::Result<Results, String>> {
@@ -325,9 +434,9 @@ fn run_classical(
     cache: &Cache,
     out: &Path,
     quiet: bool,
-) -> Result<Evaluated> {
+) -> Result<(Evaluated, Vec<(String, Table)>)> {
     let Some(config) = &suite.classical else {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), Vec::new()));
     };
     let mut runs = Vec::new();
     for set in suite.classical_training_sets() {
@@ -363,13 +472,16 @@ fn run_classical(
             }
         }
     }
+    let mut table3s = Vec::new();
     for set in suite.classical_training_sets() {
         let of_set: Vec<_> = runs.iter().filter(|r| r.training_set == set.name).collect();
         println!(
             "\nTable 3: matches and inliers with the top-{} images retrieved from {}\n",
             config.top_k, set.name
         );
-        println!("{}", table3::to_markdown(&of_set, &suite.sequences));
+        let table = table3::build(&of_set, &suite.sequences);
+        println!("{}", table.to_markdown());
+        table3s.push((set.name.clone(), table));
     }
     println!(
         "\nRetrieval quality\n\n{}",
@@ -404,7 +516,7 @@ fn run_classical(
     let results: Vec<MethodResult> = evaluated.iter().map(|(r, _)| r.clone()).collect();
     println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
     println!("{}", accuracy::to_markdown(&results));
-    Ok(evaluated)
+    Ok((evaluated, table3s))
 }
 
 /// Every learned regressor on each of its training sets, evaluated on every sequence.
@@ -502,6 +614,11 @@ fn run_learned(
                 r.training_seconds = Some(train_s);
                 r.inference_ms_per_image =
                     Some(1e3 * (prediction.seconds_per_image + prediction.load_seconds_per_image));
+                r.validation_loss = log
+                    .epochs
+                    .iter()
+                    .find(|e| e.epoch == log.best_epoch)
+                    .and_then(|e| e.val_loss);
                 let pct = |m: f64, d: f64| 100.0 * r.within(m, d).unwrap_or(f64::NAN);
                 let best = log.epochs.iter().find(|e| e.epoch == log.best_epoch);
                 table += &format!(

@@ -226,6 +226,10 @@ pub struct MethodResult {
     /// The per-query CSV beside `results.json` (file name), when written.
     #[serde(default)]
     pub per_query_csv: Option<String>,
+    /// Learned: the validation loss of the kept (best) epoch, when there was a validation
+    /// split.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_loss: Option<f64>,
 }
 
 impl MethodResult {
@@ -257,6 +261,7 @@ impl MethodResult {
             training_seconds: None,
             inference_ms_per_image: None,
             per_query_csv: None,
+            validation_loss: None,
         }
     }
 

@@ -2,13 +2,12 @@
 //! rendered and all images, with how well the set covers the sequence (distance and
 //! rotation from each evaluation camera to its nearest training camera).
 
-use std::fmt::Write;
-
 use serde::Serialize;
 
 use crate::data::coverage::{Coverage, coverage};
 use crate::data::prepare::PreparedData;
 use crate::geometry::Pose;
+use crate::report::table::{self, Table};
 use crate::suite::Suite;
 
 #[derive(Debug, Clone, Serialize)]
@@ -75,50 +74,45 @@ pub fn build(suite: &Suite, data: &PreparedData) -> Table1 {
 }
 
 impl Table1 {
-    /// Markdown: the paper's three counts per sequence, then the coverage as
-    /// "median / 90th percentile" of the nearest-camera distance and its rotation.
-    pub fn to_markdown(&self) -> String {
-        let mut s = String::new();
-        let mut header = String::from("| training set |");
-        let mut rule = String::from("|---|");
+    /// The paper's three counts per sequence, then the coverage as "median / 90th
+    /// percentile" of the nearest-camera distance and its rotation.
+    pub fn to_table(&self) -> Table {
+        let mut header = vec!["training set".to_string()];
         for seq in &self.sequences {
-            write!(
-                header,
-                " {seq}: real | rendered | all | nearest (m) | rotation (°) |"
-            )
-            .unwrap();
-            rule.push_str("---:|---:|---:|---:|---:|");
+            header.extend([
+                format!("{seq}: real"),
+                "rendered".into(),
+                "all".into(),
+                "nearest (m)".into(),
+                "rotation (°)".into(),
+            ]);
         }
-        writeln!(s, "{header}\n{rule}").unwrap();
+        let mut t = Table::new(header);
+        let count = |n: usize| match n {
+            0 => "–".to_string(),
+            n => n.to_string(),
+        };
         for row in &self.rows {
-            write!(s, "| {} |", row.training_set).unwrap();
+            let mut cells = vec![table::Cell::new(row.training_set.clone())];
             for c in &row.cells {
-                let count = |n: usize| {
-                    if n == 0 {
-                        "–".to_string()
-                    } else {
-                        n.to_string()
+                cells.push(count(c.real).into());
+                cells.push(count(c.rendered).into());
+                cells.push(c.all().to_string().into());
+                match &c.coverage {
+                    Some(v) => {
+                        cells.push(format!("{:.2} / {:.2}", v.median_m, v.p90_m).into());
+                        cells.push(format!("{:.1} / {:.1}", v.median_deg, v.p90_deg).into());
                     }
-                };
-                let cov = match &c.coverage {
-                    Some(v) => format!(
-                        " {:.2} / {:.2} | {:.1} / {:.1} |",
-                        v.median_m, v.p90_m, v.median_deg, v.p90_deg
-                    ),
-                    None => " – | – |".to_string(),
-                };
-                write!(
-                    s,
-                    " {} | {} | {} |{cov}",
-                    count(c.real),
-                    count(c.rendered),
-                    c.all()
-                )
-                .unwrap();
+                    None => cells.extend([table::Cell::new("–"), table::Cell::new("–")]),
+                }
             }
-            s.push('\n');
+            t.push(cells);
         }
-        s.push_str("\nnearest: distance from each evaluation camera to the nearest training camera, and the rotation to that camera (median / 90th percentile).\n");
-        s
+        t.note = Some("nearest: distance from each evaluation camera to the nearest training camera, and the rotation to that camera (median / 90th percentile).".into());
+        t
+    }
+
+    pub fn to_markdown(&self) -> String {
+        self.to_table().to_markdown()
     }
 }

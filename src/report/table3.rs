@@ -1,11 +1,10 @@
 //! Seed 001's Table 3: ratio-test matches and RANSAC inliers (max, avg) between each query
 //! and its retrieved training images, per sequence and feature type.
 
-use std::fmt::Write;
-
 use serde::Serialize;
 
 use crate::classical::pipeline::ClassicalRun;
+use crate::report::table::{Cell, Table};
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Counts {
@@ -38,14 +37,17 @@ pub fn counts(run: &ClassicalRun) -> Counts {
 
 /// Rows: feature types; columns: per sequence, matches and inliers (max, avg). `runs` are
 /// those of one training set.
-pub fn to_markdown(runs: &[&ClassicalRun], sequences: &[String]) -> String {
-    let mut s = String::from("| features |");
-    let mut rule = String::from("|---|");
+pub fn build(runs: &[&ClassicalRun], sequences: &[String]) -> Table {
+    let mut header = vec!["features".to_string()];
     for seq in sequences {
-        write!(s, " {seq}: matches max | avg | inliers max | avg |").unwrap();
-        rule.push_str("---:|---:|---:|---:|");
+        header.extend([
+            format!("{seq}: matches max"),
+            "avg".into(),
+            "inliers max".into(),
+            "avg".into(),
+        ]);
     }
-    writeln!(s, "\n{rule}").unwrap();
+    let mut t = Table::new(header);
     let mut features = Vec::new();
     for r in runs {
         if !features.contains(&r.feature) {
@@ -53,7 +55,7 @@ pub fn to_markdown(runs: &[&ClassicalRun], sequences: &[String]) -> String {
         }
     }
     for feature in features {
-        write!(s, "| {} |", feature.name()).unwrap();
+        let mut cells = vec![Cell::new(feature.name())];
         for seq in sequences {
             match runs
                 .iter()
@@ -61,17 +63,21 @@ pub fn to_markdown(runs: &[&ClassicalRun], sequences: &[String]) -> String {
             {
                 Some(run) => {
                     let c = counts(run);
-                    write!(
-                        s,
-                        " {} | {:.1} | {} | {:.1} |",
-                        c.matches_max, c.matches_avg, c.inliers_max, c.inliers_avg
-                    )
-                    .unwrap();
+                    cells.extend([
+                        Cell::new(c.matches_max.to_string()),
+                        Cell::new(format!("{:.1}", c.matches_avg)),
+                        Cell::new(c.inliers_max.to_string()),
+                        Cell::new(format!("{:.1}", c.inliers_avg)),
+                    ]);
                 }
-                None => s.push_str(" – | – | – | – |"),
+                None => cells.extend((0..4).map(|_| Cell::new("–"))),
             }
         }
-        s.push('\n');
+        t.push(cells);
     }
-    s
+    t
+}
+
+pub fn to_markdown(runs: &[&ClassicalRun], sequences: &[String]) -> String {
+    build(runs, sequences).to_markdown()
 }

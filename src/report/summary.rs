@@ -1,0 +1,75 @@
+//! Classical against learned: per sequence, the best classical method and the best learned
+//! one (lowest median position error over all queries, any training set) side by side.
+
+use crate::eval::{Family, MethodResult};
+use crate::report::table::{Cell, Table};
+use crate::report::table2::errors_cell;
+
+/// The result of `family` on `sequence` with the lowest finite median position error (first
+/// on ties), or else the first one there is.
+pub fn best<'a>(
+    results: &'a [MethodResult],
+    family: Family,
+    sequence: &str,
+) -> Option<&'a MethodResult> {
+    let mut of: Vec<&MethodResult> = results
+        .iter()
+        .filter(|r| r.family == family && r.sequence == sequence)
+        .collect();
+    let key = |r: &MethodResult| match r.all.median_position_m {
+        v if v.is_nan() => f64::INFINITY,
+        v => v,
+    };
+    let first = of.first().copied();
+    of.retain(|r| key(r).is_finite());
+    let mut best: Option<&MethodResult> = None;
+    for r in of {
+        if best.is_none_or(|b| key(r) < key(b)) {
+            best = Some(r);
+        }
+    }
+    best.or(first)
+}
+
+fn cells(r: Option<&MethodResult>) -> [Cell; 3] {
+    match r {
+        None => [Cell::new("–"), Cell::new("–"), Cell::new("–")],
+        Some(r) => [
+            Cell::new(format!("{} ({})", r.method, r.training_set)),
+            Cell::new(errors_cell(
+                r.all.median_position_m,
+                r.all.median_rotation_deg,
+            )),
+            Cell::new(
+                r.within(0.5, 5.0)
+                    .filter(|f| !f.is_nan())
+                    .map_or("–".to_string(), |f| format!("{:.1}%", 100.0 * f)),
+            ),
+        ],
+    }
+}
+
+pub fn build(results: &[MethodResult], sequences: &[String]) -> Table {
+    let mut t = Table::new(
+        [
+            "sequence",
+            "classical (training set)",
+            "median",
+            "≤0.5 m, 5°",
+            "learned (training set)",
+            "median",
+            "≤0.5 m, 5°",
+        ]
+        .map(String::from)
+        .to_vec(),
+    );
+    t.left = vec![1, 4];
+    for seq in sequences {
+        let mut row = vec![Cell::new(seq.clone())];
+        row.extend(cells(best(results, Family::Classical, seq)));
+        row.extend(cells(best(results, Family::Learned, seq)));
+        t.push(row);
+    }
+    t.note = Some("The best of each family per sequence: lowest median position error over all queries, any training set.".into());
+    t
+}

@@ -1,0 +1,110 @@
+//! Seed 001's Table 2: median position and rotation errors over all queries per training
+//! set (rows, in suite order) and method x sequence (columns), the best training set of each
+//! column (lowest position error) in bold, and an "Improvement" row: that best set against
+//! the first training set (Real), in percent per component.
+
+use crate::eval::MethodResult;
+use crate::report::table::{Cell, Table};
+
+/// "4.91 m, 33.30°" (two decimals, as the paper), `inf` for a failure majority, `–` when
+/// undefined.
+pub fn errors_cell(position_m: f64, rotation_deg: f64) -> String {
+    let f = |v: f64| match v {
+        v if v.is_nan() => "–".to_string(),
+        v if v.is_infinite() => "inf".to_string(),
+        v => format!("{v:.2}"),
+    };
+    if position_m.is_nan() && rotation_deg.is_nan() {
+        return "–".into();
+    }
+    format!("{} m, {}°", f(position_m), f(rotation_deg))
+}
+
+/// (real - best) / real * 100, None when either is not finite or real is not positive.
+pub fn improvement(real: f64, best: f64) -> Option<f64> {
+    (real.is_finite() && best.is_finite() && real > 0.0).then(|| (real - best) / real * 100.0)
+}
+
+/// "36.05 %, 44.74 %", with `–` for a component that cannot be computed (and `–` alone
+/// when neither can).
+pub fn improvement_cell(real: Option<(f64, f64)>, best: Option<(f64, f64)>) -> String {
+    let (Some(r), Some(b)) = (real, best) else {
+        return "–".into();
+    };
+    let f = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.2} %"));
+    let (p, d) = (improvement(r.0, b.0), improvement(r.1, b.1));
+    if p.is_none() && d.is_none() {
+        return "–".into();
+    }
+    format!("{}, {}", f(p), f(d))
+}
+
+/// The methods of `results` in order of first appearance.
+pub fn methods(results: &[MethodResult]) -> Vec<String> {
+    let mut m: Vec<String> = Vec::new();
+    for r in results {
+        if !m.contains(&r.method) {
+            m.push(r.method.clone());
+        }
+    }
+    m
+}
+
+/// Columns: for each sequence, each method (as the paper: sequence outer, method inner);
+/// rows: `training_sets` in order, then "Improvement" against the first of them.
+pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[String]) -> Table {
+    let methods = methods(results);
+    let columns: Vec<(&String, &String)> = sequences
+        .iter()
+        .flat_map(|s| methods.iter().map(move |m| (m, s)))
+        .collect();
+    let mut header = vec!["training set".to_string()];
+    header.extend(columns.iter().map(|(m, s)| format!("{m} ({s})")));
+    let mut t = Table::new(header);
+    let find = |set: &str, m: &str, s: &str| {
+        results
+            .iter()
+            .find(|r| r.training_set == set && r.method == m && r.sequence == s)
+            .map(|r| (r.all.median_position_m, r.all.median_rotation_deg))
+    };
+    // The best row per column: the lowest finite median position error, first on ties.
+    let best: Vec<Option<usize>> = columns
+        .iter()
+        .map(|(m, s)| {
+            let mut best: Option<(usize, f64)> = None;
+            for (i, set) in training_sets.iter().enumerate() {
+                if let Some((p, _)) = find(set, m, s).filter(|e| e.0.is_finite()) {
+                    if best.is_none_or(|b| p < b.1) {
+                        best = Some((i, p));
+                    }
+                }
+            }
+            best.map(|b| b.0)
+        })
+        .collect();
+    for (i, set) in training_sets.iter().enumerate() {
+        let mut cells = vec![Cell::new(set.clone())];
+        for (c, (m, s)) in columns.iter().enumerate() {
+            let text = find(set, m, s).map_or("–".to_string(), |e| errors_cell(e.0, e.1));
+            cells.push(Cell {
+                text,
+                bold: best[c] == Some(i),
+            });
+        }
+        t.push(cells);
+    }
+    let mut cells = vec![Cell::new("Improvement")];
+    for (c, (m, s)) in columns.iter().enumerate() {
+        let real = training_sets.first().and_then(|set| find(set, m, s));
+        let b = best[c].and_then(|i| find(&training_sets[i], m, s));
+        cells.push(Cell::new(improvement_cell(real, b)));
+    }
+    t.push(cells);
+    t.note = Some(format!(
+        "Median position and rotation errors over all queries (a failed query counts as an infinite error); the best training set per column (lowest position error) in bold; Improvement: that set against {}, per component, (first - best) / first.",
+        training_sets
+            .first()
+            .map_or("the first training set", |s| s.as_str())
+    ));
+    t
+}

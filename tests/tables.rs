@@ -1,0 +1,322 @@
+//! Paper tables: Table 2's Improvement row and bold cells on hand-made results (answers
+//! worked out by hand), the three renderings of a table, and `report.md` from `bench run`.
+
+use std::process::Command;
+
+use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
+use locbench::geometry::Pose;
+use locbench::learned::Target;
+use locbench::report::table::{Cell, Table, latex_escape};
+use locbench::report::{summary, table_i, table2};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// A result whose median errors over all queries are (`p` m, `r`°): one query, the
+/// estimate `p` m along x and `r`° of yaw from the ground truth.
+fn result(method: &str, family: Family, set: &str, seq: &str, p: f64, r: f64) -> MethodResult {
+    let gt = Pose::new(Vector3::zeros(), UnitQuaternion::identity());
+    let est = Pose::new(
+        Vector3::new(p, 0.0, 0.0),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, r.to_radians()),
+    );
+    let q = QueryResult::new(
+        "q.png".into(),
+        Target::Pose(gt),
+        Some(Target::Pose(est)),
+        false,
+    );
+    MethodResult::new(
+        method.into(),
+        family,
+        set.into(),
+        seq.into(),
+        &[q],
+        &DEFAULT_THRESHOLDS,
+    )
+}
+
+fn failed(method: &str, set: &str, seq: &str) -> MethodResult {
+    let gt = Pose::new(Vector3::zeros(), UnitQuaternion::identity());
+    let q = QueryResult::new("q.png".into(), Target::Pose(gt), None, false);
+    MethodResult::new(
+        method.into(),
+        Family::Learned,
+        set.into(),
+        seq.into(),
+        &[q],
+        &DEFAULT_THRESHOLDS,
+    )
+}
+
+fn names(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// Seed 001's VGG16 column on the medium sequence, and a SqueezePoseNet column.
+fn paper_results() -> Vec<MethodResult> {
+    let l = Family::Learned;
+    vec![
+        result("vgg16", l, "Real", "medium", 4.91, 33.30),
+        result("vgg16", l, "Coincide", "medium", 3.36, 21.83),
+        result("vgg16", l, "Real-Coincide", "medium", 3.37, 19.63),
+        result("vgg16", l, "Diverge", "medium", 3.90, 21.79),
+        result("vgg16", l, "Real-Diverge", "medium", 3.14, 18.40),
+        result("squeezeposenet", l, "Real", "medium", 5.19, 29.28),
+        result("squeezeposenet", l, "Coincide", "medium", 5.18, 27.45),
+        result("squeezeposenet", l, "Real-Coincide", "medium", 3.91, 19.01),
+        result("squeezeposenet", l, "Diverge", "medium", 5.32, 25.99),
+        result("squeezeposenet", l, "Real-Diverge", "medium", 3.89, 19.90),
+    ]
+}
+
+const SETS: [&str; 5] = [
+    "Real",
+    "Coincide",
+    "Real-Coincide",
+    "Diverge",
+    "Real-Diverge",
+];
+
+#[test]
+fn the_improvement_row_compares_the_best_set_with_real() {
+    let t = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+    assert_eq!(
+        t.header,
+        names(&["training set", "vgg16 (medium)", "squeezeposenet (medium)"])
+    );
+    assert_eq!(t.rows.len(), 6);
+    let last = &t.rows[5];
+    assert_eq!(last[0].text, "Improvement");
+    // (4.91 - 3.14) / 4.91 = 36.05 %, (33.30 - 18.40) / 33.30 = 44.74 %.
+    assert_eq!(last[1].text, "36.05 %, 44.74 %");
+    // Best SqueezePoseNet: Real-Diverge 3.89 m, 19.90°: (5.19 - 3.89) / 5.19 = 25.05 %,
+    // (29.28 - 19.90) / 29.28 = 32.04 %.
+    assert_eq!(last[2].text, "25.05 %, 32.04 %");
+    assert_eq!(t.rows[0][1].text, "4.91 m, 33.30°");
+    assert_eq!(
+        table2::improvement(4.91, 3.14).map(|v| format!("{v:.2}")),
+        Some("36.05".into())
+    );
+}
+
+#[test]
+fn the_best_cell_of_each_column_is_bold() {
+    let t = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+    let bold = |c: usize| -> Vec<&str> {
+        t.rows
+            .iter()
+            .filter(|r| r[c].bold)
+            .map(|r| r[0].text.as_str())
+            .collect()
+    };
+    assert_eq!(bold(1), vec!["Real-Diverge"]);
+    // 3.89 m (Real-Diverge) beats 3.91 m (Real-Coincide) on position, though not rotation.
+    assert_eq!(bold(2), vec!["Real-Diverge"]);
+    let md = t.to_markdown();
+    assert!(
+        md.contains("| Real-Diverge | **3.14 m, 18.40°** | **3.89 m, 19.90°** |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| Real | 4.91 m, 33.30° | 5.19 m, 29.28° |"),
+        "{md}"
+    );
+    let tex = t.to_latex();
+    assert!(
+        tex.contains("\\textbf{3.14 m, 18.40\\ensuremath{^\\circ}}"),
+        "{tex}"
+    );
+}
+
+#[test]
+fn improvement_is_a_dash_when_it_cannot_be_computed() {
+    let mut r = vec![
+        failed("net", "Real", "low"),
+        result("net", Family::Learned, "Diverge", "low", 2.0, 10.0),
+        // Another method with no Real result.
+        result("other", Family::Learned, "Diverge", "low", 1.0, 1.0),
+    ];
+    let t = table2::build(&r, &names(&["Real", "Diverge"]), &names(&["low"]));
+    let last = t.rows.last().unwrap();
+    assert_eq!(last[1].text, "–");
+    assert_eq!(last[2].text, "–");
+    assert_eq!(t.rows[0][1].text, "inf m, inf°");
+    assert_eq!(t.rows[0][2].text, "–");
+    assert!(t.rows[1][1].bold && !t.rows[0][1].bold);
+    // When Real is best itself the improvement is 0.
+    r[0] = result("net", Family::Learned, "Real", "low", 1.0, 5.0);
+    let t = table2::build(&r, &names(&["Real", "Diverge"]), &names(&["low"]));
+    assert_eq!(t.rows.last().unwrap()[1].text, "0.00 %, 0.00 %");
+    assert!(t.rows[0][1].bold);
+}
+
+#[test]
+fn latex_escapes_special_characters_and_uses_booktabs() {
+    assert_eq!(latex_escape("50% a_b & c #1"), "50\\% a\\_b \\& c \\#1");
+    assert_eq!(latex_escape("–"), "--");
+    let mut t = Table::new(names(&["set_1", "share (%)"]));
+    t.push(vec![Cell::new("Real&Co"), Cell::bold("12.5%")]);
+    let tex = t.to_latex();
+    assert_eq!(
+        tex,
+        "\\begin{tabular}{lr}\n\\toprule\nset\\_1 & share (\\%) \\\\\n\\midrule\nReal\\&Co & \\textbf{12.5\\%} \\\\\n\\bottomrule\n\\end{tabular}\n"
+    );
+    assert_eq!(t.to_csv(), "set_1,share (%)\nReal&Co,12.5%\n");
+    assert_eq!(
+        t.to_markdown(),
+        "| set_1 | share (%) |\n|---|---:|\n| Real&Co | **12.5%** |\n"
+    );
+}
+
+#[test]
+fn the_same_results_render_to_identical_tables() {
+    let a = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+    let b = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+    assert_eq!(a, b);
+    assert_eq!(a.to_markdown(), b.to_markdown());
+    assert_eq!(a.to_csv(), b.to_csv());
+    assert_eq!(a.to_latex(), b.to_latex());
+}
+
+#[test]
+fn table_i_lists_validation_loss_and_errors_per_backbone() {
+    let mut r = result("sq", Family::Learned, "Rotation", "test", 0.5, 12.0);
+    r.validation_loss = Some(51.75);
+    let t = table_i::build(
+        &[r],
+        &[("sq".into(), "squeezenet".into())],
+        &names(&["Rotation", "NoRotation"]),
+        &names(&["test"]),
+    );
+    assert_eq!(t.header[1], "Rotation: val loss");
+    let row: Vec<&str> = t.rows[0].iter().map(|c| c.text.as_str()).collect();
+    assert_eq!(
+        row,
+        vec!["squeezenet (sq)", "51.7500", "0.50", "12.00", "–", "–", "–"]
+    );
+}
+
+#[test]
+fn the_summary_puts_the_best_of_each_family_side_by_side() {
+    let r = vec![
+        result("pnp/SIFT", Family::Classical, "Real", "medium", 0.4, 3.0),
+        result(
+            "retrieval/SIFT",
+            Family::Classical,
+            "Real",
+            "medium",
+            2.0,
+            9.0,
+        ),
+        result("vgg16", Family::Learned, "Real", "medium", 4.91, 33.30),
+        result(
+            "vgg16",
+            Family::Learned,
+            "Real-Diverge",
+            "medium",
+            3.14,
+            18.40,
+        ),
+    ];
+    let t = summary::build(&r, &names(&["medium", "low"]));
+    let row: Vec<&str> = t.rows[0].iter().map(|c| c.text.as_str()).collect();
+    assert_eq!(
+        row,
+        vec![
+            "medium",
+            "pnp/SIFT (Real)",
+            "0.40 m, 3.00°",
+            "100.0%",
+            "vgg16 (Real-Diverge)",
+            "3.14 m, 18.40°",
+            "0.0%"
+        ]
+    );
+    assert_eq!(t.rows[1][1].text, "–");
+}
+
+/// `bench run` on a tiny imported manifest scene (textured images, ORB retrieval) writes
+/// report.md with Table 2, and the CSV and LaTeX copies of every table.
+#[test]
+fn run_writes_report_md_with_table_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("scene");
+    std::fs::create_dir_all(root.join("images")).unwrap();
+    let mut poses = String::from("image,split,x,y,z,qw,qx,qy,qz\n");
+    let mut state = 12345u64;
+    for i in 0..6 {
+        let name = format!("images/{i}.png");
+        let img = image::RgbImage::from_fn(96, 72, |x, y| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let noise = (state >> 59) as u8 * 8;
+            let v = if ((x / 8) + (y / 8)) % 2 == 0 {
+                200
+            } else {
+                40
+            };
+            image::Rgb([v.max(noise), v, noise])
+        });
+        img.save(root.join(&name)).unwrap();
+        let split = if i < 4 { "train" } else { "test" };
+        poses += &format!("{name},{split},{i},0,0,1,0,0,0\n");
+    }
+    std::fs::write(root.join("poses.csv"), poses).unwrap();
+    std::fs::write(
+        root.join("camera.toml"),
+        "width = 96\nheight = 72\nfx = 60.0\nfy = 60.0\ncx = 48.0\ncy = 36.0\n",
+    )
+    .unwrap();
+    let suite = dir.path().join("tiny.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "name = \"tiny\"\nsequences = [\"test\"]\n[data.import]\nformat = \"manifest\"\npath = {:?}\n[[training_sets]]\nname = \"Train\"\nsplits = [\"train\"]\n[classical]\nfeatures = [\"orb\"]\nmethods = [\"retrieval\"]\nwords = 4\n",
+            root.display().to_string()
+        ),
+    )
+    .unwrap();
+    let reports = dir.path().join("reports");
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["-q", "run", suite.to_str().unwrap(), "--reports"])
+        .arg(&reports)
+        .env("LOCBENCH_CACHE", dir.path().join("cache"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}{stderr}");
+    let folder = reports.join("tiny");
+    let report = folder.join("report.md");
+    assert!(stdout.contains(&report.display().to_string()), "{stdout}");
+    let text = std::fs::read_to_string(&report).unwrap();
+    assert!(text.contains("## Table 2"), "{text}");
+    assert!(
+        text.contains("| training set | retrieval/ORB (test) |"),
+        "{text}"
+    );
+    assert!(text.contains("| Improvement | 0.00 %, "), "{text}");
+    assert!(
+        text.contains("## Table 1") && text.contains("## Table 3"),
+        "{text}"
+    );
+    assert!(text.contains("## Classical against learned"), "{text}");
+    assert!(text.contains("results.json") && text.contains("queries-retrieval-orb-Train-test.csv"));
+    for t in ["table1", "table2", "table3", "summary"] {
+        for ext in ["csv", "tex"] {
+            assert!(folder.join(format!("{t}.{ext}")).exists(), "{t}.{ext}");
+        }
+    }
+    let tex = std::fs::read_to_string(folder.join("table2.tex")).unwrap();
+    assert!(
+        tex.starts_with("\\begin{tabular}{lr}\n\\toprule\n"),
+        "{tex}"
+    );
+    // No temporary files are left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&folder)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
