@@ -45,10 +45,6 @@ impl Cache {
         )
     }
 
-    pub fn root(&self) -> &Path {
-        &self.root
-    }
-
     pub fn entry_path(&self, stage: &str, key: &str) -> PathBuf {
         self.root.join(stage).join(key)
     }

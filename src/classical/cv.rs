@@ -217,12 +217,6 @@ pub fn keypoint_from_cv(k: &KeyPoint) -> Keypoint {
     }
 }
 
-pub fn keypoint_to_cv(k: &Keypoint) -> Result<KeyPoint> {
-    Ok(KeyPoint::new_coords(
-        k.x, k.y, k.size, k.angle, k.response, k.octave, -1,
-    )?)
-}
-
 /// Descriptor rows of a CV_8U (binary) or CV_32F (real) Mat.
 fn descriptors_from_mat(mat: &Mat, n: usize, name: &str) -> Result<Descriptors> {
     if n == 0 || mat.empty() {

@@ -82,15 +82,6 @@ impl Camera {
     }
 }
 
-/// Whether an image stands for a photo (`capture`) or a render of a reconstructed model
-/// (`model`); Table 1 counts them as real and rendered images.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
-#[serde(rename_all = "lowercase")]
-pub enum Source {
-    Capture,
-    Model,
-}
-
 /// One image of a data set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {

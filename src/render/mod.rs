@@ -284,10 +284,6 @@ impl Renderer {
         }
     }
 
-    pub fn mode(&self) -> Mode {
-        self.mode
-    }
-
     /// Renders one image. `dynamic`: extra surfaces for this image only (pedestrians, a
     /// moving object), textured from the scene's textures, lit by the sun without shadows
     /// in capture mode. `seed` drives every random effect of the image, so the same inputs
