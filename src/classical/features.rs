@@ -69,3 +69,11 @@ pub struct Features {
     pub keypoints: Vec<Keypoint>,
     pub descriptors: Descriptors,
 }
+
+impl Features {
+    /// The pixel position of keypoint `i`.
+    pub fn pixel(&self, i: usize) -> [f64; 2] {
+        let k = &self.keypoints[i];
+        [k.x as f64, k.y as f64]
+    }
+}

@@ -145,8 +145,8 @@ fn triangulated(
             let mut out = Vec::new();
             for &(_, j) in neighbours.iter().take(config.covisible) {
                 let m = cv::match_ratio(&features[i].descriptors, &features[j].descriptors, ratio)?;
-                let p1: Vec<[f64; 2]> = m.iter().map(|m| kp(&features[i], m.query)).collect();
-                let p2: Vec<[f64; 2]> = m.iter().map(|m| kp(&features[j], m.train)).collect();
+                let p1: Vec<[f64; 2]> = m.iter().map(|m| features[i].pixel(m.query)).collect();
+                let p2: Vec<[f64; 2]> = m.iter().map(|m| features[j].pixel(m.train)).collect();
                 let Some(model) = cv::two_view(&p1, &p2, Geometry::Fundamental, camera, ransac)?
                 else {
                     continue;
@@ -180,8 +180,4 @@ fn triangulated(
             points.into_iter().map(|p| p.map(|(x, _)| x)).collect()
         })
         .collect())
-}
-
-fn kp(f: &Features, i: usize) -> [f64; 2] {
-    [f.keypoints[i].x as f64, f.keypoints[i].y as f64]
 }

@@ -444,11 +444,6 @@ fn ms_since(start: Instant) -> f64 {
     start.elapsed().as_secs_f64() * 1e3
 }
 
-fn pixel(f: &Features, i: usize) -> [f64; 2] {
-    let k = &f.keypoints[i];
-    [k.x as f64, k.y as f64]
-}
-
 fn localize(
     dataset: &Dataset,
     db: &Database,
@@ -487,12 +482,7 @@ fn localize(
     let t = Instant::now();
     let points = |m: &[cv::Match], train: usize| -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
         m.iter()
-            .map(|m| {
-                (
-                    pixel(features, m.query),
-                    pixel(&db.features[train], m.train),
-                )
-            })
+            .map(|m| (features.pixel(m.query), db.features[train].pixel(m.train)))
             .unzip()
     };
     let models = |geometry: Geometry| -> Result<Vec<Option<cv::TwoView>>> {
@@ -590,12 +580,7 @@ fn essential_pose(
     for (((train, _), m), model) in retrieved.iter().zip(matches).zip(essential) {
         let (pt, pq): (Vec<[f64; 2]>, Vec<[f64; 2]>) = m
             .iter()
-            .map(|m| {
-                (
-                    pixel(&db.features[*train], m.train),
-                    pixel(features, m.query),
-                )
-            })
+            .map(|m| (db.features[*train].pixel(m.train), features.pixel(m.query)))
             .unzip();
         let Some(model) = model else { continue };
         if model.inliers.iter().filter(|&&b| b).count() < config.min_inliers {
@@ -651,7 +636,7 @@ fn pnp_pose(
         }
     }
     let world: Vec<[f64; 3]> = best.values().map(|(_, x)| *x).collect();
-    let pixels: Vec<[f64; 2]> = best.keys().map(|&q| pixel(features, q)).collect();
+    let pixels: Vec<[f64; 2]> = best.keys().map(|&q| features.pixel(q)).collect();
     Ok(
         match cv::pnp_ransac(&world, &pixels, camera, &config.pnp)? {
             Some((pose, inliers)) => (Some(pose), inliers.len()),
