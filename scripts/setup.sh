@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs what locbench needs to build and test on Debian (bookworm): a C toolchain,
 # clang/libclang (bindgen for the opencv crate), OpenCV 4 headers and libraries, and
-# pkg-config. Safe to run again: it installs only what is missing.
+# pkg-config, and DejaVu Sans (the font the figures' text is drawn with). Safe to run
+# again: it installs only what is missing.
 set -euo pipefail
 
-packages=(build-essential pkg-config clang libclang-dev libopencv-dev)
+packages=(build-essential pkg-config clang libclang-dev libopencv-dev fonts-dejavu-core)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

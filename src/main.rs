@@ -7,19 +7,16 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use locbench::cache::{Cache, Origin};
-use locbench::classical::{self, pipeline};
 use locbench::data::coverage::coverage;
 use locbench::data::import::{Format, ImportOptions, import};
-use locbench::data::prepare::{PreparedData, prepare};
+use locbench::data::prepare::{PreparedData, STAGE, data_key, prepare};
 use locbench::data::{Dataset, manifest};
 use locbench::eval::compare::{self, Tolerances, Verdict};
 use locbench::eval::results::{self, Results};
-use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, classical_queries};
 use locbench::geometry::Pose;
-use locbench::learned::{self, LearnedConfig, Target};
-use locbench::report::document::Report;
-use locbench::report::table::Table;
-use locbench::report::{accuracy, summary, table_i, table1, table2, table3};
+use locbench::report::table1;
+use locbench::run::plan::{Plan, Status};
+use locbench::run::{Outcome, finish, run_jobs, shard};
 use locbench::suite::Suite;
 
 #[derive(Parser)]
@@ -42,21 +39,28 @@ enum Command {
     /// `<reports>/<suite>/results.json` with a per-query CSV per method.
     Run {
         suite: PathBuf,
-        /// Compare the results against this baseline afterwards (exit 2 on a regression,
-        /// 3 when not comparable).
+        /// Run share I of N of the jobs (`--shard 2/4`) and write their outputs to
+        /// `<reports>/<suite>/shards/`; `bench merge` makes the report from all shards.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Jobs run side by side (default: the number of cores).
         #[arg(long)]
-        baseline: Option<PathBuf>,
-        /// Copy the results to `<baselines>/<suite>.json` afterwards.
-        #[arg(long)]
-        accept: bool,
+        jobs: Option<usize>,
         /// Where runs write (`<reports>/<suite>/`).
         #[arg(long, default_value = "reports")]
         reports: PathBuf,
-        /// Where `--accept` writes baselines.
-        #[arg(long, default_value = "baselines")]
-        baselines: PathBuf,
         #[command(flatten)]
-        tolerances: ToleranceFlags,
+        after: AfterRun,
+    },
+    /// Print a suite's plan of jobs and what of it is cached already.
+    Plan { suite: PathBuf },
+    /// Gather the shard files of `bench run --shard` into results.json and the report.
+    Merge {
+        suite: PathBuf,
+        #[arg(long, default_value = "reports")]
+        reports: PathBuf,
+        #[command(flatten)]
+        after: AfterRun,
     },
     /// Compare two results.json side by side: exit 0 when no tracked metric is worse than its
     /// tolerance, 2 on a regression, 3 when the results are not comparable.
@@ -107,6 +111,35 @@ enum DataCommand {
         #[arg(long)]
         focal: Option<f64>,
     },
+}
+
+/// What happens after a run's report: a comparison against a baseline, acceptance.
+#[derive(clap::Args, Clone)]
+struct AfterRun {
+    /// Compare the results against this baseline afterwards (exit 2 on a regression,
+    /// 3 when not comparable).
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// Copy the results to `<baselines>/<suite>.json` afterwards.
+    #[arg(long)]
+    accept: bool,
+    /// Where `--accept` writes baselines.
+    #[arg(long, default_value = "baselines")]
+    baselines: PathBuf,
+    #[command(flatten)]
+    tolerances: ToleranceFlags,
+}
+
+fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("expected I/N such as 1/4, got {text:?}"))?;
+    let parse = |s: &str| s.trim().parse::<usize>().map_err(|e| format!("{s:?}: {e}"));
+    let (i, n) = (parse(i)?, parse(n)?);
+    if n == 0 || i == 0 || i > n {
+        return Err(format!("shard {i}/{n}: I must be in 1..=N"));
+    }
+    Ok((i, n))
 }
 
 /// Overrides of the suite's (or the default) comparison tolerances.
@@ -164,53 +197,79 @@ fn run(cli: Cli) -> Result<i32> {
         }
         Command::Run {
             suite,
-            baseline,
-            accept,
+            shard,
+            jobs,
             reports,
-            baselines,
-            tolerances,
+            after,
         } => {
             let suite = Suite::load(&suite)?;
             let data = prepare_reporting(&suite, &cache, cli.quiet)?;
             print_table1(&suite, &data);
+            let plan = Plan::new(&suite);
+            let workers =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let out = reports.join(&suite.name);
-            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            let (mut methods, table3s) = run_classical(&suite, &data, &cache, &out, cli.quiet)?;
-            methods.extend(run_learned(&suite, &data, &cache, cli.quiet)?);
-            let (path, results) = results::write_run(&out, &suite, methods)?;
-            println!(
-                "\nresults of {} methods: {}",
-                results.methods.len(),
-                path.display()
-            );
-            let report = build_report(&suite, &data, &results, table3s);
-            for sec in report.sections.iter().skip(1) {
-                if sec.file == "table2" || sec.file == "tableI" || sec.file == "summary" {
-                    println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
-                }
+            let start = Instant::now();
+            if let Some((index, count)) = shard {
+                let chosen = plan.shard(index, count);
+                let outcome = run_jobs(
+                    &suite,
+                    &data,
+                    &plan,
+                    Some(&chosen),
+                    &cache,
+                    workers,
+                    cli.quiet,
+                )?;
+                let path = shard::write(&out, &suite, index, count, &outcome)?;
+                println!(
+                    "shard {index}/{count}: {} jobs in {:.1} s, outputs in {}; run `bench merge` when every shard is done",
+                    chosen.len(),
+                    start.elapsed().as_secs_f64(),
+                    path.display()
+                );
+                return Ok(0);
             }
-            let report_path = report.write(&out)?;
-            println!("report: {}", report_path.display());
-            let mut code = 0;
-            if let Some(baseline) = baseline {
-                println!("\nCompared with {}\n", baseline.display());
-                code = match read_comparable(&baseline)? {
-                    Err(message) => {
-                        println!("{message}");
-                        Verdict::NotComparable.exit_code()
+            let outcome = run_jobs(&suite, &data, &plan, None, &cache, workers, cli.quiet)?;
+            eprintln!("jobs done in {:.1} s", start.elapsed().as_secs_f64());
+            return report_and_compare(&suite, &data, &outcome, &out, &after);
+        }
+        Command::Merge {
+            suite,
+            reports,
+            after,
+        } => {
+            let suite = Suite::load(&suite)?;
+            let out = reports.join(&suite.name);
+            let outcome = shard::merge(&out, &suite)?;
+            let data = prepare_reporting(&suite, &cache, cli.quiet)?;
+            return report_and_compare(&suite, &data, &outcome, &out, &after);
+        }
+        Command::Plan { suite } => {
+            let suite = Suite::load(&suite)?;
+            let plan = Plan::new(&suite);
+            // Imported data is read (cheap); generated data only when it is cached.
+            let data = match data_key(&suite) {
+                Some(key) if !cache.contains(STAGE, &key) => None,
+                _ => Some(prepare(&suite, &cache, true)?),
+            };
+            let status = plan.status(&suite, data.as_ref(), &cache)?;
+            println!("plan of {} ({} jobs):", suite.name, plan.jobs.len());
+            for (i, (job, s)) in plan.jobs.iter().zip(&status).enumerate() {
+                let deps: Vec<String> = job.deps.iter().map(|d| d.to_string()).collect();
+                println!(
+                    "{i:>4}  {:<48} {:<24} after {}",
+                    job.name,
+                    s.label(),
+                    if deps.is_empty() {
+                        "-".into()
+                    } else {
+                        deps.join(",")
                     }
-                    Ok(base) => {
-                        let c = compare::compare(&base, &results, &tolerances.apply(suite.compare));
-                        print!("{}", c.text);
-                        c.verdict.exit_code()
-                    }
-                };
+                );
             }
-            if accept {
-                let to = accept_results(&path, &baselines)?;
-                println!("accepted as the baseline {}", to.display());
-            }
-            return Ok(code);
+            let cached = status.iter().filter(|s| **s == Status::Cached).count();
+            println!("{cached} of {} jobs cached", plan.jobs.len());
         }
         Command::Compare {
             baseline,
@@ -281,103 +340,49 @@ fn print_table1(suite: &Suite, data: &PreparedData) {
     println!("{}", table1::build(suite, data).to_markdown());
 }
 
-/// `report.md`'s tables: Table 1, Table 2, Table 3 per classical training set, Table I when
-/// a regressor learns seed 002's 4-DoF targets, and the classical-against-learned summary.
-fn build_report(
+/// The report of a run's outcome, its headline tables on the console, and the comparison
+/// with a baseline and acceptance that `after` asks for; returns the exit status.
+fn report_and_compare(
     suite: &Suite,
     data: &PreparedData,
-    results: &Results,
-    table3s: Vec<(String, Table)>,
-) -> Report {
-    let mut report = Report::new(format!("locbench report: {}", suite.name));
-    let mut files = format!(
-        "Results: `results.json` (suite hash {}); per-query CSVs:",
-        results.suite_hash
-    );
-    for r in &results.methods {
-        if let Some(name) = &r.per_query_csv {
-            files += &format!(" `{name}`");
+    outcome: &Outcome,
+    out: &Path,
+    after: &AfterRun,
+) -> Result<i32> {
+    let done = finish::finish(suite, data, outcome, out)?;
+    print!("{}", done.console);
+    for sec in done.report.sections.iter().skip(1) {
+        if ["table2", "tableI", "summary"].contains(&sec.file.as_str()) {
+            println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
         }
     }
-    if results.methods.is_empty() {
-        files += " none (no methods ran)";
-    }
-    report.preamble.push(files);
-    report.add(
-        format!(
-            "Table 1: {} ({} images)",
-            suite.name,
-            data.dataset.frames.len()
-        ),
-        "table1",
-        table1::build(suite, data).to_table(),
+    println!(
+        "\nresults of {} methods: {}\nreport: {}",
+        done.results.methods.len(),
+        done.results_path.display(),
+        done.report_path.display()
     );
-    let sets: Vec<String> = suite.training_sets.iter().map(|t| t.name.clone()).collect();
-    // As the paper, the learned regressors' table; the classical methods' when none ran.
-    let learned: Vec<MethodResult> = results
-        .methods
-        .iter()
-        .filter(|r| r.family == Family::Learned)
-        .cloned()
-        .collect();
-    let (of, which) = match learned.is_empty() {
-        true => (results.methods.clone(), "classical methods"),
-        false => (learned, "learned regressors"),
-    };
-    report.add(
-        format!("Table 2: median position and rotation errors per training set ({which})"),
-        "table2",
-        table2::build(&of, &sets, &suite.sequences),
-    );
-    let top_k = suite.classical.as_ref().map_or(0, |c| c.top_k);
-    let single = table3s.len() == 1;
-    for (set, table) in table3s {
-        let file = match single {
-            true => "table3".to_string(),
-            false => format!(
-                "table3-{}",
-                set.chars()
-                    .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                        c
-                    } else {
-                        '-'
-                    })
-                    .collect::<String>()
-            ),
+    let mut code = 0;
+    if let Some(baseline) = &after.baseline {
+        println!("\nCompared with {}\n", baseline.display());
+        code = match read_comparable(baseline)? {
+            Err(message) => {
+                println!("{message}");
+                Verdict::NotComparable.exit_code()
+            }
+            Ok(base) => {
+                let c =
+                    compare::compare(&base, &done.results, &after.tolerances.apply(suite.compare));
+                print!("{}", c.text);
+                c.verdict.exit_code()
+            }
         };
-        report.add(
-            format!(
-                "Table 3: matches and inliers with the top-{top_k} images retrieved from {set}"
-            ),
-            file,
-            table,
-        );
     }
-    let four_dof: Vec<(String, String)> = suite
-        .learned
-        .iter()
-        .filter(|l| l.is_xyztheta())
-        .map(|l| {
-            let backbone = serde_json::to_value(l.backbone)
-                .ok()
-                .and_then(|v| v.as_str().map(String::from))
-                .unwrap_or_else(|| format!("{:?}", l.backbone));
-            (l.name.clone(), backbone)
-        })
-        .collect();
-    if !four_dof.is_empty() {
-        report.add(
-            "Table I: validation loss for each data set",
-            "tableI",
-            table_i::build(&results.methods, &four_dof, &sets, &suite.sequences),
-        );
+    if after.accept {
+        let to = accept_results(&done.results_path, &after.baselines)?;
+        println!("accepted as the baseline {}", to.display());
     }
-    report.add(
-        "Classical against learned",
-        "summary",
-        summary::build(&results.methods, &suite.sequences),
-    );
-    report
+    Ok(code)
 }
 
 /// A results file, Ok(Err(message)) when it has another format version (not comparable),
@@ -421,234 +426,6 @@ fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<Prepar
         ),
     }
     Ok(data)
-}
-
-/// Per-method results with their per-query results.
-type Evaluated = Vec<(MethodResult, Vec<QueryResult>)>;
-
-/// The classical pipeline for every feature type, training set and sequence: per-query
-/// logs under `out` (`reports/<suite>/`), Table 3, and the results of each pose method.
-fn run_classical(
-    suite: &Suite,
-    data: &PreparedData,
-    cache: &Cache,
-    out: &Path,
-    quiet: bool,
-) -> Result<(Evaluated, Vec<(String, Table)>)> {
-    let Some(config) = &suite.classical else {
-        return Ok((Vec::new(), Vec::new()));
-    };
-    let mut runs = Vec::new();
-    for set in suite.classical_training_sets() {
-        for sequence in &suite.sequences {
-            for &feature in &config.features {
-                let start = Instant::now();
-                let run = pipeline::run(
-                    &data.dataset,
-                    feature,
-                    &set.name,
-                    &set.splits_for(sequence),
-                    sequence,
-                    config,
-                    suite.seed,
-                    cache,
-                    quiet,
-                )?;
-                let log = out.join(format!(
-                    "classical-{}-{}-{sequence}.csv",
-                    feature.name().to_lowercase(),
-                    set.name
-                ));
-                classical::log::write_csv(&run, &log)?;
-                eprintln!(
-                    "{} on {} / {sequence}: {} queries in {:.1} s, log {}",
-                    feature.name(),
-                    set.name,
-                    run.queries.len(),
-                    start.elapsed().as_secs_f64(),
-                    log.display()
-                );
-                runs.push(run);
-            }
-        }
-    }
-    let mut table3s = Vec::new();
-    for set in suite.classical_training_sets() {
-        let of_set: Vec<_> = runs.iter().filter(|r| r.training_set == set.name).collect();
-        println!(
-            "\nTable 3: matches and inliers with the top-{} images retrieved from {}\n",
-            config.top_k, set.name
-        );
-        let table = table3::build(&of_set, &suite.sequences);
-        println!("{}", table.to_markdown());
-        table3s.push((set.name.clone(), table));
-    }
-    println!(
-        "\nRetrieval quality\n\n{}",
-        accuracy::retrieval_markdown(&runs)
-    );
-    let mut evaluated = Vec::new();
-    for run in &runs {
-        // The stages are shared by the pose methods: their sum per query, averaged.
-        let ms = run
-            .queries
-            .iter()
-            .map(|q| {
-                let t = &q.times;
-                t.extract_ms + t.assign_ms + t.retrieve_ms + t.match_ms + t.ransac_ms + t.pose_ms
-            })
-            .sum::<f64>()
-            / run.queries.len().max(1) as f64;
-        for &method in &config.methods {
-            let queries = classical_queries(run, method);
-            let mut r = MethodResult::new(
-                format!("{}/{}", method.name(), run.feature.name()),
-                Family::Classical,
-                run.training_set.clone(),
-                run.sequence.clone(),
-                &queries,
-                &DEFAULT_THRESHOLDS,
-            );
-            r.inference_ms_per_image = (!run.queries.is_empty()).then_some(ms);
-            evaluated.push((r, queries));
-        }
-    }
-    let results: Vec<MethodResult> = evaluated.iter().map(|(r, _)| r.clone()).collect();
-    println!("\nClassical pose accuracy (a query without a pose counts as an infinite error)\n");
-    println!("{}", accuracy::to_markdown(&results));
-    Ok((evaluated, table3s))
-}
-
-/// Every learned regressor on each of its training sets, evaluated on every sequence.
-/// Augmented sets may start from the same regressor trained on another set (`init_from_set`).
-fn run_learned(
-    suite: &Suite,
-    data: &PreparedData,
-    cache: &Cache,
-    quiet: bool,
-) -> Result<Evaluated> {
-    if suite.learned.is_empty() {
-        return Ok(Vec::new());
-    }
-    let mut evaluated = Vec::new();
-    let dataset = &data.dataset;
-    // Seed 002's regressors learn the object's (x, y, z, theta) from the labels file.
-    let labels: std::collections::HashMap<PathBuf, Target> =
-        if suite.learned.iter().any(|l| l.is_xyztheta()) {
-            learned::quadrotor_targets(&dataset.root)?
-                .into_iter()
-                .collect()
-        } else {
-            Default::default()
-        };
-    let pairs = |l: &LearnedConfig, splits: &[String]| -> Result<Vec<(PathBuf, Target)>> {
-        let mut out = Vec::new();
-        for split in splits {
-            for f in dataset.split(split) {
-                let path = dataset.image_path(f);
-                let target = match l.is_xyztheta() {
-                    true => labels
-                        .get(&path)
-                        .cloned()
-                        .with_context(|| format!("no label for {}", path.display()))?,
-                    false => Target::Pose(f.pose),
-                };
-                out.push((path, target));
-            }
-        }
-        Ok(out)
-    };
-    let mut table = String::from(
-        "| regressor | training set | sequence | median | mean | ≤0.5 m, 5° | ≤5 m, 10° | best epoch | val loss | train s | ms/img |\n|---|---|---|---|---|---:|---:|---:|---:|---:|---:|\n",
-    );
-    for l in &suite.learned {
-        for set in suite.learned_training_sets(l) {
-            for sequence in &suite.sequences {
-                let mut config = l.clone();
-                if let Some(init) = l.init_from_set.as_ref().filter(|init| **init != set.name) {
-                    let init_set = suite
-                        .training_sets
-                        .iter()
-                        .find(|t| &t.name == init)
-                        .expect("checked by the suite");
-                    let (_, _, _, dir) = learned::train_cached(
-                        cache,
-                        l,
-                        &pairs(l, &init_set.splits_for(sequence))?,
-                        quiet,
-                    )?;
-                    config.init_from = Some(dir.to_string_lossy().into_owned());
-                }
-                let start = Instant::now();
-                let (model, log, _, _) = learned::train_cached(
-                    cache,
-                    &config,
-                    &pairs(l, &set.splits_for(sequence))?,
-                    quiet,
-                )?;
-                let train_s = log.epochs.iter().map(|e| e.seconds).sum::<f64>();
-                let test = pairs(l, std::slice::from_ref(sequence))?;
-                let images: Vec<PathBuf> = test.iter().map(|(p, _)| p.clone()).collect();
-                let prediction = model.predict(&images, config.batch_size)?;
-                let queries: Vec<QueryResult> = test
-                    .iter()
-                    .zip(&prediction.targets)
-                    .map(|((path, gt), est)| {
-                        let name = path.strip_prefix(&dataset.root).unwrap_or(path);
-                        QueryResult::new(
-                            name.to_string_lossy().into_owned(),
-                            *gt,
-                            Some(*est),
-                            false,
-                        )
-                    })
-                    .collect();
-                let mut r = MethodResult::new(
-                    l.name.clone(),
-                    Family::Learned,
-                    set.name.clone(),
-                    sequence.clone(),
-                    &queries,
-                    &DEFAULT_THRESHOLDS,
-                );
-                r.training_seconds = Some(train_s);
-                r.inference_ms_per_image =
-                    Some(1e3 * (prediction.seconds_per_image + prediction.load_seconds_per_image));
-                r.validation_loss = log
-                    .epochs
-                    .iter()
-                    .find(|e| e.epoch == log.best_epoch)
-                    .and_then(|e| e.val_loss);
-                let pct = |m: f64, d: f64| 100.0 * r.within(m, d).unwrap_or(f64::NAN);
-                let best = log.epochs.iter().find(|e| e.epoch == log.best_epoch);
-                table += &format!(
-                    "| {} | {} | {sequence} | {:.2} m, {:.2}° | {:.2} m, {:.2}° | {:.1}% | {:.1}% | {} | {:.4} | {train_s:.1} | {:.2} |\n",
-                    l.name,
-                    set.name,
-                    r.all.median_position_m,
-                    r.all.median_rotation_deg,
-                    r.all.mean_position_m,
-                    r.all.mean_rotation_deg,
-                    pct(0.5, 5.0),
-                    pct(5.0, 10.0),
-                    log.best_epoch,
-                    best.and_then(|e| e.val_loss).unwrap_or(f64::NAN),
-                    r.inference_ms_per_image.unwrap_or(f64::NAN),
-                );
-                evaluated.push((r, queries));
-                eprintln!(
-                    "{} on {} / {sequence}: done in {:.1} s",
-                    l.name,
-                    set.name,
-                    start.elapsed().as_secs_f64()
-                );
-            }
-        }
-    }
-    println!(
-        "\nLearned regressors (errors per query: position, rotation or 4-DoF angle)\n\n{table}"
-    );
-    Ok(evaluated)
 }
 
 /// Writes into a temporary sibling first, so that an interrupted export leaves no folder

@@ -189,12 +189,16 @@ fn print(label: &str, f: &Figures) {
 ///
 /// Precision is measured over the ratio-test matches of the image-1 keypoints that the
 /// homography maps inside image 2 (the others cannot be matched correctly); the figure over
-/// all matches is printed too. Measured here: about 72% of the matches in the common region
-/// within 2.5 px (65% over all matches), repeatability about 48%. The 30-degree rotation is
-/// the hard part for SURF: its box filters and Haar wavelets are axis-aligned, so responses
-/// and maxima of the facade's mostly axis-aligned structures move when rotated (the same
-/// pair gives 84% without the rotation, and OpenCV's own SURF rotation test asks only 40% of
-/// keypoints to be repeated). The bound asserted is therefore 65%, not 80%.
+/// all matches is printed too. Measured here: 73% of the matches in the common region within
+/// 2.5 px (90% within 5 px), repeatability 52% (scale only: 85%, 63%). The issue asks 80%; what
+/// limits it is the detector, not the descriptor or the orientation: the wrong matches are
+/// almost all near misses (2.5-6 px) of keypoints of size 20 and up that were not re-detected
+/// within 2.5 px, and the box-filter determinant of the Hessian is not rotation covariant.
+/// Hill-climbing it at a fixed, corresponding filter size from exactly corresponding points,
+/// the two peaks are a median 0.4-0.6 px apart under the scale change alone (any size), but
+/// under the 30 degree rotation a median 0.75 px apart at sizes below 20, 2.0 px at 20-30 and
+/// 3.7 px at 30-45 (a rotation by 90 degrees, exact on the pixel grid, gives 0.01 px).
+/// The bound asserted is therefore 70%, not 80%.
 #[test]
 fn homography_rotation_scale_brightness() {
     let img = atrium_view();
@@ -223,27 +227,30 @@ fn homography_rotation_scale_brightness() {
         100.0 * f5.precision,
         100.0 * f5.repeatability
     );
+    println!(
+        "   repeatability (common-region keypoints re-detected within 2.5 px): {:.1}%",
+        100.0 * f.repeatability
+    );
     assert!(f.matches >= 100, "too few matches: {}", f.matches);
-    assert!(f.precision >= 0.65, "match precision {:.3}", f.precision);
+    assert!(f.precision >= 0.70, "match precision {:.3}", f.precision);
     assert!(
-        f.repeatability > 0.4,
+        f.repeatability > 0.45,
         "repeatability {:.3}",
         f.repeatability
     );
 
     let rot0 = similarity(w, h, 0.0, 1.5, (0.0, 0.0));
     let warped0 = warp(img, &rot0, 0.8, 20.0);
-    print(
-        "scale 1.5 + brightness, no rotation",
-        &evaluate(
-            &a,
-            &detect_and_describe(&warped0, &config),
-            &rot0,
-            w,
-            h,
-            2.5,
-        ),
+    let f0 = evaluate(
+        &a,
+        &detect_and_describe(&warped0, &config),
+        &rot0,
+        w,
+        h,
+        2.5,
     );
+    print("scale 1.5 + brightness, no rotation", &f0);
+    assert!(f0.precision >= 0.80, "match precision {:.3}", f0.precision);
     let rot30 = similarity(w, h, 30.0, 1.0, (0.0, 0.0));
     let warped30 = warp(img, &rot30, 0.8, 20.0);
     print(

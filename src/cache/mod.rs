@@ -5,6 +5,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::{Condvar, Mutex};
 
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -65,6 +66,12 @@ impl Cache {
         if path.is_dir() {
             return Ok((path, Origin::Cached));
         }
+        // Jobs of one run may need the same entry at once (two sequences, one vocabulary):
+        // one thread builds it, the others wait and take it.
+        let _building = Building::claim(&path);
+        if path.is_dir() {
+            return Ok((path, Origin::Cached));
+        }
         let parent = self.root.join(stage);
         fs::create_dir_all(&parent)
             .with_context(|| format!("creating cache folder {}", parent.display()))?;
@@ -87,6 +94,32 @@ impl Cache {
             }
             Err(e) => Err(e).with_context(|| format!("moving {} into place", tmp.display())),
         }
+    }
+}
+
+/// The entries threads of this process are building; the temporary folder is per process.
+static BUILDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static BUILT: Condvar = Condvar::new();
+
+/// A claim on building one entry, released (and waiters woken) when dropped.
+struct Building(PathBuf);
+
+impl Building {
+    fn claim(path: &Path) -> Building {
+        let mut building = BUILDING.lock().unwrap_or_else(|e| e.into_inner());
+        while building.iter().any(|p| p == path) {
+            building = BUILT.wait(building).unwrap_or_else(|e| e.into_inner());
+        }
+        building.push(path.to_path_buf());
+        Building(path.to_path_buf())
+    }
+}
+
+impl Drop for Building {
+    fn drop(&mut self) {
+        let mut building = BUILDING.lock().unwrap_or_else(|e| e.into_inner());
+        building.retain(|p| p != &self.0);
+        BUILT.notify_all();
     }
 }
 
@@ -154,6 +187,28 @@ mod tests {
             .get_or_build("data", "k2", |out| Ok(fs::write(out.join("x"), "1")?))
             .unwrap();
         assert!(!abandoned.exists());
+    }
+
+    #[test]
+    fn threads_asking_for_one_entry_at_once_build_it_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let builds = std::sync::atomic::AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..4 {
+                s.spawn(|| {
+                    let (path, _) = cache
+                        .get_or_build("vocabulary", "shared", |out| {
+                            builds.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                            std::thread::sleep(std::time::Duration::from_millis(50));
+                            Ok(fs::write(out.join("v.bin"), "words")?)
+                        })
+                        .unwrap();
+                    assert_eq!(fs::read_to_string(path.join("v.bin")).unwrap(), "words");
+                });
+            }
+        });
+        assert_eq!(builds.into_inner(), 1);
     }
 
     #[test]

@@ -231,7 +231,7 @@ pub fn read_postcard<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 }
 
 /// Milliseconds per stage for one query.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct StageTimes {
     pub extract_ms: f64,
     pub assign_ms: f64,
@@ -242,7 +242,7 @@ pub struct StageTimes {
 }
 
 /// One method's answer for a query.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Estimate {
     pub method: PoseMethod,
     /// None: not localized.
@@ -254,7 +254,7 @@ pub struct Estimate {
 }
 
 /// Everything the pipeline did for one query.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QueryRecord {
     pub image: String,
     pub ground_truth: Pose,
@@ -268,7 +268,7 @@ pub struct QueryRecord {
 }
 
 /// One feature type on one training set and sequence.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ClassicalRun {
     pub feature: FeatureKind,
     pub training_set: String,
@@ -306,6 +306,83 @@ struct Database<'a> {
     histograms: Vec<Vec<f64>>,
     map: Option<SparseMap>,
 }
+
+/// The cache key of one [`run`]: the frames of its splits (images and poses under the data's
+/// root), the feature type, the whole configuration, the seed and the pipeline's source.
+pub fn run_key(
+    dataset: &Dataset,
+    feature: FeatureKind,
+    training_splits: &[String],
+    sequence: &str,
+    config: &ClassicalConfig,
+    seed: u64,
+) -> String {
+    let frames: Vec<(String, &Pose)> = training_splits
+        .iter()
+        .map(String::as_str)
+        .chain([sequence])
+        .flat_map(|s| dataset.split(s))
+        .map(|f| (f.image.to_string_lossy().into_owned(), &f.pose))
+        .collect();
+    let code = source_hash(&[
+        include_str!("features.rs"),
+        include_str!("surf.rs"),
+        include_str!("cv.rs"),
+        include_str!("vocabulary.rs"),
+        include_str!("map.rs"),
+        include_str!("pose.rs"),
+        include_str!("pipeline.rs"),
+    ]);
+    key_of(&(
+        &dataset.root,
+        frames,
+        training_splits,
+        sequence,
+        feature,
+        config,
+        seed,
+        code,
+    ))
+}
+
+/// [`run`] through the cache (stage `classical`, keyed by [`run_key`]): the second time, the
+/// run is read back instead of localized again. Returns whether it was cached.
+#[allow(clippy::too_many_arguments)]
+pub fn run_cached(
+    dataset: &Dataset,
+    feature: FeatureKind,
+    training_set: &str,
+    training_splits: &[String],
+    sequence: &str,
+    config: &ClassicalConfig,
+    seed: u64,
+    cache: &Cache,
+    quiet: bool,
+) -> Result<ClassicalRun> {
+    let key = run_key(dataset, feature, training_splits, sequence, config, seed);
+    let (path, _) = cache.get_or_build(RUN_STAGE, &key, |out| {
+        let run = run(
+            dataset,
+            feature,
+            training_set,
+            training_splits,
+            sequence,
+            config,
+            seed,
+            cache,
+            quiet,
+        )?;
+        write_postcard(&out.join("run.bin"), &run)
+    })?;
+    let mut run: ClassicalRun = read_postcard(&path.join("run.bin"))?;
+    // The set's name is a label, not an input: the same splits under another name are the
+    // same run.
+    run.training_set = training_set.to_string();
+    Ok(run)
+}
+
+/// Cache stage of whole classical runs.
+pub const RUN_STAGE: &str = "classical";
 
 /// Runs one feature type on one training set (its splits) against one sequence.
 #[allow(clippy::too_many_arguments)]

@@ -40,6 +40,25 @@ impl Format {
         Format::Kitti,
     ];
 
+    /// What a folder in this format holds and where to get such data: the message a user
+    /// sees when the folder is missing.
+    pub fn layout(self) -> &'static str {
+        match self {
+            Format::Manifest => {
+                "A manifest folder holds poses.csv (image,split,x,y,z,qw,qx,qy,qz[,depth]; camera-to-world) and camera.toml (width, height, fx, fy, cx, cy); `bench data export` writes one."
+            }
+            Format::Cambridge => {
+                "Cambridge Landmarks (e.g. King's College, https://www.repository.cam.ac.uk/handle/1810/251342): unzip a scene so that the folder holds dataset_train.txt, dataset_test.txt, reconstruction.nvm and the seqN/frameNNNNN.png images they list."
+            }
+            Format::SevenScenes => {
+                "Microsoft 7-Scenes (https://www.microsoft.com/en-us/research/project/rgb-d-dataset-7-scenes/): a scene folder with TrainSplit.txt, TestSplit.txt and seq-XX/ folders of frame-XXXXXX.color.png, .pose.txt and .depth.png (the per-sequence zips unzipped in place)."
+            }
+            Format::Kitti => {
+                "KITTI odometry (https://www.cvlibs.net/datasets/kitti/eval_odometry.php): the root holding sequences/NN/{calib.txt, image_0/} and poses/NN.txt, or one sequences/NN folder."
+            }
+        }
+    }
+
     /// The name suites and the command line use.
     pub fn name(self) -> &'static str {
         match self {

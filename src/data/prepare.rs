@@ -58,11 +58,12 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
     let seed = suite.seed;
     let (path, origin, rendered_splits) = match &suite.data {
         DataSpec::Import(spec) => {
-            let dataset = import(
+            let mut dataset = import(
                 spec.format,
                 &spec.path,
                 &ImportOptions { focal: spec.focal },
             )?;
+            apply_random_splits(suite, &mut dataset)?;
             suite
                 .check_splits(&split_names(&dataset))
                 .context("the suite does not fit its data")?;
@@ -105,11 +106,37 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
     };
     let mut dataset = manifest::read(&path)?;
     dataset.name = name.clone();
+    apply_random_splits(suite, &mut dataset)?;
     Ok(PreparedData {
         dataset,
         rendered_splits,
         origin: Some(origin),
     })
+}
+
+/// Divides the frames of each `[[random_splits]]` entry's split at random (seeded by the
+/// suite), keeping the frames' order within each part.
+fn apply_random_splits(suite: &Suite, dataset: &mut Dataset) -> Result<()> {
+    use rand::seq::SliceRandom;
+    for r in &suite.random_splits {
+        let mut members: Vec<usize> = (0..dataset.frames.len())
+            .filter(|&i| dataset.frames[i].split == r.from)
+            .collect();
+        anyhow::ensure!(
+            !members.is_empty(),
+            "random_splits: the data has no split {:?}",
+            r.from
+        );
+        members.shuffle(&mut super::generate::item_rng(suite.seed, &r.from, 0));
+        let n_train = ((members.len() as f64) * r.train_fraction).round() as usize;
+        for (k, &i) in members.iter().enumerate() {
+            dataset.frames[i].split = match k < n_train {
+                true => r.train.clone(),
+                false => r.test.clone(),
+            };
+        }
+    }
+    Ok(())
 }
 
 pub fn split_names(dataset: &Dataset) -> Vec<String> {

@@ -318,17 +318,10 @@ struct Meta {
     norm: Normalization,
 }
 
-/// Trains through the cache: the entry under stage `learned` is keyed by the config and the
-/// training pairs (paths and targets, not image contents) and holds the checkpoint and the
-/// log.
-pub fn train_cached(
-    cache: &Cache,
-    config: &LearnedConfig,
-    data: &[(PathBuf, Target)],
-    quiet: bool,
-) -> Result<(TrainedModel, TrainingLog, Origin, PathBuf)> {
-    // The regressor's own source is part of the key, so that a change to the networks or
-    // the training loop retrains instead of reusing a stale checkpoint.
+/// The cache key of a training run (stage `learned`): the config, the training pairs (paths
+/// and targets, not image contents) and the regressor's own source, so that a change to the
+/// networks or the training loop retrains instead of reusing a stale checkpoint.
+pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
     let source = [
         include_str!("backbone.rs"),
         include_str!("config.rs"),
@@ -338,12 +331,26 @@ pub fn train_cached(
         include_str!("train.rs"),
     ]
     .concat();
-    let key = crate::cache::key_of(&(
+    crate::cache::key_of(&(
         config,
         data,
         blake3::hash(source.as_bytes()).to_hex().as_str(),
-    ));
-    let (dir, origin) = cache.get_or_build("learned", &key, |tmp| {
+    ))
+}
+
+/// Cache stage of trained regressors.
+pub const TRAIN_STAGE: &str = "learned";
+
+/// Trains through the cache (keyed by [`train_key`]); the entry holds the checkpoint and the
+/// log.
+pub fn train_cached(
+    cache: &Cache,
+    config: &LearnedConfig,
+    data: &[(PathBuf, Target)],
+    quiet: bool,
+) -> Result<(TrainedModel, TrainingLog, Origin, PathBuf)> {
+    let key = train_key(config, data);
+    let (dir, origin) = cache.get_or_build(TRAIN_STAGE, &key, |tmp| {
         let (model, log) = train(config, data, &TrainOptions { quiet })?;
         model.save(tmp)?;
         std::fs::write(tmp.join(LOG_FILE), serde_json::to_vec_pretty(&log)?)?;

@@ -1,12 +1,14 @@
-//! `report.md`: a run's paper tables and the classical-against-learned summary in one
-//! Markdown file, each table also written as `<name>.csv` and `<name>.tex` beside it, all
-//! through a temporary file and a rename.
+//! `report.md` and `report.html`: a run's paper tables, the classical-against-learned
+//! summary and the figures, each table also written as `<name>.csv` and `<name>.tex` beside
+//! them, all through a temporary file and a rename.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
 use crate::eval::results::write_atomic;
+use crate::report::figures::Figure;
+use crate::report::html;
 use crate::report::table::Table;
 
 /// One table of the report: a heading, the file stem of its CSV and LaTeX copies
@@ -24,6 +26,9 @@ pub struct Report {
     /// Paragraphs before the tables (what else the run wrote, say).
     pub preamble: Vec<String>,
     pub sections: Vec<Section>,
+    /// Figures already written into the report's folder (see
+    /// [`crate::report::figures::write_all`]), after the tables.
+    pub figures: Vec<Figure>,
 }
 
 impl Report {
@@ -57,11 +62,21 @@ impl Report {
                 sec.file
             );
         }
+        if !self.figures.is_empty() {
+            s += "## Figures\n\n";
+        }
+        for fig in &self.figures {
+            s += &format!(
+                "### {0}\n\n![{0}]({1}.svg)\n\n{2} (also `{1}.png`)\n\n",
+                fig.title, fig.file, fig.caption
+            );
+        }
         s
     }
 
-    /// Writes every table's CSV and LaTeX, then `report.md` (last, so that it only names
-    /// files that are complete), into `dir`; returns the path of `report.md`.
+    /// Writes every table's CSV and LaTeX, then `report.html` (with the figures, whose files
+    /// must be in `dir` already) and `report.md` (last, so that it only names files that are
+    /// complete), into `dir`; returns the path of `report.md`.
     pub fn write(&self, dir: &Path) -> Result<PathBuf> {
         for sec in &self.sections {
             write_atomic(
@@ -73,6 +88,7 @@ impl Report {
                 sec.table.to_latex().as_bytes(),
             )?;
         }
+        html::write(dir, self, &self.figures)?;
         let path = dir.join("report.md");
         write_atomic(&path, self.to_markdown().as_bytes())?;
         Ok(path)

@@ -3,6 +3,8 @@
 
 pub mod accuracy;
 pub mod document;
+pub mod figures;
+pub mod html;
 pub mod summary;
 pub mod table;
 pub mod table1;

@@ -24,6 +24,9 @@ pub struct Suite {
     pub data: DataSpec,
     /// Evaluation sequences: split names of the data.
     pub sequences: Vec<String>,
+    /// Splits of the data divided at random into two new ones (seed 000's 70/30 split).
+    #[serde(default)]
+    pub random_splits: Vec<RandomSplit>,
     /// Training sets, in the order tables list them.
     pub training_sets: Vec<TrainingSet>,
     /// The classical pipeline (features, vocabulary, retrieval, matching, pose).
@@ -35,6 +38,41 @@ pub struct Suite {
     /// of the suite's hash, so that changing them keeps baselines comparable).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub compare: Option<Tolerances>,
+    /// What the Rerun recording of a run holds (`[recording]`, optional).
+    #[serde(default)]
+    pub recording: RecordingSpec,
+}
+
+/// `[[random_splits]]`: the frames of split `from` divided at random (seeded by the suite's
+/// seed) into `train` (a `train_fraction` share) and `test`; `from` itself is gone after it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomSplit {
+    pub from: String,
+    pub train: String,
+    pub test: String,
+    pub train_fraction: f64,
+}
+
+/// `[recording]`: whether a run writes a Rerun recording and how big its query images are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordingSpec {
+    pub enabled: bool,
+    /// Query images go into the recording downscaled to this width (pixels); 0: no images.
+    pub image_width: u32,
+    /// Scene points sampled from the training images' depth (when the data has depth).
+    pub scene_points: usize,
+}
+
+impl Default for RecordingSpec {
+    fn default() -> Self {
+        RecordingSpec {
+            enabled: true,
+            image_width: 160,
+            scene_points: 50_000,
+        }
+    }
 }
 
 /// Where a suite's data comes from: one table under `[data]`, `[data.atrium]`,
@@ -88,8 +126,11 @@ impl Suite {
 
     /// Parses and checks a suite; `path` names the file in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Suite> {
-        let suite: Suite = toml::from_str(text)
+        let mut suite: Suite = toml::from_str(text)
             .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), located(&e, text)))?;
+        suite
+            .expand_data_path()
+            .with_context(|| format!("{}: invalid suite", path.display()))?;
         suite
             .check()
             .with_context(|| format!("{}: invalid suite", path.display()))?;
@@ -129,10 +170,44 @@ impl Suite {
     /// The splits that the data of this suite will have, when known before it is prepared
     /// (generated data; imported data only tells once it is read).
     pub fn known_splits(&self) -> Option<Vec<String>> {
-        match &self.data {
-            DataSpec::Atrium(c) => Some(c.splits().into_iter().map(|(name, _)| name).collect()),
-            DataSpec::Quadrotor(c) => Some(c.splits().into_iter().map(|(name, _)| name).collect()),
-            DataSpec::Import(_) => None,
+        let generated: Vec<String> = match &self.data {
+            DataSpec::Atrium(c) => c.splits().into_iter().map(|(name, _)| name).collect(),
+            DataSpec::Quadrotor(c) => c.splits().into_iter().map(|(name, _)| name).collect(),
+            DataSpec::Import(_) => return None,
+        };
+        Some(self.after_random_splits(generated))
+    }
+
+    /// The split names once `random_splits` divided them.
+    pub fn after_random_splits(&self, mut splits: Vec<String>) -> Vec<String> {
+        for r in &self.random_splits {
+            if let Some(i) = splits.iter().position(|s| s == &r.from) {
+                splits.splice(i..=i, [r.train.clone(), r.test.clone()]);
+            }
+        }
+        splits
+    }
+
+    /// `path = "${VAR}"` in `[data.import]` names the data's folder through an environment
+    /// variable, so that a suite for data users download works on every machine.
+    fn expand_data_path(&mut self) -> Result<()> {
+        let DataSpec::Import(spec) = &mut self.data else {
+            return Ok(());
+        };
+        let text = spec.path.to_string_lossy().into_owned();
+        let Some(var) = text.strip_prefix("${").and_then(|t| t.split_once('}')) else {
+            return Ok(());
+        };
+        let (name, rest) = var;
+        match std::env::var_os(name) {
+            Some(value) => {
+                spec.path = PathBuf::from(value).join(rest.trim_start_matches('/'));
+                Ok(())
+            }
+            None => bail!(
+                "field data.import.path: the environment variable {name} is not set: set it to the data's folder.\n{}",
+                spec.format.layout()
+            ),
         }
     }
 
@@ -140,9 +215,21 @@ impl Suite {
         if self.name.trim().is_empty() {
             bail!("field name: must not be empty");
         }
-        if let DataSpec::Import(ImportSpec { path, .. }) = &self.data {
+        if let DataSpec::Import(ImportSpec { path, format, .. }) = &self.data {
             if !path.exists() {
-                bail!("field data.import.path: {} does not exist", path.display());
+                bail!(
+                    "field data.import.path: {} does not exist.\n{}",
+                    path.display(),
+                    format.layout()
+                );
+            }
+        }
+        for (i, r) in self.random_splits.iter().enumerate() {
+            if !(r.train_fraction > 0.0 && r.train_fraction < 1.0) {
+                bail!("field random_splits[{i}].train_fraction: must be in (0, 1)");
+            }
+            if r.train == r.test || r.train == r.from || r.test == r.from {
+                bail!("field random_splits[{i}]: from, train and test must be three names");
             }
         }
         if self.sequences.is_empty() {

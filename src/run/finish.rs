@@ -1,0 +1,247 @@
+//! The end of a run: the jobs' outputs evaluated into results (one statistics function for
+//! both families), `results.json` with its per-query CSVs, the classical per-query logs, the
+//! paper tables in `report.md` and `report.html`, the figures, and the Rerun recording.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use super::Outcome;
+use crate::classical::{self, pipeline::ClassicalRun};
+use crate::data::prepare::PreparedData;
+use crate::eval::results::{self, Results};
+use crate::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, classical_queries};
+use crate::report::document::Report;
+use crate::report::figures::{self, LossCurve};
+use crate::report::table::Table;
+use crate::report::{accuracy, summary, table_i, table1, table2, table3};
+use crate::suite::Suite;
+
+/// Per-method results with their per-query results.
+pub type Evaluated = Vec<(MethodResult, Vec<QueryResult>)>;
+
+/// What a finished run wrote.
+pub struct Finished {
+    pub results_path: PathBuf,
+    pub results: Results,
+    pub report: Report,
+    pub report_path: PathBuf,
+    /// Printed at the end: the accuracy of the classical methods, retrieval quality.
+    pub console: String,
+}
+
+/// Each classical pose method's and each regressor's results, in plan order.
+pub fn evaluate(suite: &Suite, outcome: &Outcome) -> Evaluated {
+    let mut evaluated = Vec::new();
+    let methods = suite
+        .classical
+        .as_ref()
+        .map(|c| c.methods.clone())
+        .unwrap_or_default();
+    for run in &outcome.classical {
+        // The stages are shared by the pose methods: their sum per query, averaged.
+        let ms = run
+            .queries
+            .iter()
+            .map(|q| {
+                let t = &q.times;
+                t.extract_ms + t.assign_ms + t.retrieve_ms + t.match_ms + t.ransac_ms + t.pose_ms
+            })
+            .sum::<f64>()
+            / run.queries.len().max(1) as f64;
+        for &method in &methods {
+            let queries = classical_queries(run, method);
+            let mut r = MethodResult::new(
+                format!("{}/{}", method.name(), run.feature.name()),
+                Family::Classical,
+                run.training_set.clone(),
+                run.sequence.clone(),
+                &queries,
+                &DEFAULT_THRESHOLDS,
+            );
+            r.inference_ms_per_image = (!run.queries.is_empty()).then_some(ms);
+            evaluated.push((r, queries));
+        }
+    }
+    for l in &outcome.learned {
+        let mut r = MethodResult::new(
+            l.method.clone(),
+            Family::Learned,
+            l.training_set.clone(),
+            l.sequence.clone(),
+            &l.queries,
+            &DEFAULT_THRESHOLDS,
+        );
+        r.training_seconds = Some(l.log.epochs.iter().map(|e| e.seconds).sum());
+        r.inference_ms_per_image = Some(l.ms_per_image);
+        r.validation_loss = l
+            .log
+            .epochs
+            .iter()
+            .find(|e| e.epoch == l.log.best_epoch)
+            .and_then(|e| e.val_loss);
+        evaluated.push((r, l.queries.clone()));
+    }
+    evaluated
+}
+
+/// Table 3 per classical training set.
+fn tables3(suite: &Suite, runs: &[ClassicalRun]) -> Vec<(String, Table)> {
+    suite
+        .classical_training_sets()
+        .into_iter()
+        .map(|set| {
+            let of_set: Vec<_> = runs.iter().filter(|r| r.training_set == set.name).collect();
+            (set.name.clone(), table3::build(&of_set, &suite.sequences))
+        })
+        .collect()
+}
+
+/// Evaluates `outcome` and writes everything a reviewer reads into `out`
+/// (`reports/<suite>/`): the classical logs, results.json with per-query CSVs, the report.
+pub fn finish(
+    suite: &Suite,
+    data: &PreparedData,
+    outcome: &Outcome,
+    out: &Path,
+) -> Result<Finished> {
+    std::fs::create_dir_all(out)?;
+    for run in &outcome.classical {
+        let log = out.join(format!(
+            "classical-{}-{}-{}.csv",
+            run.feature.name().to_lowercase(),
+            run.training_set,
+            run.sequence
+        ));
+        classical::log::write_csv(run, &log)?;
+    }
+    let evaluated = evaluate(suite, outcome);
+    let mut console = String::new();
+    if !outcome.classical.is_empty() {
+        console += &format!(
+            "\nRetrieval quality\n\n{}",
+            accuracy::retrieval_markdown(&outcome.classical)
+        );
+    }
+    let all: Vec<MethodResult> = evaluated.iter().map(|(r, _)| r.clone()).collect();
+    console += &format!(
+        "\nAccuracy (a query without a pose counts as an infinite error)\n\n{}",
+        accuracy::to_markdown(&all)
+    );
+    let losses: Vec<LossCurve> = outcome
+        .learned
+        .iter()
+        .map(|l| LossCurve::from_log(&l.method, &l.training_set, &l.sequence, &l.log))
+        .collect();
+    let figures = figures::write_all(out, &evaluated, &losses, &suite.sequences)?;
+    let (results_path, results) = results::write_run(out, suite, evaluated)?;
+    let mut report = build_report(suite, data, &results, tables3(suite, &outcome.classical));
+    report.figures = figures;
+    let report_path = report.write(out)?;
+    Ok(Finished {
+        results_path,
+        results,
+        report,
+        report_path,
+        console,
+    })
+}
+
+/// `report.md`'s tables: Table 1, Table 2, Table 3 per classical training set, Table I when
+/// a regressor learns seed 002's 4-DoF targets, and the classical-against-learned summary.
+pub fn build_report(
+    suite: &Suite,
+    data: &PreparedData,
+    results: &Results,
+    table3s: Vec<(String, Table)>,
+) -> Report {
+    let mut report = Report::new(format!("locbench report: {}", suite.name));
+    let mut files = format!(
+        "Results: `results.json` (suite hash {}); per-query CSVs:",
+        results.suite_hash
+    );
+    for r in &results.methods {
+        if let Some(name) = &r.per_query_csv {
+            files += &format!(" `{name}`");
+        }
+    }
+    if results.methods.is_empty() {
+        files += " none (no methods ran)";
+    }
+    report.preamble.push(files);
+    report.add(
+        format!(
+            "Table 1: {} ({} images)",
+            suite.name,
+            data.dataset.frames.len()
+        ),
+        "table1",
+        table1::build(suite, data).to_table(),
+    );
+    let sets: Vec<String> = suite.training_sets.iter().map(|t| t.name.clone()).collect();
+    // As the paper, the learned regressors' table; the classical methods' when none ran.
+    let learned: Vec<MethodResult> = results
+        .methods
+        .iter()
+        .filter(|r| r.family == Family::Learned)
+        .cloned()
+        .collect();
+    let (of, which) = match learned.is_empty() {
+        true => (results.methods.clone(), "classical methods"),
+        false => (learned, "learned regressors"),
+    };
+    report.add(
+        format!("Table 2: median position and rotation errors per training set ({which})"),
+        "table2",
+        table2::build(&of, &sets, &suite.sequences),
+    );
+    let top_k = suite.classical.as_ref().map_or(0, |c| c.top_k);
+    let single = table3s.len() == 1;
+    for (set, table) in table3s {
+        let file = match single {
+            true => "table3".to_string(),
+            false => format!(
+                "table3-{}",
+                set.chars()
+                    .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                        c
+                    } else {
+                        '-'
+                    })
+                    .collect::<String>()
+            ),
+        };
+        report.add(
+            format!(
+                "Table 3: matches and inliers with the top-{top_k} images retrieved from {set}"
+            ),
+            file,
+            table,
+        );
+    }
+    let four_dof: Vec<(String, String)> = suite
+        .learned
+        .iter()
+        .filter(|l| l.is_xyztheta())
+        .map(|l| {
+            let backbone = serde_json::to_value(l.backbone)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_else(|| format!("{:?}", l.backbone));
+            (l.name.clone(), backbone)
+        })
+        .collect();
+    if !four_dof.is_empty() {
+        report.add(
+            "Table I: validation loss for each data set",
+            "tableI",
+            table_i::build(&results.methods, &four_dof, &sets, &suite.sequences),
+        );
+    }
+    report.add(
+        "Classical against learned",
+        "summary",
+        summary::build(&results.methods, &suite.sequences),
+    );
+    report
+}

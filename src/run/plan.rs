@@ -1,0 +1,351 @@
+//! A suite as a plan of jobs: the data, one classical run per feature type, training set and
+//! sequence, one training per regressor and distinct list of splits, one prediction per
+//! regressor, training set and sequence, and the report. Jobs name the jobs they need; the
+//! order of the list is a valid order to run them in.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::cache::{Cache, key_of};
+use crate::classical::pipeline::{self, FeatureKind};
+use crate::data::Dataset;
+use crate::data::prepare::{self, PreparedData};
+use crate::learned::{self, LearnedConfig, Target};
+use crate::suite::Suite;
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum JobKind {
+    /// Generate (or find cached, or import) the suite's data.
+    Data,
+    Classical {
+        feature: FeatureKind,
+        set: String,
+        sequence: String,
+    },
+    /// Train `suite.learned[learned]` on `splits`; `init` is the training job whose weights
+    /// it starts from.
+    Train {
+        learned: usize,
+        set: String,
+        splits: Vec<String>,
+        init: Option<usize>,
+    },
+    /// Predict `sequence` with the model of job `train` and evaluate it.
+    Predict {
+        learned: usize,
+        set: String,
+        sequence: String,
+        train: usize,
+    },
+    /// Evaluate everything, write results.json, tables, figures, report and recordings.
+    Report,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    pub name: String,
+    pub kind: JobKind,
+    /// Indices of the jobs this one needs, all before it in the plan.
+    pub deps: Vec<usize>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub jobs: Vec<Job>,
+}
+
+/// Where a job's output stands before a run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Status {
+    Cached,
+    ToRun,
+    /// Its key needs the data, which is not there yet.
+    AfterData,
+    /// The report and imported data: always (re)done, cheaply.
+    Always,
+}
+
+impl Status {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Status::Cached => "cached",
+            Status::ToRun => "to run",
+            Status::AfterData => "to run (after the data)",
+            Status::Always => "always",
+        }
+    }
+}
+
+impl Plan {
+    pub fn new(suite: &Suite) -> Plan {
+        let mut jobs = vec![Job {
+            name: "data".into(),
+            kind: JobKind::Data,
+            deps: vec![],
+        }];
+        if let Some(c) = &suite.classical {
+            for set in suite.classical_training_sets() {
+                for sequence in &suite.sequences {
+                    for &feature in &c.features {
+                        jobs.push(Job {
+                            name: format!("classical {} {} {sequence}", feature.name(), set.name),
+                            kind: JobKind::Classical {
+                                feature,
+                                set: set.name.clone(),
+                                sequence: sequence.clone(),
+                            },
+                            deps: vec![0],
+                        });
+                    }
+                }
+            }
+        }
+        for (li, l) in suite.learned.iter().enumerate() {
+            let mut sets = suite.learned_training_sets(l);
+            // The set others start from trains first.
+            sets.sort_by_key(|s| Some(&s.name) != l.init_from_set.as_ref());
+            let mut trains: Vec<(Vec<String>, usize)> = Vec::new();
+            let mut predicts = Vec::new();
+            for set in sets {
+                for sequence in &suite.sequences {
+                    let splits = set.splits_for(sequence);
+                    let init = l
+                        .init_from_set
+                        .as_ref()
+                        .filter(|init| **init != set.name)
+                        .and_then(|init| suite.training_sets.iter().find(|t| &t.name == init))
+                        .and_then(|t| {
+                            let s = t.splits_for(sequence);
+                            trains.iter().find(|(sp, _)| *sp == s).map(|(_, j)| *j)
+                        });
+                    let train = match trains.iter().find(|(s, _)| *s == splits) {
+                        Some((_, j)) => *j,
+                        None => {
+                            let per_sequence = set.splits.iter().any(|s| s.contains("{sequence}"));
+                            let name = match per_sequence {
+                                true => format!("train {} {} ({sequence})", l.name, set.name),
+                                false => format!("train {} {}", l.name, set.name),
+                            };
+                            jobs.push(Job {
+                                name,
+                                kind: JobKind::Train {
+                                    learned: li,
+                                    set: set.name.clone(),
+                                    splits: splits.clone(),
+                                    init,
+                                },
+                                deps: std::iter::once(0).chain(init).collect(),
+                            });
+                            trains.push((splits, jobs.len() - 1));
+                            jobs.len() - 1
+                        }
+                    };
+                    predicts.push(Job {
+                        name: format!("predict {} {} {sequence}", l.name, set.name),
+                        kind: JobKind::Predict {
+                            learned: li,
+                            set: set.name.clone(),
+                            sequence: sequence.clone(),
+                            train,
+                        },
+                        deps: vec![0, train],
+                    });
+                }
+            }
+            jobs.extend(predicts);
+        }
+        let deps = (0..jobs.len()).collect();
+        jobs.push(Job {
+            name: "report".into(),
+            kind: JobKind::Report,
+            deps,
+        });
+        Plan { jobs }
+    }
+
+    /// The jobs shard `index` of `count` (1-based) runs: the work is dealt out round-robin
+    /// in groups (a classical run; a training with its predictions), and every shard adds
+    /// the data and the trainings its groups start from. The report is left to `bench merge`.
+    pub fn shard(&self, index: usize, count: usize) -> BTreeSet<usize> {
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for (i, job) in self.jobs.iter().enumerate() {
+            match &job.kind {
+                JobKind::Classical { .. } => groups.push(vec![i]),
+                JobKind::Train { .. } => {
+                    let mut g = vec![i];
+                    g.extend(self.jobs.iter().enumerate().filter_map(|(k, j)| {
+                        matches!(j.kind, JobKind::Predict { train, .. } if train == i).then_some(k)
+                    }));
+                    groups.push(g);
+                }
+                _ => {}
+            }
+        }
+        let mut chosen: BTreeSet<usize> = groups
+            .into_iter()
+            .enumerate()
+            .filter(|(g, _)| g % count == index - 1)
+            .flat_map(|(_, g)| g)
+            .collect();
+        // Dependencies, transitively (they come before their dependents).
+        for i in (0..self.jobs.len()).rev() {
+            if chosen.contains(&i) {
+                chosen.extend(self.jobs[i].deps.iter().copied());
+            }
+        }
+        chosen
+    }
+}
+
+/// The (x, y, z, theta) labels of seed 002's data, when a regressor of the suite learns them.
+pub fn labels(
+    suite: &Suite,
+    dataset: &Dataset,
+) -> Result<std::collections::HashMap<PathBuf, Target>> {
+    Ok(match suite.learned.iter().any(|l| l.is_xyztheta()) {
+        true => learned::quadrotor_targets(&dataset.root)?
+            .into_iter()
+            .collect(),
+        false => Default::default(),
+    })
+}
+
+/// `(image, target)` pairs of `splits` for a regressor: 6-DoF poses, or the labels file's
+/// 4-DoF targets.
+pub fn learned_pairs(
+    l: &LearnedConfig,
+    dataset: &Dataset,
+    labels: &std::collections::HashMap<PathBuf, Target>,
+    splits: &[String],
+) -> Result<Vec<(PathBuf, Target)>> {
+    let mut out = Vec::new();
+    for split in splits {
+        for f in dataset.split(split) {
+            let path = dataset.image_path(f);
+            let target = match l.is_xyztheta() {
+                true => labels
+                    .get(&path)
+                    .cloned()
+                    .with_context(|| format!("no label for {}", path.display()))?,
+                false => Target::Pose(f.pose),
+            };
+            out.push((path, target));
+        }
+    }
+    Ok(out)
+}
+
+/// A job's cache stage and key, and the config a training job runs with (its `init_from`
+/// pointing at the checkpoint of the job it starts from).
+#[derive(Debug, Clone)]
+pub struct Keys {
+    pub stage_key: Vec<Option<(&'static str, String)>>,
+    pub train_configs: Vec<Option<LearnedConfig>>,
+}
+
+/// Cache stage of predictions.
+pub const PREDICT_STAGE: &str = "prediction";
+
+impl Plan {
+    /// Every job's key, from the prepared data.
+    pub fn keys(&self, suite: &Suite, dataset: &Dataset, cache: &Cache) -> Result<Keys> {
+        let labels = labels(suite, dataset)?;
+        let mut stage_key: Vec<Option<(&'static str, String)>> =
+            Vec::with_capacity(self.jobs.len());
+        let mut train_configs: Vec<Option<LearnedConfig>> = Vec::with_capacity(self.jobs.len());
+        for job in &self.jobs {
+            let (sk, config) = match &job.kind {
+                JobKind::Data => (prepare::data_key(suite).map(|k| (prepare::STAGE, k)), None),
+                JobKind::Classical {
+                    feature,
+                    set,
+                    sequence,
+                } => {
+                    let set = suite.training_sets.iter().find(|t| &t.name == set);
+                    let splits = set.map(|s| s.splits_for(sequence)).unwrap_or_default();
+                    let config = suite.classical.as_ref().expect("classical job");
+                    let key =
+                        pipeline::run_key(dataset, *feature, &splits, sequence, config, suite.seed);
+                    (Some((pipeline::RUN_STAGE, key)), None)
+                }
+                JobKind::Train {
+                    learned: li,
+                    splits,
+                    init,
+                    ..
+                } => {
+                    let mut config = suite.learned[*li].clone();
+                    if let Some(init) = init {
+                        let (stage, key) = stage_key[*init].clone().expect("train key");
+                        config.init_from =
+                            Some(cache.entry_path(stage, &key).to_string_lossy().into_owned());
+                    }
+                    let pairs = learned_pairs(&config, dataset, &labels, splits)?;
+                    let key = learned::train_key(&config, &pairs);
+                    (Some((learned::TRAIN_STAGE, key)), Some(config))
+                }
+                JobKind::Predict {
+                    learned: li,
+                    sequence,
+                    train,
+                    ..
+                } => {
+                    let l = &suite.learned[*li];
+                    let (_, train_key) = stage_key[*train].clone().expect("train key");
+                    let pairs = learned_pairs(l, dataset, &labels, std::slice::from_ref(sequence))?;
+                    let key = key_of(&(train_key, pairs, l.batch_size, predict_source_hash()));
+                    (Some((PREDICT_STAGE, key)), None)
+                }
+                JobKind::Report => (None, None),
+            };
+            stage_key.push(sk);
+            train_configs.push(config);
+        }
+        Ok(Keys {
+            stage_key,
+            train_configs,
+        })
+    }
+
+    /// What is cached already. Without the data (generated and not yet there), only the data
+    /// job's status is known.
+    pub fn status(
+        &self,
+        suite: &Suite,
+        data: Option<&PreparedData>,
+        cache: &Cache,
+    ) -> Result<Vec<Status>> {
+        let Some(data) = data else {
+            let mut s = vec![Status::AfterData; self.jobs.len()];
+            s[0] = Status::ToRun;
+            *s.last_mut().expect("report") = Status::Always;
+            return Ok(s);
+        };
+        let keys = self.keys(suite, &data.dataset, cache)?;
+        Ok(keys
+            .stage_key
+            .iter()
+            .map(|k| match k {
+                Some((stage, key)) if cache.contains(stage, key) => Status::Cached,
+                Some(_) => Status::ToRun,
+                None => Status::Always,
+            })
+            .collect())
+    }
+}
+
+/// The source the predictions come from (the evaluation and the loading of models).
+fn predict_source_hash() -> String {
+    blake3::hash(
+        [
+            include_str!("../learned/mod.rs"),
+            include_str!("../eval/mod.rs"),
+        ]
+        .concat()
+        .as_bytes(),
+    )
+    .to_hex()
+    .to_string()
+}

@@ -1,0 +1,335 @@
+//! Suites as plans of jobs: the atrium suite's plan, shards that share the work out without
+//! loss, a sharded run merged into the same results as a whole one, a second run served from
+//! the cache, and suites refused before any work with the file, line and field.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+
+use locbench::run::plan::{JobKind, Plan};
+use locbench::suite::Suite;
+
+fn bench(args: &[&str], cache: &Path) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(args)
+        .env("LOCBENCH_CACHE", cache)
+        .env_remove("LOCBENCH_KINGS_COLLEGE")
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn suite_file(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("suites")
+        .join(name)
+}
+
+#[test]
+fn the_atrium_plan_trains_each_distinct_set_once_and_starts_augmented_sets_from_real() {
+    let suite = Suite::load(&suite_file("atrium.toml")).unwrap();
+    let plan = Plan::new(&suite);
+    let count = |f: fn(&JobKind) -> bool| plan.jobs.iter().filter(|j| f(&j.kind)).count();
+    // 3 features x 1 database x 2 sequences.
+    assert_eq!(count(|k| matches!(k, JobKind::Classical { .. })), 6);
+    // Per network: Real once (the same splits for both sequences), the four other sets per
+    // sequence.
+    assert_eq!(
+        count(|k| matches!(k, JobKind::Train { .. })),
+        2 * (1 + 4 * 2)
+    );
+    // 2 networks x 5 sets x 2 sequences.
+    assert_eq!(count(|k| matches!(k, JobKind::Predict { .. })), 20);
+    for (i, job) in plan.jobs.iter().enumerate() {
+        assert!(
+            job.deps.iter().all(|&d| d < i),
+            "{} runs after its deps",
+            job.name
+        );
+        if let JobKind::Train { set, init, .. } = &job.kind {
+            match init {
+                None => assert_eq!(set, "Real", "{}", job.name),
+                Some(j) => assert!(
+                    matches!(&plan.jobs[*j].kind, JobKind::Train { set, .. } if set == "Real"),
+                    "{} starts from Real",
+                    job.name
+                ),
+            }
+        }
+    }
+    assert!(matches!(plan.jobs.last().unwrap().kind, JobKind::Report));
+}
+
+#[test]
+fn shards_share_every_job_out_and_keep_their_dependencies() {
+    let suite = Suite::load(&suite_file("atrium.toml")).unwrap();
+    let plan = Plan::new(&suite);
+    let work: BTreeSet<usize> = plan
+        .jobs
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| matches!(j.kind, JobKind::Classical { .. } | JobKind::Predict { .. }))
+        .map(|(i, _)| i)
+        .collect();
+    for n in 1..=5 {
+        let shards: Vec<BTreeSet<usize>> = (1..=n).map(|i| plan.shard(i, n)).collect();
+        for &w in &work {
+            let holders = shards.iter().filter(|s| s.contains(&w)).count();
+            assert_eq!(
+                holders, 1,
+                "job {} in {holders} of {n} shards",
+                plan.jobs[w].name
+            );
+        }
+        for s in &shards {
+            for &i in s {
+                assert!(plan.jobs[i].deps.iter().all(|d| s.contains(d)));
+                assert!(!matches!(plan.jobs[i].kind, JobKind::Report));
+            }
+        }
+        let sizes: Vec<usize> = shards
+            .iter()
+            .map(|s| s.iter().filter(|i| work.contains(i)).count())
+            .collect();
+        assert!(
+            sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 6,
+            "{n} shards: {sizes:?}"
+        );
+    }
+}
+
+/// A tiny manifest data set with textured 96 x 72 images along a line: 8 training images, 4
+/// test images between them.
+fn manifest_fixture(root: &Path) {
+    use rand::{Rng, SeedableRng};
+    std::fs::create_dir_all(root.join("img")).unwrap();
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+    // One wide random texture, viewed through a window that slides with the camera.
+    let wide = image::RgbImage::from_fn(400, 72, |_, _| {
+        let v: u8 = rng.r#gen();
+        image::Rgb([v, v / 2, 255 - v])
+    });
+    let mut csv = String::from("image,split,x,y,z,qw,qx,qy,qz\n");
+    for i in 0..12 {
+        let split = if i % 3 == 2 { "test" } else { "train" };
+        let name = format!("img/{i:02}.png");
+        image::imageops::crop_imm(&wide, (i * 20) as u32, 0, 96, 72)
+            .to_image()
+            .save(root.join(&name))
+            .unwrap();
+        csv += &format!("{name},{split},{},0,0,1,0,0,0\n", i as f64 * 0.2);
+    }
+    std::fs::write(root.join("poses.csv"), csv).unwrap();
+    std::fs::write(
+        root.join("camera.toml"),
+        "width = 96\nheight = 72\nfx = 80.0\nfy = 80.0\ncx = 47.5\ncy = 35.5\n",
+    )
+    .unwrap();
+}
+
+/// Equal but for the last bits of floating point: reductions over threads may add in
+/// another order from run to run.
+fn assert_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
+    use serde_json::Value::*;
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-6),
+                "{at}: {x} against {y}"
+            );
+        }
+        (Array(x), Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (i, (x, y)) in x.iter().zip(y).enumerate() {
+                assert_close(x, y, &format!("{at}[{i}]"));
+            }
+        }
+        (Object(x), Object(y)) => {
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}"
+            );
+            for (k, v) in x {
+                assert_close(v, &y[k], &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
+fn results_methods(path: &Path) -> Vec<serde_json::Value> {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["methods"].as_array().unwrap().clone()
+}
+
+#[test]
+fn a_sharded_run_merges_into_the_results_of_a_whole_run_and_a_rerun_is_cached() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("line");
+    manifest_fixture(&data);
+    let suite = dir.path().join("line.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            r#"name = "line"
+seed = 5
+sequences = ["test"]
+[recording]
+image_width = 32
+[data.import]
+format = "manifest"
+path = {:?}
+[[training_sets]]
+name = "Train"
+splits = ["train"]
+[classical]
+features = ["orb", "sift"]
+methods = ["retrieval", "pnp"]
+words = 8
+top_k = 2
+[[learned]]
+name = "tiny"
+backbone = "squeezeposenet"
+head = "posenet"
+width = 0.25
+input = [48, 36]
+epochs = 2
+batch_size = 4
+lr = 1e-3
+lr_decay_epochs = []
+"#,
+            data.display().to_string()
+        ),
+    )
+    .unwrap();
+    let s = suite.to_str().unwrap();
+    let cache = dir.path().join("cache");
+    let whole = dir.path().join("whole");
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", whole.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+
+    // Shards on a second cache, as on other machines, then the merge.
+    let cache2 = dir.path().join("cache2");
+    let sharded = dir.path().join("sharded");
+    let r = sharded.to_str().unwrap();
+    let (ok, _, stderr) = bench(&["-q", "run", s, "--shard", "1/2", "--reports", r], &cache2);
+    assert!(ok, "{stderr}");
+    let (ok, _, stderr) = bench(&["-q", "merge", s, "--reports", r], &cache2);
+    assert!(!ok && stderr.contains("missing shards 2/2"), "{stderr}");
+    let (ok, _, stderr) = bench(&["-q", "run", s, "--shard", "2/2", "--reports", r], &cache2);
+    assert!(ok, "{stderr}");
+    let (ok, _, stderr) = bench(&["-q", "merge", s, "--reports", r], &cache2);
+    assert!(ok, "{stderr}");
+    let strip = |mut m: Vec<serde_json::Value>| {
+        for r in &mut m {
+            // Timings differ from run to run; everything else must not.
+            r.as_object_mut().unwrap().remove("training_seconds");
+            r.as_object_mut().unwrap().remove("inference_ms_per_image");
+        }
+        m
+    };
+    let a = strip(results_methods(&whole.join("line/results.json")));
+    let b = strip(results_methods(&sharded.join("line/results.json")));
+    assert_eq!(
+        a.len(),
+        2 * 2 + 1,
+        "two classical methods x two features, one regressor"
+    );
+    assert_close(&a.clone().into(), &b.into(), "methods");
+    assert!(sharded.join("line/report.md").exists());
+
+    // Everything is cached now: the plan says so, and a rerun gives the same numbers.
+    let (ok, stdout, stderr) = bench(&["plan", s], &cache);
+    assert!(ok, "{stderr}");
+    let jobs = stdout.lines().filter(|l| l.starts_with(' ')).count();
+    // All but the imported data and the report, which are always (cheaply) redone.
+    assert!(
+        stdout.contains(&format!("{} of {jobs} jobs cached", jobs - 2)),
+        "{stdout}"
+    );
+    let again = dir.path().join("again");
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", again.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("(cached)"), "{stderr}");
+    assert_eq!(a, strip(results_methods(&again.join("line/results.json"))));
+}
+
+#[test]
+fn bad_suites_are_refused_before_any_work_with_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let base = "name = \"x\"\nsequences = [\"medium\"]\n[data.atrium]\nwidth = 64\nheight = 48\n[[training_sets]]\nname = \"Real\"\nsplits = [\"real\"]\n";
+    let cases = [
+        (
+            format!("{base}[classical]\nfeatures = [\"brisk\"]\n"),
+            vec!["line 10", "field classical.features", "brisk"],
+        ),
+        (
+            format!("{base}[[learned]]\nname = \"n\"\nbackbone = \"alexnet\"\n"),
+            vec!["line 11", "field learned.backbone", "alexnet"],
+        ),
+        (
+            format!("{base}[[learned]]\nname = \"n\"\nepochs = \"many\"\n"),
+            vec!["line 11", "field learned.epochs"],
+        ),
+        (
+            format!("{base}[classical]\nwords = 50\ncolour = true\n"),
+            vec!["line 11", "colour"],
+        ),
+        (
+            "name = \"x\"\nsequences = [\"test\"]\n[data.import]\nformat = \"cambridge\"\npath = \"/no/such/folder\"\n[[training_sets]]\nname = \"T\"\nsplits = [\"train\"]\n".to_string(),
+            vec!["field data.import.path", "/no/such/folder", "dataset_train.txt"],
+        ),
+    ];
+    for (text, expected) in cases {
+        let file = dir.path().join("bad.toml");
+        std::fs::write(&file, &text).unwrap();
+        let (ok, _, stderr) = bench(&["-q", "run", file.to_str().unwrap()], &cache);
+        assert!(!ok, "{text}");
+        assert!(stderr.contains("bad.toml"), "{stderr}");
+        for e in expected {
+            assert!(stderr.contains(e), "{e:?} in {stderr}");
+        }
+    }
+    assert!(!cache.exists(), "nothing was generated");
+
+    // King's College without its location stops at once and says what to get.
+    let (ok, _, stderr) = bench(
+        &["run", suite_file("kings_college.toml").to_str().unwrap()],
+        &cache,
+    );
+    assert!(!ok);
+    for e in [
+        "LOCBENCH_KINGS_COLLEGE",
+        "is not set",
+        "dataset_train.txt",
+        "repository.cam.ac.uk",
+    ] {
+        assert!(stderr.contains(e), "{e:?} in {stderr}");
+    }
+}
+
+#[test]
+fn every_suite_in_the_repository_parses_and_plans() {
+    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("suites")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.file_name().unwrap() == "kings_college.toml" {
+            continue;
+        }
+        let suite = Suite::load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+        assert!(Plan::new(&suite).jobs.len() > 2, "{}", path.display());
+    }
+}
