@@ -12,7 +12,7 @@ pub mod geometry;
 pub mod learned;
 pub mod record;
 pub mod render;
-pub mod run;
 pub mod report;
+pub mod run;
 pub mod scene;
 pub mod suite;
