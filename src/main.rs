@@ -257,16 +257,12 @@ fn run(cli: Cli) -> Result<i32> {
             println!("plan of {} ({} jobs):", suite.name, plan.jobs.len());
             for (i, (job, s)) in plan.jobs.iter().zip(&status).enumerate() {
                 let deps: Vec<String> = job.deps.iter().map(|d| d.to_string()).collect();
-                println!(
-                    "{i:>4}  {:<48} {:<24} after {}",
-                    job.name,
-                    s.label(),
-                    if deps.is_empty() {
-                        "-".into()
-                    } else {
-                        deps.join(",")
-                    }
-                );
+                let after = match deps.len() {
+                    0 => "-".to_string(),
+                    n if n == i && n > 2 => "every job before".to_string(),
+                    _ => deps.join(","),
+                };
+                println!("{i:>4}  {:<48} {:<24} after {after}", job.name, s.label());
             }
             let cached = status.iter().filter(|s| **s == Status::Cached).count();
             println!("{cached} of {} jobs cached", plan.jobs.len());
@@ -357,11 +353,20 @@ fn report_and_compare(
         }
     }
     println!(
-        "\nresults of {} methods: {}\nreport: {}",
+        "\nresults of {} methods: {}\nreport: {} (and report.html)",
         done.results.methods.len(),
         done.results_path.display(),
         done.report_path.display()
     );
+    if let Some(r) = &done.recording {
+        println!(
+            "recording: {} ({:.1} MB, written in {:.1} s; open with `rerun {}`)",
+            r.path.display(),
+            r.bytes as f64 / 1e6,
+            r.seconds,
+            r.path.display()
+        );
+    }
     let mut code = 0;
     if let Some(baseline) = &after.baseline {
         println!("\nCompared with {}\n", baseline.display());

@@ -247,6 +247,13 @@ lr_decay_epochs = []
     );
     assert_close(&a.clone().into(), &b.into(), "methods");
     assert!(sharded.join("line/report.md").exists());
+    // The recording holds the ground truth and each method's four estimates.
+    let rec = locbench::record::read::read(&whole.join("line/line.rrd")).unwrap();
+    assert_eq!(rec.points("world/gt/test").len(), 4);
+    for m in ["pnp-SIFT", "retrieval-ORB", "tiny"] {
+        let path = format!("world/{m}/Train/test");
+        assert!(rec.entity_paths().contains(&path), "{path}");
+    }
 
     // Everything is cached now: the plan says so, and a rerun gives the same numbers.
     let (ok, stdout, stderr) = bench(&["plan", s], &cache);

@@ -18,6 +18,10 @@
 //!   only), with a static SeriesLines giving the method's colour and name.
 //! - `loss/{method}/{training set}/train` and `.../val`: Scalars on `epoch`.
 //!
+//! A 4-DoF method's (x, y, z, theta) targets are object positions in the camera frame: they
+//! are logged as they are (points, path, error lines to their own truth), without a camera,
+//! and do not line up with `world/gt`.
+//!
 //! `frame` is the index of the query in its sequence (the split's order in the data set);
 //! `log_time` and `log_tick` are turned off so that these are the only timelines.
 //! Names become path parts through [`path_part`]: `/` becomes `-` (`pnp/SIFT` ->
@@ -47,7 +51,7 @@ pub use scene::{MAP_COLOR, ScenePoints, scene_from_depth, scene_from_points};
 use crate::data::{Camera, Dataset};
 use crate::eval::{Family, MethodResult, QueryResult};
 use crate::geometry::Pose;
-use crate::learned::{Target, TrainingLog};
+use crate::learned::Target;
 
 /// The application id every recording carries (the viewer groups recordings by it and
 /// keeps one default blueprint per id).
@@ -82,28 +86,8 @@ pub const ERROR_GOOD_M: f64 = 0.1;
 /// ... red at or above this many, yellow at their geometric mean (1 m), on a log scale.
 pub const ERROR_BAD_M: f64 = 10.0;
 
-/// Training and validation loss per epoch of one learned method on one training set.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LossCurve {
-    pub method: String,
-    pub training_set: String,
-    /// (epoch, training loss, validation loss).
-    pub epochs: Vec<(usize, f64, Option<f64>)>,
-}
-
-impl LossCurve {
-    pub fn from_log(method: &str, training_set: &str, log: &TrainingLog) -> Self {
-        LossCurve {
-            method: method.to_string(),
-            training_set: training_set.to_string(),
-            epochs: log
-                .epochs
-                .iter()
-                .map(|e| (e.epoch, e.train_loss, e.val_loss))
-                .collect(),
-        }
-    }
-}
+/// The loss curves are the figures' (one per regressor, training set and sequence).
+pub use crate::report::figures::LossCurve;
 
 /// Everything one recording shows. Only methods whose `sequence` is in `sequences` are
 /// recorded, so one call per sequence (with the same other fields) gives one small file per
@@ -121,7 +105,8 @@ pub struct RunRecording<'a> {
     pub methods: &'a [(MethodResult, Vec<QueryResult>)],
     pub losses: &'a [LossCurve],
     pub scene: Option<&'a ScenePoints>,
-    /// Query images downscaled to this width (never upscaled); None: no images.
+    /// Query images downscaled to this width (never upscaled), stored as PNG; None or 0: no
+    /// images.
     pub image_width: Option<u32>,
     /// The world's z axis points up (the synthetic scenes); sets the 3D view's up axis.
     pub z_up: bool,
@@ -214,12 +199,14 @@ pub fn rotation_error_path(method: &str, training_set: &str, sequence: &str) -> 
     )
 }
 
-/// `which` is `train` or `val`.
-pub fn loss_path(method: &str, training_set: &str, which: &str) -> String {
+/// `which` is `train` or `val`. Per sequence, since a training set such as Coincide holds
+/// other images for each sequence.
+pub fn loss_path(method: &str, training_set: &str, sequence: &str, which: &str) -> String {
     format!(
-        "loss/{}/{}/{which}",
+        "loss/{}/{}/{}/{which}",
         path_part(method),
-        path_part(training_set)
+        path_part(training_set),
+        path_part(sequence)
     )
 }
 
@@ -503,7 +490,7 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
         if !frames.is_empty() {
             lg.log_static(&gt_cam, &pinhole(cam, iw, ih, GT_COLOR))?;
         }
-        let pixels: Vec<Option<Vec<u8>>> = match rec.image_width {
+        let pixels: Vec<Option<Vec<u8>>> = match rec.image_width.filter(|w| *w > 0) {
             Some(_) => frames
                 .par_iter()
                 .map(|f| load_image(ds, &f.image, iw, ih).map(Some))
@@ -607,8 +594,8 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
 
     for curve in rec.losses {
         let color = method_color(&curve.method, Family::Learned);
-        let train = loss_path(&curve.method, &curve.training_set, "train");
-        let val = loss_path(&curve.method, &curve.training_set, "val");
+        let train = loss_path(&curve.method, &curve.training_set, &curve.sequence, "train");
+        let val = loss_path(&curve.method, &curve.training_set, &curve.sequence, "val");
         let name = format!("{} ({})", curve.method, curve.training_set);
         lg.log_static(
             &train,
@@ -616,7 +603,7 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
                 .with_colors([color])
                 .with_names([format!("{name} train")]),
         )?;
-        if curve.epochs.iter().any(|e| e.2.is_some()) {
+        if curve.epochs.iter().any(|e| e.val_loss.is_some()) {
             lg.log_static(
                 &val,
                 &SeriesLines::new()
@@ -624,12 +611,12 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
                     .with_names([format!("{name} val")]),
             )?;
         }
-        for &(epoch, train_loss, val_loss) in &curve.epochs {
-            lg.stream.set_time_sequence(EPOCH, epoch as i64);
-            if train_loss.is_finite() {
-                lg.log(&train, &Scalars::single(train_loss))?;
+        for e in &curve.epochs {
+            lg.stream.set_time_sequence(EPOCH, e.epoch as i64);
+            if e.train_loss.is_finite() {
+                lg.log(&train, &Scalars::single(e.train_loss))?;
             }
-            if let Some(v) = val_loss.filter(|v| v.is_finite()) {
+            if let Some(v) = e.val_loss.filter(|v| v.is_finite()) {
                 lg.log(&val, &Scalars::single(v))?;
             }
         }

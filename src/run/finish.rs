@@ -8,14 +8,17 @@ use anyhow::Result;
 
 use super::Outcome;
 use crate::classical::{self, pipeline::ClassicalRun};
+use crate::data::Frame;
 use crate::data::prepare::PreparedData;
 use crate::eval::results::{self, Results};
 use crate::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, classical_queries};
+use crate::geometry::Pose;
+use crate::record::{self, RecordingSummary, RunRecording};
 use crate::report::document::Report;
 use crate::report::figures::{self, LossCurve};
 use crate::report::table::Table;
 use crate::report::{accuracy, summary, table_i, table1, table2, table3};
-use crate::suite::Suite;
+use crate::suite::{DataSpec, Suite};
 
 /// Per-method results with their per-query results.
 pub type Evaluated = Vec<(MethodResult, Vec<QueryResult>)>;
@@ -26,6 +29,8 @@ pub struct Finished {
     pub results: Results,
     pub report: Report,
     pub report_path: PathBuf,
+    /// The Rerun recording, when the suite asks for one.
+    pub recording: Option<RecordingSummary>,
     /// Printed at the end: the accuracy of the classical methods, retrieval quality.
     pub console: String,
 }
@@ -134,17 +139,80 @@ pub fn finish(
         .map(|l| LossCurve::from_log(&l.method, &l.training_set, &l.sequence, &l.log))
         .collect();
     let figures = figures::write_all(out, &evaluated, &losses, &suite.sequences)?;
+    let recording = match suite.recording.enabled {
+        true => Some(write_recording(suite, data, &evaluated, &losses, out)?),
+        false => None,
+    };
     let (results_path, results) = results::write_run(out, suite, evaluated)?;
     let mut report = build_report(suite, data, &results, tables3(suite, &outcome.classical));
     report.figures = figures;
+    if let Some(r) = &recording {
+        report.preamble.push(format!(
+            "Rerun recording: `{}` ({:.1} MB; open it with `rerun {}`, viewer version 0.36.3).",
+            file_name(&r.path),
+            r.bytes as f64 / 1e6,
+            file_name(&r.path)
+        ));
+    }
     let report_path = report.write(out)?;
     Ok(Finished {
         results_path,
         results,
         report,
         report_path,
+        recording,
         console,
     })
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// `<out>/<suite>.rrd`: the scene (points back-projected from the training images' depth,
+/// when the data has depth), the training path, each sequence's ground truth and every
+/// method's estimates, errors and losses.
+fn write_recording(
+    suite: &Suite,
+    data: &PreparedData,
+    evaluated: &Evaluated,
+    losses: &[LossCurve],
+    out: &Path,
+) -> Result<RecordingSummary> {
+    let dataset = &data.dataset;
+    // The training path: the classical database, else the first training set (its splits
+    // for the first sequence).
+    let set = suite
+        .classical_training_sets()
+        .into_iter()
+        .next()
+        .or(suite.training_sets.first());
+    let splits = set.map_or(Vec::new(), |t| t.splits_for(&suite.sequences[0]));
+    let frames: Vec<&Frame> = splits.iter().flat_map(|s| dataset.split(s)).collect();
+    let training: Vec<Pose> = frames.iter().map(|f| f.pose).collect();
+    // A few dozen frames spread over the path are enough to show the scene's layout.
+    let step = (frames.len() / 40).max(1);
+    let sampled: Vec<&Frame> = frames.iter().step_by(step).copied().collect();
+    let spec = &suite.recording;
+    let scene = record::scene_from_depth(dataset, &sampled, spec.scene_points, suite.seed)?;
+    let path = out.join(format!("{}.rrd", suite.name));
+    record::write(
+        &path,
+        &RunRecording {
+            suite: &suite.name,
+            dataset,
+            training: &training,
+            sequences: &suite.sequences,
+            methods: evaluated,
+            losses,
+            scene: scene.as_ref(),
+            image_width: (spec.image_width > 0).then_some(spec.image_width),
+            z_up: !matches!(suite.data, DataSpec::Import(_)),
+        },
+    )
 }
 
 /// `report.md`'s tables: Table 1, Table 2, Table 3 per classical training set, Table I when
