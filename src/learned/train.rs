@@ -74,6 +74,8 @@ fn target_batch(rows: &[Vec<f32>], device: &Device) -> Tensor<2> {
     Tensor::from_data(TensorData::new(data, [rows.len(), d]), device)
 }
 
+static TRAINING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Trains a regressor on `(image, target)` pairs. Images are loaded once at the input size.
 /// With `use_prior`, an image's previous frame is the one before it in `data`.
 pub fn train(
@@ -133,7 +135,9 @@ pub fn train(
     };
     let rows: Vec<Vec<f32>> = data.iter().map(|(_, t)| target_row(t, &norm)).collect();
 
-    // Model and optimizer.
+    // Model and optimizer. burn's seeded generator (weights, dropout) is one per process: two
+    // trainings at once would draw from it in turn, and their results would depend on timing.
+    let _one_training_at_a_time = TRAINING.lock().unwrap_or_else(|e| e.into_inner());
     let device = device_for(&cfg.backend)?;
     device.seed(cfg.seed);
     let ad = device.clone().autodiff();
