@@ -9,7 +9,10 @@ use anyhow::{Context, Result};
 use rerun::components::{LineStrip3D, Position3D, Scalar, Translation3D};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
-use rerun::{LineStrips3D, Points3D, Scalars, StoreKind, TimelineName, Transform3D};
+use rerun::{
+    Component, ComponentIdentifier, LineStrips3D, Points3D, Scalars, StoreKind, TimelineName,
+    Transform3D,
+};
 
 /// The data chunks of a recording's data store (the blueprint store apart).
 #[derive(Debug, Default)]
@@ -116,47 +119,36 @@ impl Decoded {
     /// (time on `timeline`, translation) of every Transform3D logged at `entity`, by time.
     pub fn translations(&self, entity: &str, timeline: &str) -> Vec<(i64, [f32; 3])> {
         let id = Transform3D::descriptor_translation().component;
-        let Ok(tl) = TimelineName::try_new(timeline) else {
-            return Vec::new();
-        };
-        let mut out: Vec<(i64, [f32; 3])> = self
-            .at(entity)
-            .flat_map(|c| {
-                let times: Vec<i64> = c
-                    .iter_component_indices(tl, id)
-                    .map(|(t, _)| t.as_i64())
-                    .collect();
-                let values: Vec<Option<[f32; 3]>> = c
-                    .iter_component::<Translation3D>(id)
-                    .map(|row| row.first().map(|t| t.0.0))
-                    .collect();
-                times
-                    .into_iter()
-                    .zip(values)
-                    .filter_map(|(t, v)| Some((t, v?)))
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        out.sort_by_key(|(t, _)| *t);
-        out
+        self.timed::<Translation3D, _>(entity, timeline, id, |t| t.0.0)
     }
 
     /// (time on `timeline`, value) of every scalar logged at `entity`, by time.
     pub fn scalars(&self, entity: &str, timeline: &str) -> Vec<(i64, f64)> {
         let id = Scalars::descriptor_scalars().component;
+        self.timed::<Scalar, _>(entity, timeline, id, |s| s.0.0)
+    }
+
+    /// (time on `timeline`, first value of component `id`) of every row at `entity`, by time.
+    fn timed<C: Component, T>(
+        &self,
+        entity: &str,
+        timeline: &str,
+        id: ComponentIdentifier,
+        value: impl Fn(&C) -> T,
+    ) -> Vec<(i64, T)> {
         let Ok(tl) = TimelineName::try_new(timeline) else {
             return Vec::new();
         };
-        let mut out: Vec<(i64, f64)> = self
+        let mut out: Vec<(i64, T)> = self
             .at(entity)
             .flat_map(|c| {
                 let times: Vec<i64> = c
                     .iter_component_indices(tl, id)
                     .map(|(t, _)| t.as_i64())
                     .collect();
-                let values: Vec<Option<f64>> = c
-                    .iter_component::<Scalar>(id)
-                    .map(|row| row.first().map(|s| s.0.0))
+                let values: Vec<Option<T>> = c
+                    .iter_component::<C>(id)
+                    .map(|row| row.first().map(&value))
                     .collect();
                 times
                     .into_iter()

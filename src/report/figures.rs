@@ -279,6 +279,17 @@ pub fn figure5(
     Ok(Some(fig))
 }
 
+/// The results on `sequence` that have per-query results.
+fn runs_on<'a>(
+    methods: &'a [(MethodResult, Vec<QueryResult>)],
+    sequence: &str,
+) -> Vec<&'a (MethodResult, Vec<QueryResult>)> {
+    methods
+        .iter()
+        .filter(|(r, q)| r.sequence == sequence && !q.is_empty())
+        .collect()
+}
+
 /// Seed 001's Figure 6, one file per sequence (`fig6-<sequence>`): a panel per method and
 /// training set with the ground-truth positions (blue) and the estimates (red), seen along
 /// the axis the ground truth spreads least in.
@@ -289,10 +300,7 @@ pub fn figure6(
 ) -> Result<Vec<Figure>> {
     let mut figures = Vec::new();
     for seq in sequences {
-        let runs: Vec<&(MethodResult, Vec<QueryResult>)> = methods
-            .iter()
-            .filter(|(r, q)| &r.sequence == seq && !q.is_empty())
-            .collect();
+        let runs = runs_on(methods, seq);
         if runs.is_empty() {
             continue;
         }
@@ -480,10 +488,7 @@ pub fn cumulative_curves(
 ) -> Result<Vec<Figure>> {
     let mut figures = Vec::new();
     for seq in sequences {
-        let runs: Vec<&(MethodResult, Vec<QueryResult>)> = methods
-            .iter()
-            .filter(|(r, q)| &r.sequence == seq && !q.is_empty())
-            .collect();
+        let runs = runs_on(methods, seq);
         if runs.is_empty() {
             continue;
         }

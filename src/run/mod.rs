@@ -289,10 +289,7 @@ fn run_job(
             sequence,
         } => {
             let splits = suite
-                .training_sets
-                .iter()
-                .find(|t| &t.name == set)
-                .map(|t| t.splits_for(sequence))
+                .splits_of(set, sequence)
                 .context("unknown training set")?;
             let config = suite.classical.as_ref().context("no [classical]")?;
             let run = pipeline::run_cached(
@@ -382,12 +379,7 @@ fn estimated_seconds(suite: &Suite, data: &PreparedData, kind: &JobKind) -> f64 
             set,
             sequence,
         } => {
-            let splits = suite
-                .training_sets
-                .iter()
-                .find(|t| &t.name == set)
-                .map(|t| t.splits_for(sequence))
-                .unwrap_or_default();
+            let splits = suite.splits_of(set, sequence).unwrap_or_default();
             let per_image = match feature {
                 pipeline::FeatureKind::Orb => 0.01,
                 pipeline::FeatureKind::Surf => 0.04,

@@ -115,11 +115,8 @@ impl Plan {
                         .init_from_set
                         .as_ref()
                         .filter(|init| **init != set.name)
-                        .and_then(|init| suite.training_sets.iter().find(|t| &t.name == init))
-                        .and_then(|t| {
-                            let s = t.splits_for(sequence);
-                            trains.iter().find(|(sp, _)| *sp == s).map(|(_, j)| *j)
-                        });
+                        .and_then(|init| suite.splits_of(init, sequence))
+                        .and_then(|s| trains.iter().find(|(sp, _)| *sp == s).map(|(_, j)| *j));
                     let train = match trains.iter().find(|(s, _)| *s == splits) {
                         Some((_, j)) => *j,
                         None => {
@@ -263,8 +260,7 @@ impl Plan {
                     set,
                     sequence,
                 } => {
-                    let set = suite.training_sets.iter().find(|t| &t.name == set);
-                    let splits = set.map(|s| s.splits_for(sequence)).unwrap_or_default();
+                    let splits = suite.splits_of(set, sequence).unwrap_or_default();
                     let config = suite.classical.as_ref().expect("classical job");
                     let key =
                         pipeline::run_key(dataset, *feature, &splits, sequence, config, suite.seed);

@@ -151,6 +151,14 @@ impl Suite {
             .collect()
     }
 
+    /// The splits of training set `name` when evaluated on `sequence` (None: no such set).
+    pub fn splits_of(&self, name: &str, sequence: &str) -> Option<Vec<String>> {
+        self.training_sets
+            .iter()
+            .find(|t| t.name == name)
+            .map(|t| t.splits_for(sequence))
+    }
+
     /// The training sets a learned regressor is trained on: those named, else all.
     pub fn learned_training_sets<'a>(&'a self, l: &'a LearnedConfig) -> Vec<&'a TrainingSet> {
         self.training_sets
