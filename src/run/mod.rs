@@ -162,13 +162,16 @@ pub fn run_jobs(
                         if st.failed.is_some() {
                             return;
                         }
-                        let ready = todo.iter().copied().find(|i| {
-                            !st.outputs.contains_key(i)
-                                && !st.running.contains(i)
-                                && plan.jobs[*i]
-                                    .deps
-                                    .iter()
-                                    .all(|d| st.outputs.contains_key(d))
+                        // Trainings run one at a time (see `learned::train`): while one
+                        // runs, a free worker takes other work instead of waiting for it.
+                        let is_training =
+                            |i: usize| matches!(plan.jobs[i].kind, JobKind::Train { .. });
+                        let training = st.running.iter().any(|&r| is_training(r));
+                        let ready = todo.iter().copied().find(|&i| {
+                            !st.outputs.contains_key(&i)
+                                && !st.running.contains(&i)
+                                && !(training && is_training(i))
+                                && plan.jobs[i].deps.iter().all(|d| st.outputs.contains_key(d))
                         });
                         match ready {
                             Some(i) => break i,
