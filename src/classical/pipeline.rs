@@ -346,7 +346,7 @@ pub fn run_key(
 }
 
 /// [`run`] through the cache (stage `classical`, keyed by [`run_key`]): the second time, the
-/// run is read back instead of localized again. Returns whether it was cached.
+/// run is read back instead of localized again.
 #[allow(clippy::too_many_arguments)]
 pub fn run_cached(
     dataset: &Dataset,
