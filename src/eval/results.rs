@@ -176,20 +176,22 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// The file name of a method's per-query CSV: `queries-<method>-<set>-<sequence>.csv`, with
 /// the method lowercased and `/` as `-`.
 pub fn per_query_name(r: &MethodResult) -> String {
-    let clean = |s: &str| {
-        s.chars()
-            .map(|c| match c {
-                'a'..='z' | 'A'..='Z' | '0'..='9' | '-' | '_' | '.' => c,
-                _ => '-',
-            })
-            .collect::<String>()
-    };
     format!(
         "queries-{}-{}-{}.csv",
-        clean(&r.method.to_lowercase()),
-        clean(&r.training_set),
-        clean(&r.sequence)
+        file_part(&r.method.to_lowercase()),
+        file_part(&r.training_set),
+        file_part(&r.sequence)
     )
+}
+
+/// A name usable in a file name: letters, digits, `-`, `_` and `.` kept, others `-`.
+pub fn file_part(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            'a'..='z' | 'A'..='Z' | '0'..='9' | '-' | '_' | '.' => c,
+            _ => '-',
+        })
+        .collect()
 }
 
 fn cells(t: Option<&Target>) -> [String; 8] {

@@ -17,7 +17,7 @@ use plotters::prelude::*;
 use plotters::style::register_font;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::eval::results::write_atomic;
+use crate::eval::results::{file_part, write_atomic};
 use crate::eval::{Family, MethodResult, QueryResult};
 use crate::learned::{EpochRecord, TrainingLog};
 
@@ -193,16 +193,6 @@ fn push_new(v: &mut Vec<String>, s: &str) {
     if !v.iter().any(|x| x == s) {
         v.push(s.to_string());
     }
-}
-
-/// A name usable in a file name: letters, digits, `-`, `_` and `.` kept, others `-`.
-fn file_part(s: &str) -> String {
-    s.chars()
-        .map(|c| match c {
-            'a'..='z' | 'A'..='Z' | '0'..='9' | '-' | '_' | '.' => c,
-            _ => '-',
-        })
-        .collect()
 }
 
 /// Seed 001's Figure 5: mean position and rotation errors of the learned networks, one bar

@@ -268,16 +268,7 @@ pub fn build_report(
     for (set, table) in table3s {
         let file = match single {
             true => "table3".to_string(),
-            false => format!(
-                "table3-{}",
-                set.chars()
-                    .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                        c
-                    } else {
-                        '-'
-                    })
-                    .collect::<String>()
-            ),
+            false => format!("table3-{}", results::file_part(&set)),
         };
         report.add(
             format!(
