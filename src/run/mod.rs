@@ -101,7 +101,7 @@ pub fn run_jobs(
 ) -> Result<Outcome> {
     let dataset = &data.dataset;
     let keys = plan.keys(suite, dataset, cache)?;
-    let status = plan.status(suite, Some(data), cache)?;
+    let status = keys.status(cache);
     let labels = labels(suite, dataset)?;
     let todo: Vec<usize> = (1..plan.jobs.len())
         .filter(|i| !matches!(plan.jobs[*i].kind, JobKind::Report))

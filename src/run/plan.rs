@@ -319,16 +319,21 @@ impl Plan {
             *s.last_mut().expect("report") = Status::Always;
             return Ok(s);
         };
-        let keys = self.keys(suite, &data.dataset, cache)?;
-        Ok(keys
-            .stage_key
+        Ok(self.keys(suite, &data.dataset, cache)?.status(cache))
+    }
+}
+
+impl Keys {
+    /// Each job's status: whether its entry is in the cache.
+    pub fn status(&self, cache: &Cache) -> Vec<Status> {
+        self.stage_key
             .iter()
             .map(|k| match k {
                 Some((stage, key)) if cache.contains(stage, key) => Status::Cached,
                 Some(_) => Status::ToRun,
                 None => Status::Always,
             })
-            .collect())
+            .collect()
     }
 }
 
