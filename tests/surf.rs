@@ -189,16 +189,11 @@ fn print(label: &str, f: &Figures) {
 ///
 /// Precision is measured over the ratio-test matches of the image-1 keypoints that the
 /// homography maps inside image 2 (the others cannot be matched correctly); the figure over
-/// all matches is printed too. Measured here: 73% of the matches in the common region within
-/// 2.5 px (90% within 5 px), repeatability 52% (scale only: 85%, 63%). The issue asks 80%; what
-/// limits it is the detector, not the descriptor or the orientation: the wrong matches are
-/// almost all near misses (2.5-6 px) of keypoints of size 20 and up that were not re-detected
-/// within 2.5 px, and the box-filter determinant of the Hessian is not rotation covariant.
-/// Hill-climbing it at a fixed, corresponding filter size from exactly corresponding points,
-/// the two peaks are a median 0.4-0.6 px apart under the scale change alone (any size), but
-/// under the 30 degree rotation a median 0.75 px apart at sizes below 20, 2.0 px at 20-30 and
-/// 3.7 px at 30-45 (a rotation by 90 degrees, exact on the pixel grid, gives 0.01 px).
-/// The bound asserted is therefore 70%, not 80%.
+/// all matches is printed too. Measured here: 88% of the matches in the common region within
+/// 2.5 px (93% within 5 px), repeatability 66% (scale only: 91%, 71%; rotation only: 88%,
+/// 53%). Without the Gaussian relocalization (box-filter peaks only) it was 73% and 52%:
+/// the box-filter determinant is not rotation covariant, and its peaks move by a few pixels
+/// under the rotation for keypoints of size 20 and up.
 #[test]
 fn homography_rotation_scale_brightness() {
     let img = atrium_view();
@@ -232,9 +227,9 @@ fn homography_rotation_scale_brightness() {
         100.0 * f.repeatability
     );
     assert!(f.matches >= 100, "too few matches: {}", f.matches);
-    assert!(f.precision >= 0.70, "match precision {:.3}", f.precision);
+    assert!(f.precision >= 0.80, "match precision {:.3}", f.precision);
     assert!(
-        f.repeatability > 0.45,
+        f.repeatability > 0.55,
         "repeatability {:.3}",
         f.repeatability
     );

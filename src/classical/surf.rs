@@ -23,20 +23,30 @@
 //!    octaves better than a fit on the grid samples (on the rotation + scale test pair, match
 //!    precision 65% -> 72%). The sign of the Laplacian (`Dxx + Dyy`) is kept
 //!    ([`SurfKeypoint::laplacian`]).
-//! 4. Orientation: Haar wavelet responses of side `4s` at the points of a grid of step `s/2`
+//! 4. Relocalization (our addition, after the cap on the number of keypoints): each keypoint
+//!    moves to the nearest peak of the determinant of the Hessian of the image smoothed by a
+//!    Gaussian of its scale `s`, with second derivatives by central differences. The box
+//!    filters' determinant is not rotation covariant: climbing it at corresponding filter
+//!    sizes from exactly corresponding points of an image and its rotation by 30 degrees,
+//!    the two peaks lie a median 0.75 px apart at sizes below 20, 2.0 px at 20-30 and 3.7 px
+//!    at 30-45 (0.01 px under a rotation by 90 degrees, 0.4-0.6 px under a scale change
+//!    alone). On the rotation + scale + brightness test pair this step raises the share of
+//!    ratio-test matches within 2.5 px from 73% to 88% and the repeatability from 52% to 66%,
+//!    for about 10% more extraction time. Detection, scale and response stay Bay et al.'s.
+//! 5. Orientation: Haar wavelet responses of side `4s` at the points of a grid of step `s/2`
 //!    (the paper: `s`; the finer grid is less sensitive to rotation) inside a circle of radius
 //!    `6s`, weighted by a Gaussian of sigma `2s`; the sums of the responses inside a sliding
 //!    window of angle pi/3 (moved in steps of 1 degree over the responses summed in 1-degree
 //!    bins) give candidate vectors and the longest one gives the orientation.
-//! 5. Descriptor: a `20s` square window along the orientation, 4x4 subregions, each with
+//! 6. Descriptor: a `20s` square window along the orientation, 4x4 subregions, each with
 //!    5x5 samples (step `s`) of Haar responses of side `2s` expressed in the window's frame
 //!    and Gaussian-weighted (sigma `3.3s`); each subregion gives
 //!    `(sum dx, sum dy, sum |dx|, sum |dy|)`, and the 64 values are scaled to unit length.
 //!    Layout: subregion (row r, column c) fills entries `4 * (4r + c) ..`, c running along
 //!    the orientation (dx) and r across it (dy, 90 degrees clockwise on screen).
-//!    U-SURF (`upright`) skips step 4 and uses orientation 0 (reported as angle -1).
+//!    U-SURF (`upright`) skips step 5 and uses orientation 0 (reported as angle -1).
 //!
-//! The sampling positions and Haar sizes of steps 4 and 5 are not rounded to whole pixels:
+//! The sampling positions and Haar sizes of steps 5 and 6 are not rounded to whole pixels:
 //! box sums at fractional coordinates are read from the integral image by bilinear
 //! interpolation, which is the exact area integral of the image seen as piecewise constant
 //! over its pixels. A Haar response whose box leaves the image counts as zero.
@@ -122,6 +132,7 @@ pub fn detect_and_describe_with_laplacian(
 ) -> (Vec<SurfKeypoint>, Descriptors) {
     let integral = Integral::new(image);
     let mut kps = detect_on(&integral, config);
+    relocalize_all(image, &mut kps);
     let data: Vec<f32> = kps
         .par_iter_mut()
         .flat_map_iter(|k| {
@@ -151,10 +162,130 @@ pub fn detect_and_describe_with_laplacian(
     )
 }
 
-/// Detection only (Fast-Hessian), strongest first, capped at `max_features`; the angle of
-/// every keypoint is -1 (no orientation computed).
+/// Detection only (Fast-Hessian, then relocalization), strongest first, capped at
+/// `max_features`; the angle of every keypoint is -1 (no orientation computed).
 pub fn detect(image: &image::GrayImage, config: &SurfConfig) -> Vec<SurfKeypoint> {
-    detect_on(&Integral::new(image), config)
+    let mut kps = detect_on(&Integral::new(image), config);
+    relocalize_all(image, &mut kps);
+    kps
+}
+
+/// Moves every keypoint to the nearest peak of the determinant of the Hessian of the image
+/// smoothed by a Gaussian of the keypoint's scale (see [`relocalize`]); a keypoint that
+/// cannot be relocalized keeps its box-filter position.
+fn relocalize_all(image: &image::GrayImage, kps: &mut [SurfKeypoint]) {
+    kps.par_iter_mut().for_each(|k| {
+        let kp = &mut k.keypoint;
+        if let Some((x, y)) = relocalize(image, kp.x as f64, kp.y as f64, kp.size as f64) {
+            (kp.x, kp.y) = (x as f32, y as f32);
+        }
+    });
+}
+
+/// The local maximum of det(H) = Lxx Lyy - Lxy^2 nearest to (x, y), where the second
+/// derivatives are central differences of the image smoothed by a Gaussian of sigma
+/// `1.2 * size / 9` (the scale of the box filter that found the keypoint). The climb goes
+/// pixel by pixel to the highest of the 8 neighbours, and a quadratic fit gives the sub-pixel
+/// offset. None when the smoothing window leaves the image or the climb leaves a window of
+/// `max(3, ceil(sigma) + 2)` pixels around the start.
+///
+/// Why: the box filters' determinant is not rotation covariant, so its peaks move under an
+/// in-plane rotation by up to several pixels for large keypoints (see the module doc); the
+/// Gaussian determinant is.
+fn relocalize(image: &image::GrayImage, x: f64, y: f64, size: f64) -> Option<(f64, f64)> {
+    let sigma = 1.2 * size / 9.0;
+    let radius = (3.0 * sigma).ceil() as isize;
+    let window = (sigma.ceil() as isize + 2).max(3);
+    let (cx, cy) = (x.round() as isize, y.round() as isize);
+    // Smoothed values are needed one pixel beyond the window, for the differences.
+    let reach = window + 1;
+    let (w, h) = (image.width() as isize, image.height() as isize);
+    if cx - reach - radius < 0 || cy - reach - radius < 0 {
+        return None;
+    }
+    if cx + reach + radius >= w || cy + reach + radius >= h {
+        return None;
+    }
+    let weights: Vec<f64> = (-radius..=radius)
+        .map(|i| (-((i * i) as f64) / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let total: f64 = weights.iter().sum();
+    let smooth = |values: &mut dyn Iterator<Item = f64>| -> f64 {
+        values.zip(&weights).map(|(v, g)| v * g).sum::<f64>() / total
+    };
+    // Separable smoothing: rows first (only the columns the window needs), then columns.
+    let inner = 2 * reach + 1;
+    let rows = inner + 2 * radius;
+    let raw = image.as_raw();
+    let pixel = |px: isize, py: isize| raw[(py * w + px) as usize] as f64;
+    let mut by_row = vec![0.0f64; (rows * inner) as usize];
+    for r in 0..rows {
+        let py = cy - reach - radius + r;
+        for q in 0..inner {
+            let x0 = cx - reach + q - radius;
+            by_row[(r * inner + q) as usize] =
+                smooth(&mut (0..2 * radius + 1).map(|k| pixel(x0 + k, py)));
+        }
+    }
+    let mut blurred = vec![0.0f64; (inner * inner) as usize];
+    for qy in 0..inner {
+        for qx in 0..inner {
+            blurred[(qy * inner + qx) as usize] =
+                smooth(&mut (0..2 * radius + 1).map(|k| by_row[((qy + k) * inner + qx) as usize]));
+        }
+    }
+    // b(dx, dy): the smoothed image at offset (dx, dy) from (cx, cy), |dx|, |dy| <= reach.
+    let b = |dx: isize, dy: isize| blurred[((dy + reach) * inner + dx + reach) as usize];
+    let det = |dx: isize, dy: isize| {
+        let lxx = b(dx + 1, dy) - 2.0 * b(dx, dy) + b(dx - 1, dy);
+        let lyy = b(dx, dy + 1) - 2.0 * b(dx, dy) + b(dx, dy - 1);
+        let lxy =
+            (b(dx + 1, dy + 1) - b(dx - 1, dy + 1) - b(dx + 1, dy - 1) + b(dx - 1, dy - 1)) / 4.0;
+        lxx * lyy - lxy * lxy
+    };
+    let side = 2 * window + 1;
+    let dets: Vec<f64> = (0..side * side)
+        .map(|i| det(i % side - window, i / side - window))
+        .collect();
+    let d = |dx: isize, dy: isize| dets[((dy + window) * side + dx + window) as usize];
+    let (mut px, mut py) = (0isize, 0isize);
+    loop {
+        if px.abs() >= window || py.abs() >= window {
+            return None;
+        }
+        let mut best = (px, py);
+        for ny in py - 1..=py + 1 {
+            for nx in px - 1..=px + 1 {
+                if d(nx, ny) > d(best.0, best.1) {
+                    best = (nx, ny);
+                }
+            }
+        }
+        if best == (px, py) {
+            break;
+        }
+        (px, py) = best;
+    }
+    // Quadratic fit through the 3x3 values around the maximum; the offset stays inside its
+    // pixel (a fit that points further is a flat or skewed peak, where the pixel is better).
+    let c = d(px, py);
+    let (gx, gy) = (
+        (d(px + 1, py) - d(px - 1, py)) / 2.0,
+        (d(px, py + 1) - d(px, py - 1)) / 2.0,
+    );
+    let hxx = d(px + 1, py) + d(px - 1, py) - 2.0 * c;
+    let hyy = d(px, py + 1) + d(px, py - 1) - 2.0 * c;
+    let hxy = (d(px + 1, py + 1) - d(px - 1, py + 1) - d(px + 1, py - 1) + d(px - 1, py - 1)) / 4.0;
+    let hdet = hxx * hyy - hxy * hxy;
+    let (ox, oy) = if hdet > 0.0 && hxx < 0.0 {
+        (
+            ((gy * hxy - gx * hyy) / hdet).clamp(-0.5, 0.5),
+            ((gx * hxy - gy * hxx) / hdet).clamp(-0.5, 0.5),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    Some(((cx + px) as f64 + ox, (cy + py) as f64 + oy))
 }
 
 /// Integral image: `at(x, y)` = sum of the pixels of columns < x and rows < y.
