@@ -6,7 +6,7 @@ use std::cell::Cell;
 use burn::module::Module;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
-use burn::nn::{BatchNorm, BatchNormConfig, Linear, LinearConfig, PaddingConfig2d};
+use burn::nn::{BatchNorm, BatchNormConfig, Initializer, Linear, LinearConfig, PaddingConfig2d};
 use burn::tensor::module::adaptive_avg_pool2d;
 use burn::tensor::{Device, Tensor, activation};
 
@@ -125,6 +125,22 @@ impl ConvSpec {
         self.act = act;
         self
     }
+    /// He initialization (normal, gain sqrt 2, fan in) for a ReLU-family conv without batch
+    /// norm; burn's default otherwise. Burn's default (PyTorch's: variance 1 / (3 fan_in))
+    /// divides the signal's variance by 6 at every ReLU layer, so a plain stack such as
+    /// VGG16 (13 convs) or SqueezeNet (17) starts with features that no longer depend on the
+    /// input (SqueezeNet on NoRot then stayed at the mean prediction, 2.2 m, for 20 epochs).
+    fn initializer(&self) -> Initializer {
+        let relu_family = matches!(self.act, Act::Relu | Act::Relu6 | Act::Leaky);
+        if self.bn || !relu_family {
+            return Conv2dConfig::new([1, 1], [1, 1]).initializer;
+        }
+        Initializer::KaimingNormal {
+            gain: std::f64::consts::SQRT_2,
+            fan_out_only: false,
+        }
+    }
+
     pub fn init(self, device: &Device) -> ConvBn {
         let p = self.k / 2;
         let conv = Conv2dConfig::new([self.cin, self.cout], [self.k, self.k])
@@ -132,6 +148,7 @@ impl ConvSpec {
             .with_groups(self.groups)
             .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
             .with_bias(!self.bn)
+            .with_initializer(self.initializer())
             .init(device);
         let bn = self
             .bn
