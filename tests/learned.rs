@@ -1,5 +1,5 @@
 //! Learned regressors: shapes, CBAM by hand, the learned loss's gradient, a small fit,
-//! checkpoints.
+//! checkpoints, input-dependent features at initialization.
 
 use std::path::{Path, PathBuf};
 
@@ -66,6 +66,45 @@ fn every_backbone_gives_its_feature_length_and_the_model_seven_outputs() {
     let m = Regressor::new(&cfg, &device);
     let x = Tensor::<4>::zeros([3, 3, 32, 32], &device);
     assert_eq!(m.forward(x.clone(), Some(x),).dims(), [3, 4]);
+}
+
+/// At initialization every backbone's features must depend on its input. Burn's default conv
+/// initialization divides the variance by 6 at every ReLU layer, which left the plain stacks
+/// without batch norm (VGG16: 13 convs, SqueezeNet: 17) with the same features for every
+/// image (VGG16: relative spread 7e-5 against 9e-2 now), and they trained to the mean.
+#[test]
+fn every_backbone_starts_with_input_dependent_features() {
+    let device = Device::flex();
+    device.seed(3);
+    let batch = 4;
+    for kind in BackboneKind::ALL {
+        let backbone = Backbone::new(kind, 0.25, &device);
+        let x = Tensor::<4>::random(
+            [batch, 3, 48, 64],
+            burn::tensor::Distribution::Normal(0.0, 1.0),
+            &device,
+        );
+        let f = to_vec(backbone.forward(x));
+        let d = f.len() / batch;
+        let (mut spread, mut magnitude) = (0.0f64, 0.0f64);
+        for j in 0..d {
+            let column: Vec<f64> = (0..batch).map(|i| f[i * d + j] as f64).collect();
+            let mean = column.iter().sum::<f64>() / batch as f64;
+            let var = column.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / batch as f64;
+            spread += var.sqrt();
+            magnitude += column.iter().map(|v| v.abs()).sum::<f64>() / batch as f64;
+        }
+        let relative = spread / magnitude.max(1e-30);
+        println!(
+            "{}: relative spread of the features across images {relative:.2e}",
+            kind.name()
+        );
+        assert!(
+            relative > 0.02,
+            "{}: features hardly depend on the input at initialization (relative spread {relative:.2e})",
+            kind.name()
+        );
+    }
 }
 
 #[test]
