@@ -32,7 +32,9 @@
 //!    at 30-45 (0.01 px under a rotation by 90 degrees, 0.4-0.6 px under a scale change
 //!    alone). On the rotation + scale + brightness test pair this step raises the share of
 //!    ratio-test matches within 2.5 px from 73% to 88% and the repeatability from 52% to 66%,
-//!    for about 10% more extraction time. Detection, scale and response stay Bay et al.'s.
+//!    at some cost (one-thread medians of five interleaved runs of the `timing` test on a loaded
+//!    machine: 89 -> 126 ms per 640 x 480 image; U-SURF 59 -> 78 ms). Detection, scale and
+//!    response stay Bay et al.'s.
 //! 5. Orientation: Haar wavelet responses of side `4s` at the points of a grid of step `s/2`
 //!    (the paper: `s`; the finer grid is less sensitive to rotation) inside a circle of radius
 //!    `6s`, weighted by a Gaussian of sigma `2s`; the sums of the responses inside a sliding
@@ -210,28 +212,31 @@ fn relocalize(image: &image::GrayImage, x: f64, y: f64, size: f64) -> Option<(f6
         .map(|i| (-((i * i) as f64) / (2.0 * sigma * sigma)).exp())
         .collect();
     let total: f64 = weights.iter().sum();
-    let smooth = |values: &mut dyn Iterator<Item = f64>| -> f64 {
-        values.zip(&weights).map(|(v, g)| v * g).sum::<f64>() / total
-    };
-    // Separable smoothing: rows first (only the columns the window needs), then columns.
+    let weights: Vec<f64> = weights.iter().map(|g| g / total).collect();
+    let dot = |values: &[f64]| -> f64 { values.iter().zip(&weights).map(|(v, g)| v * g).sum() };
+    // Separable smoothing: rows first (only the columns the window needs, stored column by
+    // column so that the second pass reads contiguous values), then columns.
     let inner = 2 * reach + 1;
     let rows = inner + 2 * radius;
+    let taps = (2 * radius + 1) as usize;
     let raw = image.as_raw();
-    let pixel = |px: isize, py: isize| raw[(py * w + px) as usize] as f64;
-    let mut by_row = vec![0.0f64; (rows * inner) as usize];
+    let mut row = vec![0.0f64; (inner + 2 * radius) as usize];
+    let mut by_column = vec![0.0f64; (rows * inner) as usize];
     for r in 0..rows {
-        let py = cy - reach - radius + r;
-        for q in 0..inner {
-            let x0 = cx - reach + q - radius;
-            by_row[(r * inner + q) as usize] =
-                smooth(&mut (0..2 * radius + 1).map(|k| pixel(x0 + k, py)));
+        let start = ((cy - reach - radius + r) * w + cx - reach - radius) as usize;
+        let n = row.len();
+        for (v, &p) in row.iter_mut().zip(&raw[start..start + n]) {
+            *v = p as f64;
+        }
+        for q in 0..inner as usize {
+            by_column[q * rows as usize + r as usize] = dot(&row[q..q + taps]);
         }
     }
     let mut blurred = vec![0.0f64; (inner * inner) as usize];
-    for qy in 0..inner {
-        for qx in 0..inner {
-            blurred[(qy * inner + qx) as usize] =
-                smooth(&mut (0..2 * radius + 1).map(|k| by_row[((qy + k) * inner + qx) as usize]));
+    for qy in 0..inner as usize {
+        for qx in 0..inner as usize {
+            let column = &by_column[qx * rows as usize + qy..];
+            blurred[qy * inner as usize + qx] = dot(&column[..taps]);
         }
     }
     // b(dx, dy): the smoothed image at offset (dx, dy) from (cx, cy), |dx|, |dy| <= reach.
