@@ -49,6 +49,10 @@ enum Command {
         /// Where runs write (`<reports>/<suite>/`).
         #[arg(long, default_value = "reports")]
         reports: PathBuf,
+        /// Train every learned regressor this many times (seeds `seed`, `seed + 1`, ...),
+        /// instead of the suite's `repeats`: the spread that `bench compare` tests against.
+        #[arg(long)]
+        repeats: Option<usize>,
         #[command(flatten)]
         after: AfterRun,
     },
@@ -70,6 +74,10 @@ enum Command {
         /// Take the tolerances from this suite's `[compare]` table.
         #[arg(long)]
         suite: Option<PathBuf>,
+        /// Compare row by row even when the runs come from different suites (to see what a
+        /// deliberate change of the suite did).
+        #[arg(long)]
+        across_suites: bool,
         #[command(flatten)]
         tolerances: ToleranceFlags,
     },
@@ -157,6 +165,9 @@ struct ToleranceFlags {
     /// Tolerance on the within-(0.5 m, 5°) share, percentage points (default 1).
     #[arg(long)]
     tol_fraction_pp: Option<f64>,
+    /// Family-wise confidence of the tests (default 0.95).
+    #[arg(long)]
+    confidence: Option<f64>,
 }
 
 impl ToleranceFlags {
@@ -166,6 +177,7 @@ impl ToleranceFlags {
         t.position_m = self.tol_position_m.unwrap_or(t.position_m);
         t.rotation_deg = self.tol_rotation_deg.unwrap_or(t.rotation_deg);
         t.fraction_pp = self.tol_fraction_pp.unwrap_or(t.fraction_pp);
+        t.confidence = self.confidence.unwrap_or(t.confidence);
         t
     }
 }
@@ -200,9 +212,16 @@ fn run(cli: Cli) -> Result<i32> {
             shard,
             jobs,
             reports,
+            repeats,
             after,
         } => {
-            let suite = Suite::load(&suite)?;
+            let mut suite = Suite::load(&suite)?;
+            if let Some(n) = repeats {
+                anyhow::ensure!(n > 0, "--repeats must be at least 1");
+                for l in &mut suite.learned {
+                    l.repeats = n;
+                }
+            }
             let data = prepare_reporting(&suite, &cache, cli.quiet)?;
             print_table1(&suite, &data);
             let plan = Plan::new(&suite);
@@ -271,6 +290,7 @@ fn run(cli: Cli) -> Result<i32> {
             baseline,
             new,
             suite,
+            across_suites,
             tolerances,
         } => {
             let suite_tol = match suite {
@@ -278,6 +298,7 @@ fn run(cli: Cli) -> Result<i32> {
                 None => None,
             };
             let tol = tolerances.apply(suite_tol);
+            tol.check()?;
             let (base, new) = match (read_comparable(&baseline)?, read_comparable(&new)?) {
                 (Ok(b), Ok(n)) => (b, n),
                 (Err(message), _) | (_, Err(message)) => {
@@ -285,7 +306,7 @@ fn run(cli: Cli) -> Result<i32> {
                     return Ok(Verdict::NotComparable.exit_code());
                 }
             };
-            let c = compare::compare(&base, &new, &tol);
+            let c = compare::compare(&base, &new, &tol, across_suites);
             print!("{}", c.text);
             return Ok(c.verdict.exit_code());
         }
@@ -376,8 +397,12 @@ fn report_and_compare(
                 Verdict::NotComparable.exit_code()
             }
             Ok(base) => {
-                let c =
-                    compare::compare(&base, &done.results, &after.tolerances.apply(suite.compare));
+                let c = compare::compare(
+                    &base,
+                    &done.results,
+                    &after.tolerances.apply(suite.compare),
+                    false,
+                );
                 print!("{}", c.text);
                 c.verdict.exit_code()
             }

@@ -8,7 +8,8 @@ use std::process::Command;
 use locbench::eval::compare::{Tolerances, error_regressed, fraction_regressed};
 use locbench::eval::results::{FORMAT, Machine, Results};
 use locbench::eval::{
-    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, mean, median, percentile, summarize,
+    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, mean, median, percentile,
+    summarize,
 };
 use locbench::geometry::Pose;
 use locbench::learned::Target;
@@ -158,34 +159,67 @@ fn query_results_measure_errors_and_failures() {
     assert!(close(r.all.median_position_m, 2.5));
 }
 
-/// A results file with two methods, one of them with a failure (infinite mean).
-fn sample(hash: &str) -> Results {
-    let q = |x: f64, ok: bool| {
-        QueryResult::new(
-            format!("{x}.png"),
-            Target::Pose(pose(0.0, 0.0)),
-            ok.then(|| Target::Pose(pose(x, 1.0))),
-            false,
-        )
-    };
-    let a = MethodResult::new(
-        "pnp/SIFT".into(),
-        Family::Classical,
+/// A row whose query `i` has the errors `errors[i]` (None: not localized).
+fn row(method: &str, family: Family, seq: &str, errors: &[Option<(f64, f64)>]) -> MethodResult {
+    let queries: Vec<QueryResult> = errors
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            QueryResult::new(
+                format!("q{i}.png"),
+                Target::Pose(pose(0.0, 0.0)),
+                e.map(|(p, r)| Target::Pose(pose(p, r))),
+                false,
+            )
+        })
+        .collect();
+    MethodResult::new(
+        method.into(),
+        family,
         "Real".into(),
-        "medium".into(),
-        &[q(0.1, true), q(0.3, true), q(1.0, true), q(0.0, false)],
+        seq.into(),
+        &queries,
         &DEFAULT_THRESHOLDS,
-    );
-    let mut b = MethodResult::new(
-        "squeezeposenet".into(),
-        Family::Learned,
-        "Real".into(),
-        "low".into(),
-        &[q(2.0, true), q(4.0, true), q(0.4, true)],
-        &DEFAULT_THRESHOLDS,
-    );
-    b.training_seconds = Some(12.5);
-    b.inference_ms_per_image = Some(3.25);
+    )
+}
+
+/// The classical row of [`sample`]: 12 queries, 0.1 to 1.1 m and 1 to 6° (5 of them within
+/// 0.5 m and 5°), the last one not localized; each error scaled by `fp` and `fr`.
+fn classical(fp: f64, fr: f64) -> MethodResult {
+    let errors: Vec<Option<(f64, f64)>> = (0..12)
+        .map(|i| (i < 11).then(|| (0.1 * (i + 1) as f64 * fp, (1.0 + 0.5 * i as f64) * fr)))
+        .collect();
+    row("pnp/SIFT", Family::Classical, "medium", &errors)
+}
+
+/// The learned row of [`sample`]: a network and, with `repeats`, the medians of six seeds
+/// around 2 m (spread 0.1 m), moved by `shift` metres.
+fn learned(shift: f64, repeats: bool) -> MethodResult {
+    let errors: Vec<Option<(f64, f64)>> = (0..12)
+        .map(|i| Some((1.0 + 0.2 * i as f64 + shift, 10.0 + i as f64)))
+        .collect();
+    let mut r = row("squeezeposenet", Family::Learned, "low", &errors);
+    r.training_seconds = Some(12.5);
+    r.inference_ms_per_image = Some(3.25);
+    if repeats {
+        let figures: Vec<RepeatFigures> = [0.0, 0.1, -0.1, 0.15, -0.05, -0.1]
+            .iter()
+            .enumerate()
+            .map(|(seed, d)| RepeatFigures {
+                seed: seed as u64,
+                median_position_m: 2.1 + d + shift,
+                median_rotation_deg: 15.5 + 10.0 * d,
+                mean_position_m: 2.1 + d + shift,
+                mean_rotation_deg: 15.5 + 10.0 * d,
+                within: 0.0,
+            })
+            .collect();
+        r = r.with_repeats(figures);
+    }
+    r
+}
+
+fn results(hash: &str, methods: Vec<MethodResult>) -> Results {
     Results {
         format: FORMAT,
         suite: "smoke".into(),
@@ -195,8 +229,14 @@ fn sample(hash: &str) -> Results {
         git_dirty: None,
         seed: 7,
         machine: Machine::current(),
-        methods: vec![a, b],
+        methods,
     }
+}
+
+/// A results file with a classical row (one failure: an infinite mean) and a learned row
+/// with six repeats.
+fn sample(hash: &str) -> Results {
+    results(hash, vec![classical(1.0, 1.0), learned(0.0, true)])
 }
 
 #[test]
@@ -265,58 +305,138 @@ fn write(dir: &Path, name: &str, r: &Results) -> String {
 }
 
 #[test]
-fn compare_passes_on_identical_and_better_results_and_fails_on_worse() {
+fn compare_pairs_deterministic_rows_query_by_query() {
     let dir = tempfile::tempdir().unwrap();
     let base = write(dir.path(), "base.json", &sample("abc"));
+    let with = |c: MethodResult, name: &str| {
+        write(
+            dir.path(),
+            name,
+            &results("abc", vec![c, learned(0.0, true)]),
+        )
+    };
 
     let (code, out, err) = bench(&["compare", &base, &base]);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("PASS"), "{out}");
-    assert!(out.contains("| pnp/SIFT | Real | medium |"), "{out}");
+    assert!(
+        out.contains("| pnp/SIFT | Real | medium |") && out.contains("ok (identical)"),
+        "{out}"
+    );
+    assert!(out.contains("machines: the same"), "{out}");
 
-    let mut better = sample("abc");
-    better.methods[0].all.median_position_m *= 0.5;
-    better.methods[1].within[1].fraction += 0.2;
-    let better = write(dir.path(), "better.json", &better);
+    let better = with(classical(0.5, 0.9), "better.json");
     let (code, out, _) = bench(&["compare", &base, &better]);
     assert_eq!(code, 0, "{out}");
 
-    // 10% worse median position: beyond 5%, within a relative tolerance of 20%.
-    let mut worse = sample("abc");
-    worse.methods[1].all.median_position_m *= 1.10;
-    let worse = write(dir.path(), "worse.json", &worse);
+    // Every query 10% farther: 11 of 11 worse (Wilcoxon p = 1/2048) and 10% beyond the
+    // 5% tolerance. With a 20% tolerance it is certain but too small to count.
+    let worse = with(classical(1.10, 1.0), "worse.json");
     let (code, out, _) = bench(&["compare", &base, &worse]);
     assert_eq!(code, 2, "{out}");
     assert!(
         out.contains("REGRESSED (position)") && out.contains("REGRESSION"),
         "{out}"
     );
+    assert!(out.contains("paired over 12 queries"), "{out}");
+    assert!(out.contains("p 0.0005 *"), "{out}");
     let (code, out, _) = bench(&["compare", &base, &worse, "--tol-relative", "0.2"]);
     assert_eq!(code, 0, "{out}");
 
-    // 3% worse: within the default tolerance.
-    let mut slightly = sample("abc");
-    slightly.methods[1].all.median_rotation_deg *= 1.03;
-    let slightly = write(dir.path(), "slightly.json", &slightly);
+    // 3% worse rotation on every query: significant, within the 5% tolerance.
+    let slightly = with(classical(1.0, 1.03), "slightly.json");
     assert_eq!(bench(&["compare", &base, &slightly]).0, 0);
 
-    // 2 percentage points fewer within (0.5 m, 5°).
-    let mut fewer = sample("abc");
-    fewer.methods[0].within[1].fraction -= 0.02;
-    let fewer = write(dir.path(), "fewer.json", &fewer);
-    let (code, out, _) = bench(&["compare", &base, &fewer]);
-    assert_eq!(code, 2, "{out}");
-    assert!(out.contains("REGRESSED (within)"), "{out}");
-    assert_eq!(
-        bench(&["compare", &base, &fewer, "--tol-fraction-pp", "3"]).0,
-        0
+    // Two queries near the median much worse: the median moves from 0.65 to 0.85 m, far
+    // beyond the tolerance, but two queries of twelve are no evidence (p = 1/4).
+    let mut errors: Vec<Option<(f64, f64)>> = (0..12)
+        .map(|i| (i < 11).then(|| (0.1 * (i + 1) as f64, 1.0 + 0.5 * i as f64)))
+        .collect();
+    errors[5] = Some((0.9, 3.5));
+    errors[6] = Some((1.0, 4.0));
+    let two = with(
+        row("pnp/SIFT", Family::Classical, "medium", &errors),
+        "two.json",
     );
+    let (code, out, _) = bench(&["compare", &base, &two]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("p 0.2500"), "{out}");
 
-    // An infinite median (half the queries failed) where it was finite.
-    let mut failing = sample("abc");
-    failing.methods[0].all.median_rotation_deg = INF;
-    let failing = write(dir.path(), "failing.json", &failing);
-    assert_eq!(bench(&["compare", &base, &failing]).0, 2);
+    // Six queries no longer localized: worse in all three metrics.
+    let errors: Vec<Option<(f64, f64)>> = (0..12)
+        .map(|i| (i < 5).then(|| (0.1 * (i + 1) as f64, 1.0 + 0.5 * i as f64)))
+        .collect();
+    let failing = with(
+        row("pnp/SIFT", Family::Classical, "medium", &errors),
+        "failing.json",
+    );
+    let (code, out, _) = bench(&["compare", &base, &failing]);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("REGRESSED (position, rotation)"), "{out}");
+}
+
+#[test]
+fn compare_decides_learned_rows_by_their_repeats() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &sample("abc"));
+    let with = |l: MethodResult, name: &str| {
+        write(
+            dir.path(),
+            name,
+            &results("abc", vec![classical(1.0, 1.0), l]),
+        )
+    };
+    // 0.12 m worse on average (5.7%, beyond the 5% tolerance), about the seeds' own spread
+    // (sd 0.105 m): t = 1.98 on 10 degrees of freedom, p = 0.038, not significant once
+    // Holm divides 5% among the row's three tests.
+    let noisy = with(learned(0.12, true), "noisy.json");
+    let (code, out, _) = bench(&["compare", &base, &noisy]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("t-test over 6 + 6 repeats"), "{out}");
+    // 1 m worse: ten standard deviations.
+    let shifted = with(learned(1.0, true), "shifted.json");
+    let (code, out, _) = bench(&["compare", &base, &shifted]);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("REGRESSED (position)"), "{out}");
+    // One network against six: the baseline's spread still says what noise is.
+    let (code, out, _) = bench(&["compare", &with(learned(1.0, false), "one.json"), &base]);
+    assert_eq!(code, 0, "{out}");
+    let (code, out, _) = bench(&["compare", &base, &with(learned(1.0, false), "one.json")]);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("t-test over 6 + 1 repeats"), "{out}");
+    // One network on each side: the noise is unknown, so the row is shown but not tested.
+    let a = write(
+        dir.path(),
+        "a.json",
+        &results("abc", vec![learned(0.0, false)]),
+    );
+    let b = write(
+        dir.path(),
+        "b.json",
+        &results("abc", vec![learned(1.0, false)]),
+    );
+    let (code, out, _) = bench(&["compare", &a, &b]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("not tested") && out.contains("repeats"),
+        "{out}"
+    );
+}
+
+#[test]
+fn compare_names_the_machines_that_differ() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &sample("abc"));
+    let mut other = sample("abc");
+    other.machine.cpu_model = Some("AMD EPYC 7B13".into());
+    other.machine.simd = Some("avx2".into());
+    let other = write(dir.path(), "other.json", &other);
+    let (code, out, _) = bench(&["compare", &base, &other]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("machines differ") && out.contains("AMD EPYC 7B13"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -331,6 +451,10 @@ fn compare_reports_other_suites_and_missing_methods_as_not_comparable() {
         "{out}"
     );
     assert!(!out.contains("PASS"), "{out}");
+    // Asked to, it compares across suites row by row.
+    let (code, out, _) = bench(&["compare", &base, &other, "--across-suites"]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("compared across suites"), "{out}");
 
     let mut missing = sample("abc");
     missing.methods.pop();
@@ -382,8 +506,7 @@ fn a_suite_sets_tolerances_without_changing_its_hash() {
     let suite = dir.path().join("tuned.toml");
     std::fs::write(&suite, &with).unwrap();
     let base = write(dir.path(), "base.json", &sample("abc"));
-    let mut worse = sample("abc");
-    worse.methods[1].all.median_position_m *= 1.10;
+    let worse = results("abc", vec![classical(1.10, 1.0), learned(0.0, true)]);
     let worse = write(dir.path(), "worse.json", &worse);
     assert_eq!(bench(&["compare", &base, &worse]).0, 2);
     let (code, out, _) = bench(&["compare", &base, &worse, "--suite", suite.to_str().unwrap()]);

@@ -34,34 +34,51 @@ fn the_atrium_plan_trains_each_distinct_set_once_and_starts_augmented_sets_from_
     let suite = Suite::load(&suite_file("atrium.toml")).unwrap();
     let plan = Plan::new(&suite);
     let count = |f: fn(&JobKind) -> bool| plan.jobs.iter().filter(|j| f(&j.kind)).count();
+    assert!(suite.learned.iter().all(|l| l.repeats == 3));
     // 3 features x 1 database x 2 sequences.
     assert_eq!(count(|k| matches!(k, JobKind::Classical { .. })), 6);
-    // Per network: Real once (the same splits for both sequences), the four other sets per
-    // sequence.
+    // Per network and repeat: Real once (the same splits for both sequences), the four
+    // other sets per sequence.
     assert_eq!(
         count(|k| matches!(k, JobKind::Train { .. })),
-        2 * (1 + 4 * 2)
+        2 * 3 * (1 + 4 * 2)
     );
-    // 2 networks x 5 sets x 2 sequences.
-    assert_eq!(count(|k| matches!(k, JobKind::Predict { .. })), 20);
+    // 2 networks x 3 repeats x 5 sets x 2 sequences.
+    assert_eq!(count(|k| matches!(k, JobKind::Predict { .. })), 60);
     for (i, job) in plan.jobs.iter().enumerate() {
         assert!(
             job.deps.iter().all(|&d| d < i),
             "{} runs after its deps",
             job.name
         );
-        if let JobKind::Train { set, init, .. } = &job.kind {
+        if let JobKind::Train {
+            set, init, repeat, ..
+        } = &job.kind
+        {
+            // A repeat starts from the same repeat on Real.
+            let r = *repeat;
             match init {
                 None => assert_eq!(set, "Real", "{}", job.name),
                 Some(j) => assert!(
-                    matches!(&plan.jobs[*j].kind, JobKind::Train { set, .. } if set == "Real"),
+                    matches!(&plan.jobs[*j].kind, JobKind::Train { set, repeat, .. } if set == "Real" && *repeat == r),
                     "{} starts from Real",
                     job.name
                 ),
             }
         }
+        if let JobKind::Predict { train, repeat, .. } = &job.kind {
+            assert!(
+                matches!(plan.jobs[*train].kind, JobKind::Train { repeat: r, .. } if r == *repeat)
+            );
+        }
     }
     assert!(matches!(plan.jobs.last().unwrap().kind, JobKind::Report));
+    // Repeats say how a suite is measured, not what it measures: the hash ignores them.
+    let mut once = suite.clone();
+    for l in &mut once.learned {
+        l.repeats = 1;
+    }
+    assert_eq!(once.hash(), suite.hash());
 }
 
 #[test]
@@ -204,6 +221,7 @@ epochs = 2
 batch_size = 4
 lr = 1e-3
 lr_decay_epochs = []
+repeats = 2
 "#,
             data.display().to_string()
         ),
@@ -246,6 +264,23 @@ lr_decay_epochs = []
         "two classical methods x two features, one regressor"
     );
     assert_close(&a.clone().into(), &b.into(), "methods");
+    // The learned row is the first repeat's network, with both repeats' figures beside it.
+    let tiny = a.iter().find(|m| m["method"] == "tiny").unwrap();
+    let repeats = tiny["repeats"].as_array().unwrap();
+    let seeds: Vec<u64> = repeats
+        .iter()
+        .map(|r| r["seed"].as_u64().unwrap())
+        .collect();
+    assert_eq!(seeds, vec![0, 1]);
+    assert_eq!(
+        repeats[0]["median_position_m"],
+        tiny["all"]["median_position_m"]
+    );
+    assert_ne!(
+        repeats[0]["median_position_m"],
+        repeats[1]["median_position_m"]
+    );
+    assert_eq!(tiny["repeat_spread"]["repeats"], 2);
     assert!(sharded.join("line/report.md").exists());
     // The recording holds the ground truth and each method's four estimates.
     let rec = locbench::record::read::read(&whole.join("line/line.rrd")).unwrap();

@@ -1,21 +1,41 @@
 //! Regression tracking: two `results.json` side by side, per method, training set and
-//! sequence, with deltas of the tracked metrics (median position and rotation error over all
-//! queries, share within (0.5 m, 5°)) and a verdict: pass, regressed, or not comparable.
+//! sequence, with the change of the tracked metrics (median position and rotation error over
+//! all queries, share within (0.5 m, 5°)), its interval, the test that decided, and a
+//! verdict: pass, regressed, or not comparable.
+//!
+//! A metric regresses when its change is both *significant* (larger than the noise, by the
+//! tests of [`super::significance`], Holm-corrected over every test of the comparison at the
+//! `confidence` asked for) and *larger than its tolerance* (a change too small to matter is
+//! not a regression however certain). Which test decides depends on the row:
+//! - rows whose per-query errors are in both files and evaluate the same queries (the
+//!   classical methods; learned rows without repeats) are paired query by query: Wilcoxon's
+//!   signed-rank test on position and rotation errors, McNemar's test on the tracked share;
+//! - learned rows with repeats (`repeats` >= 2 on at least one side) are compared through
+//!   their repeats with Student's t-test: between processors, as between seeds, a network
+//!   lands in another minimum, and only the spread of the repeats says how far that goes;
+//! - learned rows with one network on each side have no measured noise: they are shown but
+//!   not tested, unless they are equal;
+//! - rows of an older results file without per-query errors fall back to the tolerance
+//!   alone.
+//! Rows whose figures are bit-identical on both sides need no test.
 
 use std::fmt::Write;
 
 use serde::{Deserialize, Serialize};
 
-use super::MethodResult;
+pub use super::TRACKED_WITHIN;
 use super::results::Results;
+use super::significance::{
+    TwoSample, holm, mcnemar_fewer, paired_bootstrap_interval, pooled_t_greater,
+    signed_rank_greater,
+};
+use super::{Family, MethodResult, RepeatFigures, median};
 
-/// The threshold whose share of queries is tracked.
-pub const TRACKED_WITHIN: (f64, f64) = (0.5, 5.0);
-
-/// How much worse a tracked metric may get before it counts as a regression. A median error
-/// regresses when `new > base + max(relative * base, floor)`; the tracked share regresses
-/// when it drops by more than `fraction_pp` percentage points. A suite may set these in an
-/// optional `[compare]` table; `bench compare` flags override them.
+/// How large a change must be to count as a regression, and at what confidence. A median
+/// error regresses only when `new > base + max(relative * base, floor)`; the tracked share
+/// only when it drops by more than `fraction_pp` percentage points; and either only when the
+/// change is significant at `confidence` (family-wise, over all tests of a comparison). A
+/// suite may set these in an optional `[compare]` table; `bench compare` flags override them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Tolerances {
@@ -27,6 +47,9 @@ pub struct Tolerances {
     pub rotation_deg: f64,
     /// Absolute tolerance on the within-(0.5 m, 5°) share, percentage points.
     pub fraction_pp: f64,
+    /// The chance that a comparison of two runs with no real change passes (family-wise:
+    /// over all its tests together).
+    pub confidence: f64,
 }
 
 impl Default for Tolerances {
@@ -36,7 +59,31 @@ impl Default for Tolerances {
             position_m: 0.01,
             rotation_deg: 0.1,
             fraction_pp: 1.0,
+            confidence: 0.95,
         }
+    }
+}
+
+impl Tolerances {
+    /// Refuses values that cannot be meant, naming the field.
+    pub fn check(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            self.confidence > 0.0 && self.confidence < 1.0,
+            "compare.confidence must be in (0, 1), got {}",
+            self.confidence
+        );
+        for (name, v) in [
+            ("relative", self.relative),
+            ("position_m", self.position_m),
+            ("rotation_deg", self.rotation_deg),
+            ("fraction_pp", self.fraction_pp),
+        ] {
+            anyhow::ensure!(
+                v >= 0.0 && v.is_finite(),
+                "compare.{name} must be a finite number >= 0, got {v}"
+            );
+        }
+        Ok(())
     }
 }
 
@@ -121,19 +168,294 @@ fn delta(base: f64, new: f64, unit: &str) -> String {
     }
 }
 
-/// Compares `new` against `base` with `tol`.
-pub fn compare(base: &Results, new: &Results, tol: &Tolerances) -> Comparison {
+/// One tracked metric of a row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Metric {
+    Position,
+    Rotation,
+    Within,
+}
+
+impl Metric {
+    const ALL: [Metric; 3] = [Metric::Position, Metric::Rotation, Metric::Within];
+
+    fn name(self) -> &'static str {
+        match self {
+            Metric::Position => "position",
+            Metric::Rotation => "rotation",
+            Metric::Within => "within",
+        }
+    }
+}
+
+/// How a row is decided.
+#[derive(Debug, Clone, PartialEq)]
+enum Method {
+    /// Bit-identical figures: nothing to test.
+    Identical,
+    /// Per-query pairs (Wilcoxon, McNemar) over this many queries.
+    Paired(usize),
+    /// Student's t over this many repeats on each side.
+    Repeats(usize, usize),
+    /// One learned network each side and a difference: the noise is unknown.
+    NoSpread,
+    /// An older file without per-query errors: the tolerance alone.
+    ToleranceOnly,
+}
+
+impl Method {
+    fn label(&self) -> String {
+        match self {
+            Method::Identical => "identical".into(),
+            Method::Paired(n) => format!("paired over {n} queries (Wilcoxon, McNemar)"),
+            Method::Repeats(b, n) => format!("t-test over {b} + {n} repeats"),
+            Method::NoSpread => {
+                "not tested: one network each side, noise unknown (set repeats)".into()
+            }
+            Method::ToleranceOnly => "tolerance only (no per-query errors in a file)".into(),
+        }
+    }
+}
+
+/// A metric's figures on both sides and what its test found.
+#[derive(Debug, Clone)]
+struct Cell {
+    base: f64,
+    new: f64,
+    interval: Option<(f64, f64)>,
+    /// One-sided p of "worse"; None when not tested.
+    p: Option<f64>,
+    /// Whether the change is larger than the tolerance (in the worse direction).
+    beyond_tolerance: bool,
+}
+
+/// The repeats of a learned row: its `repeats`, or its own figures as one.
+fn repeat_figures(r: &MethodResult) -> Vec<RepeatFigures> {
+    match r.repeats.is_empty() {
+        true => vec![RepeatFigures::of(0, r)],
+        false => r.repeats.clone(),
+    }
+}
+
+fn metric_of(f: &RepeatFigures, m: Metric) -> f64 {
+    match m {
+        Metric::Position => f.median_position_m,
+        Metric::Rotation => f.median_rotation_deg,
+        Metric::Within => f.within,
+    }
+}
+
+fn beyond(m: Metric, base: f64, new: f64, tol: &Tolerances) -> bool {
+    match m {
+        Metric::Position => error_regressed(base, new, tol.relative, tol.position_m),
+        Metric::Rotation => error_regressed(base, new, tol.relative, tol.rotation_deg),
+        Metric::Within => fraction_regressed(base, new, tol.fraction_pp),
+    }
+}
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+}
+
+/// Decides how a row is tested and fills its three cells (p-values not yet corrected).
+fn test_row(b: &MethodResult, n: &MethodResult, tol: &Tolerances) -> (Method, Vec<Cell>) {
+    let c = tol.confidence;
+    let learned = b.family == Family::Learned || n.family == Family::Learned;
+    let (fb, fnew) = (repeat_figures(b), repeat_figures(n));
+    let with_repeats = learned && (fb.len() > 1 || fnew.len() > 1);
+    if with_repeats {
+        let values =
+            |f: &[RepeatFigures], m| f.iter().map(|r| metric_of(r, m)).collect::<Vec<f64>>();
+        let identical = Metric::ALL
+            .iter()
+            .all(|&m| same_bits(&values(&fb, m), &values(&fnew, m)));
+        let cells = Metric::ALL
+            .iter()
+            .map(|&m| {
+                let (vb, vn) = (values(&fb, m), values(&fnew, m));
+                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+                let (base, new) = (mean(&vb), mean(&vn));
+                // For the share, worse is lower: test base > new.
+                let t: Option<TwoSample> = match m {
+                    Metric::Within => pooled_t_greater(&vn, &vb, c).map(|t| TwoSample {
+                        change: -t.change,
+                        interval: (-t.interval.1, -t.interval.0),
+                        p_greater: t.p_greater,
+                    }),
+                    _ => pooled_t_greater(&vb, &vn, c),
+                };
+                Cell {
+                    base,
+                    new,
+                    interval: t.map(|t| t.interval),
+                    p: if identical {
+                        None
+                    } else {
+                        t.map(|t| t.p_greater)
+                    },
+                    beyond_tolerance: beyond(m, base, new, tol),
+                }
+            })
+            .collect();
+        let method = match identical {
+            true => Method::Identical,
+            false => Method::Repeats(fb.len(), fnew.len()),
+        };
+        return (method, cells);
+    }
+    let headline = |r: &MethodResult, m: Metric| match m {
+        Metric::Position => r.all.median_position_m,
+        Metric::Rotation => r.all.median_rotation_deg,
+        Metric::Within => r
+            .within(TRACKED_WITHIN.0, TRACKED_WITHIN.1)
+            .unwrap_or(f64::NAN),
+    };
+    let plain = |p: Option<f64>, interval: Option<(f64, f64)>, m: Metric| Cell {
+        base: headline(b, m),
+        new: headline(n, m),
+        interval,
+        p,
+        beyond_tolerance: beyond(m, headline(b, m), headline(n, m), tol),
+    };
+    let paired = match (&b.errors, &n.errors) {
+        (Some(eb), Some(en))
+            if eb.queries_hash == en.queries_hash && eb.position_m.len() == en.position_m.len() =>
+        {
+            Some((eb, en))
+        }
+        _ => None,
+    };
+    let Some((eb, en)) = paired else {
+        let identical = Metric::ALL
+            .iter()
+            .all(|&m| same_bits(&[headline(b, m)], &[headline(n, m)]));
+        let cells = Metric::ALL.iter().map(|&m| plain(None, None, m)).collect();
+        let method = match (identical, learned) {
+            (true, _) => Method::Identical,
+            (false, true) => Method::NoSpread,
+            (false, false) => Method::ToleranceOnly,
+        };
+        return (method, cells);
+    };
+    if same_bits(&eb.position_m, &en.position_m) && same_bits(&eb.rotation_deg, &en.rotation_deg) {
+        return (
+            Method::Identical,
+            Metric::ALL.iter().map(|&m| plain(None, None, m)).collect(),
+        );
+    }
+    if learned {
+        // One network per side: the queries are paired, but the seed's noise is not in them.
+        return (
+            Method::NoSpread,
+            Metric::ALL.iter().map(|&m| plain(None, None, m)).collect(),
+        );
+    }
+    let med = |v: &[f64]| median(v).unwrap_or(f64::NAN);
+    let share = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (wb, wn) = (eb.within(TRACKED_WITHIN), en.within(TRACKED_WITHIN));
+    let as_f64 = |w: &[bool]| {
+        w.iter()
+            .map(|&x| f64::from(u8::from(x)))
+            .collect::<Vec<f64>>()
+    };
+    let cells = Metric::ALL
+        .iter()
+        .map(|&m| match m {
+            // A metric no query changed in gives no test (and does not dilute the others).
+            Metric::Position => plain(
+                signed_rank_greater(&eb.position_m, &en.position_m),
+                Some(paired_bootstrap_interval(
+                    &eb.position_m,
+                    &en.position_m,
+                    med,
+                    c,
+                )),
+                m,
+            ),
+            Metric::Rotation => plain(
+                signed_rank_greater(&eb.rotation_deg, &en.rotation_deg),
+                Some(paired_bootstrap_interval(
+                    &eb.rotation_deg,
+                    &en.rotation_deg,
+                    med,
+                    c,
+                )),
+                m,
+            ),
+            Metric::Within => plain(
+                mcnemar_fewer(&wb, &wn),
+                Some(paired_bootstrap_interval(
+                    &as_f64(&wb),
+                    &as_f64(&wn),
+                    share,
+                    c,
+                )),
+                m,
+            ),
+        })
+        .collect();
+    (Method::Paired(eb.position_m.len()), cells)
+}
+
+fn show_cell(c: &Cell, unit: &str, scale: f64, significant: bool) -> String {
+    let (b, n) = (c.base * scale, c.new * scale);
+    let d_unit = if unit == "%" { " pp" } else { unit };
+    let mut s = format!(
+        "{} → {} ({}",
+        show(b, unit),
+        show(n, unit),
+        delta(b, n, d_unit)
+    );
+    if let Some((lo, hi)) = c.interval {
+        let digits = if unit == "%" { 1 } else { 3 };
+        let f = |v: f64| match v {
+            v if v.is_infinite() && v > 0.0 => "+inf".to_string(),
+            v if v.is_infinite() => "-inf".to_string(),
+            v => format!("{:+.digits$}", v * scale),
+        };
+        write!(s, " [{}, {}]", f(lo), f(hi)).unwrap();
+    }
+    if let Some(p) = c.p {
+        write!(
+            s,
+            ", p {}",
+            if p < 1e-4 {
+                format!("{p:.1e}")
+            } else {
+                format!("{p:.4}")
+            }
+        )
+        .unwrap();
+        if significant {
+            s += " *";
+        }
+    }
+    s + ")"
+}
+
+/// Compares `new` against `base`. Runs of different suites are not comparable unless
+/// `across_suites` (a deliberate change of the suite, to see what it did).
+pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: bool) -> Comparison {
     let mut text = String::new();
     let mut problems: Vec<String> = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
     if base.suite_hash != new.suite_hash {
-        problems.push(format!(
-            "suite hash {} (baseline, suite {:?}) differs from {} (new, suite {:?}): the runs used different suites",
+        let what = format!(
+            "suite hash {} (baseline, suite {:?}) differs from {} (new, suite {:?})",
             base.suite_hash, base.suite, new.suite_hash, new.suite
-        ));
+        );
+        match across_suites {
+            true => notes.push(format!("{what}: compared across suites, as asked")),
+            false => problems.push(format!("{what}: the runs used different suites")),
+        }
     }
     writeln!(
         text,
-        "baseline: suite {} ({}), locbench {}, git {}\nnew:      suite {} ({}), locbench {}, git {}\ntolerances: {:.1}% relative, floors {} m and {}°, within-({} m, {}°) share {} pp\n",
+        "baseline: suite {} ({}), locbench {}, git {}\nnew:      suite {} ({}), locbench {}, git {}\n\
+         a change regresses when it is significant (Holm over every test below, {:.0}% family-wise confidence) and beyond its tolerance: {:.1}% relative, floors {} m and {}°, within-({} m, {}°) share {} pp",
         base.suite,
         base.suite_hash,
         base.locbench_version,
@@ -142,6 +464,7 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances) -> Comparison {
         new.suite_hash,
         new.locbench_version,
         new.git_revision.as_deref().unwrap_or("unknown"),
+        100.0 * tol.confidence,
         100.0 * tol.relative,
         tol.position_m,
         tol.rotation_deg,
@@ -150,8 +473,17 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances) -> Comparison {
         tol.fraction_pp
     )
     .unwrap();
-    text += "| method | training set | sequence | median position (base → new, Δ) | median rotation (base → new, Δ) | within 0.5 m, 5° (base → new, Δ) | status |\n|---|---|---|---|---|---|---|\n";
-    let mut regressed = false;
+    let machines = base.machine.differences(&new.machine);
+    match machines.is_empty() {
+        true => text += "machines: the same (learned rows are bit-exact on one machine)\n\n",
+        false => writeln!(
+            text,
+            "machines differ ({}): learned rows are not bit-exact across machines, so they are decided by their repeats\n",
+            machines.join("; ")
+        )
+        .unwrap(),
+    }
+
     let find = |list: &[MethodResult], k: &(String, String, String)| {
         list.iter().find(|m| &m.key() == k).cloned()
     };
@@ -161,9 +493,15 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances) -> Comparison {
             keys.push(m.key());
         }
     }
+    struct Row {
+        key: (String, String, String),
+        method: Method,
+        cells: Vec<Cell>,
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    let mut missing: Vec<((String, String, String), &str)> = Vec::new();
     for k in &keys {
-        let (b, n) = (find(&base.methods, k), find(&new.methods, k));
-        let (Some(b), Some(n)) = (b, n) else {
+        let (Some(b), Some(n)) = (find(&base.methods, k), find(&new.methods, k)) else {
             let side = if find(&base.methods, k).is_none() {
                 "baseline"
             } else {
@@ -173,67 +511,124 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances) -> Comparison {
                 "{} on {} / {}: missing in the {side}",
                 k.0, k.1, k.2
             ));
-            writeln!(
-                text,
-                "| {} | {} | {} | | | | not comparable: missing in the {side} |",
-                k.0, k.1, k.2
-            )
-            .unwrap();
+            missing.push((k.clone(), side));
             continue;
         };
-        let (bp, np) = (b.all.median_position_m, n.all.median_position_m);
-        let (br, nr) = (b.all.median_rotation_deg, n.all.median_rotation_deg);
-        let (bw, nw) = (
-            b.within(TRACKED_WITHIN.0, TRACKED_WITHIN.1),
-            n.within(TRACKED_WITHIN.0, TRACKED_WITHIN.1),
-        );
+        if b.within(TRACKED_WITHIN.0, TRACKED_WITHIN.1).is_none()
+            || n.within(TRACKED_WITHIN.0, TRACKED_WITHIN.1).is_none()
+        {
+            problems.push(format!(
+                "{} on {} / {}: no within-(0.5 m, 5°) share on one side",
+                k.0, k.1, k.2
+            ));
+        }
+        let (method, cells) = test_row(&b, &n, tol);
+        rows.push(Row {
+            key: k.clone(),
+            method,
+            cells,
+        });
+    }
+
+    // Holm over every p-value of the comparison.
+    let tested: Vec<(usize, usize)> = rows
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| {
+            r.cells
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.p.is_some())
+                .map(move |(j, _)| (i, j))
+        })
+        .collect();
+    let p: Vec<f64> = tested
+        .iter()
+        .map(|&(i, j)| rows[i].cells[j].p.unwrap())
+        .collect();
+    let significant_list = holm(&p, 1.0 - tol.confidence);
+    let significant = |i: usize, j: usize| {
+        tested
+            .iter()
+            .position(|&t| t == (i, j))
+            .is_some_and(|k| significant_list[k])
+    };
+
+    text += "| method | training set | sequence | median position (base → new, Δ [interval], p) | median rotation | within 0.5 m, 5° | decided by | status |\n|---|---|---|---|---|---|---|---|\n";
+    let mut regressed = false;
+    let mut untested = 0;
+    for (i, r) in rows.iter().enumerate() {
         let mut worse = Vec::new();
-        if error_regressed(bp, np, tol.relative, tol.position_m) {
-            worse.push("position");
-        }
-        if error_regressed(br, nr, tol.relative, tol.rotation_deg) {
-            worse.push("rotation");
-        }
-        let within_cell = match (bw, nw) {
-            (Some(bw), Some(nw)) => {
-                if fraction_regressed(bw, nw, tol.fraction_pp) {
-                    worse.push("within");
-                }
-                format!(
-                    "{} → {} ({})",
-                    show(100.0 * bw, "%"),
-                    show(100.0 * nw, "%"),
-                    delta(100.0 * bw, 100.0 * nw, " pp")
-                )
+        for (j, m) in Metric::ALL.iter().enumerate() {
+            let c = &r.cells[j];
+            let decided = match r.method {
+                Method::Identical => false,
+                Method::NoSpread => false,
+                Method::ToleranceOnly => c.beyond_tolerance,
+                Method::Paired(_) | Method::Repeats(..) => significant(i, j) && c.beyond_tolerance,
+            };
+            if decided {
+                worse.push(m.name());
             }
-            _ => {
-                problems.push(format!(
-                    "{} on {} / {}: no within-(0.5 m, 5°) share on one side",
-                    k.0, k.1, k.2
-                ));
-                "not comparable".into()
+        }
+        if r.method == Method::NoSpread {
+            untested += 1;
+        }
+        let status = match (worse.is_empty(), &r.method) {
+            (false, _) => {
+                regressed = true;
+                format!("REGRESSED ({})", worse.join(", "))
             }
+            (true, Method::Identical) => "ok (identical)".into(),
+            (true, Method::NoSpread) => "not tested".into(),
+            (true, _) => "ok".into(),
         };
-        let status = if worse.is_empty() {
-            "ok".to_string()
-        } else {
-            regressed = true;
-            format!("REGRESSED ({})", worse.join(", "))
-        };
+        let units = [(" m", 1.0), ("°", 1.0), ("%", 100.0)];
+        let cells: Vec<String> = r
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(j, c)| show_cell(c, units[j].0, units[j].1, significant(i, j)))
+            .collect();
         writeln!(
             text,
-            "| {} | {} | {} | {} → {} ({}) | {} → {} ({}) | {within_cell} | {status} |",
-            k.0,
-            k.1,
-            k.2,
-            show(bp, " m"),
-            show(np, " m"),
-            delta(bp, np, " m"),
-            show(br, "°"),
-            show(nr, "°"),
-            delta(br, nr, "°"),
+            "| {} | {} | {} | {} | {} | {} | {} | {status} |",
+            r.key.0,
+            r.key.1,
+            r.key.2,
+            cells[0],
+            cells[1],
+            cells[2],
+            r.method.label()
         )
         .unwrap();
+    }
+    for (k, side) in &missing {
+        writeln!(
+            text,
+            "| {} | {} | {} | | | | | not comparable: missing in the {side} |",
+            k.0, k.1, k.2
+        )
+        .unwrap();
+    }
+    writeln!(
+        text,
+        "\n{} tests, {} significant at {:.0}% family-wise (marked *); intervals are {:.0}% two-sided (paired bootstrap, or Student's t over repeats)",
+        p.len(),
+        significant_list.iter().filter(|s| **s).count(),
+        100.0 * tol.confidence,
+        100.0 * tol.confidence
+    )
+    .unwrap();
+    if untested > 0 {
+        writeln!(
+            text,
+            "{untested} learned rows differ but have one network on each side: not tested (give them `repeats = N` in the suite, or `--repeats N`)"
+        )
+        .unwrap();
+    }
+    for n in &notes {
+        writeln!(text, "note: {n}").unwrap();
     }
     let verdict = if !problems.is_empty() {
         text += "\nNOT COMPARABLE:\n";
@@ -242,10 +637,10 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances) -> Comparison {
         }
         Verdict::NotComparable
     } else if regressed {
-        text += "\nREGRESSION: at least one tracked metric is worse than its tolerance\n";
+        text += "\nREGRESSION: at least one tracked metric is worse, significantly and beyond its tolerance\n";
         Verdict::Regressed
     } else {
-        text += "\nPASS: no tracked metric is worse than its tolerance\n";
+        text += "\nPASS: no tracked metric is worse, significantly and beyond its tolerance\n";
         Verdict::Pass
     };
     Comparison { verdict, text }

@@ -7,6 +7,7 @@
 
 pub mod compare;
 pub mod results;
+pub mod significance;
 
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +45,9 @@ pub fn mean(values: &[f64]) -> Option<f64> {
 /// Position and rotation thresholds that tables and results report the share of queries
 /// within, by default: (0.25 m, 2°), (0.5 m, 5°), (5 m, 10°).
 pub const DEFAULT_THRESHOLDS: [(f64, f64); 3] = [(0.25, 2.0), (0.5, 5.0), (5.0, 10.0)];
+
+/// The threshold whose share of queries `bench compare` tracks.
+pub const TRACKED_WITHIN: (f64, f64) = (0.5, 5.0);
 
 /// One method's answer for one query, with its errors against the ground truth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -230,6 +234,127 @@ pub struct MethodResult {
     /// split.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub validation_loss: Option<f64>,
+    /// Every query's errors in query order: what `bench compare` pairs between two runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub errors: Option<QueryErrors>,
+    /// Learned, with `repeats` > 1: one entry per trained network (seed), the first being
+    /// the network whose figures the row shows.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub repeats: Vec<RepeatFigures>,
+    /// Mean and standard deviation of the tracked figures over `repeats`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repeat_spread: Option<RepeatSpread>,
+}
+
+/// Per-query errors of a row, in query order, and a hash of the query names so that two
+/// runs are only paired query by query when they evaluated the same queries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QueryErrors {
+    pub queries_hash: String,
+    #[serde(with = "json_f64::vec")]
+    pub position_m: Vec<f64>,
+    #[serde(with = "json_f64::vec")]
+    pub rotation_deg: Vec<f64>,
+}
+
+impl QueryErrors {
+    pub fn of(queries: &[QueryResult]) -> Self {
+        let names: Vec<&str> = queries.iter().map(|q| q.query.as_str()).collect();
+        QueryErrors {
+            queries_hash: blake3::hash(names.join("\n").as_bytes()).to_hex()[..16].to_string(),
+            position_m: queries.iter().map(|q| q.position_error_m).collect(),
+            rotation_deg: queries.iter().map(|q| q.rotation_error_deg).collect(),
+        }
+    }
+
+    /// Whether each query is within (`m`, `d`).
+    pub fn within(&self, (m, d): (f64, f64)) -> Vec<bool> {
+        self.position_m
+            .iter()
+            .zip(&self.rotation_deg)
+            .map(|(&p, &r)| p <= m && r <= d)
+            .collect()
+    }
+}
+
+/// The tracked figures of one trained network (one seed) of a learned row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepeatFigures {
+    pub seed: u64,
+    #[serde(with = "json_f64")]
+    pub median_position_m: f64,
+    #[serde(with = "json_f64")]
+    pub median_rotation_deg: f64,
+    #[serde(with = "json_f64")]
+    pub mean_position_m: f64,
+    #[serde(with = "json_f64")]
+    pub mean_rotation_deg: f64,
+    /// Share within [`TRACKED_WITHIN`].
+    #[serde(with = "json_f64")]
+    pub within: f64,
+}
+
+impl RepeatFigures {
+    pub fn of(seed: u64, r: &MethodResult) -> Self {
+        RepeatFigures {
+            seed,
+            median_position_m: r.all.median_position_m,
+            median_rotation_deg: r.all.median_rotation_deg,
+            mean_position_m: r.all.mean_position_m,
+            mean_rotation_deg: r.all.mean_rotation_deg,
+            within: r
+                .within(TRACKED_WITHIN.0, TRACKED_WITHIN.1)
+                .unwrap_or(f64::NAN),
+        }
+    }
+}
+
+/// A mean and a (sample) standard deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeanSd {
+    #[serde(with = "json_f64")]
+    pub mean: f64,
+    #[serde(with = "json_f64")]
+    pub sd: f64,
+}
+
+impl MeanSd {
+    /// NaN sd for fewer than two values.
+    pub fn of(values: &[f64]) -> Self {
+        let n = values.len() as f64;
+        let mean = mean(values).unwrap_or(f64::NAN);
+        let sd = match values.len() {
+            0 | 1 => f64::NAN,
+            _ => (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt(),
+        };
+        MeanSd { mean, sd }
+    }
+}
+
+/// How much a learned row's tracked figures vary between its repeats.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepeatSpread {
+    pub repeats: usize,
+    pub median_position_m: MeanSd,
+    pub median_rotation_deg: MeanSd,
+    pub within: MeanSd,
+}
+
+impl RepeatSpread {
+    pub fn of(repeats: &[RepeatFigures]) -> Self {
+        let of =
+            |f: fn(&RepeatFigures) -> f64| MeanSd::of(&repeats.iter().map(f).collect::<Vec<_>>());
+        RepeatSpread {
+            repeats: repeats.len(),
+            median_position_m: of(|r| r.median_position_m),
+            median_rotation_deg: of(|r| r.median_rotation_deg),
+            within: of(|r| r.within),
+        }
+    }
 }
 
 impl MethodResult {
@@ -262,7 +387,19 @@ impl MethodResult {
             inference_ms_per_image: None,
             per_query_csv: None,
             validation_loss: None,
+            errors: Some(QueryErrors::of(queries)),
+            repeats: Vec::new(),
+            repeat_spread: None,
         }
+    }
+
+    /// Records the figures of every repeat of a learned row (`self` being the first).
+    pub fn with_repeats(mut self, repeats: Vec<RepeatFigures>) -> Self {
+        if repeats.len() > 1 {
+            self.repeat_spread = Some(RepeatSpread::of(&repeats));
+            self.repeats = repeats;
+        }
+        self
     }
 
     /// The share within (`m`, `d`), if it was computed.
@@ -318,6 +455,26 @@ pub mod json_f64 {
                     "expected a number, \"inf\", \"-inf\" or null, got {other:?}"
                 ))),
             },
+        }
+    }
+
+    /// The same for a list of values.
+    pub mod vec {
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        #[derive(Serialize, Deserialize)]
+        #[serde(transparent)]
+        struct Value(#[serde(with = "super")] f64);
+
+        pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+            s.collect_seq(v.iter().map(|&x| Value(x)))
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+            Ok(Vec::<Value>::deserialize(d)?
+                .into_iter()
+                .map(|v| v.0)
+                .collect())
         }
     }
 }

@@ -71,6 +71,14 @@ pub struct Machine {
     pub cpu_model: Option<String>,
     pub os: String,
     pub arch: String,
+    /// The widest vector instructions this processor offers (`avx512`, `avx2`, `sse4.2`,
+    /// `neon`, ...): what runtime-dispatching kernels (burn's, OpenCV's) pick, and so what
+    /// decides how their floating-point sums round.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simd: Option<String>,
+    /// Threads of the compute pool (rayon) the run used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
 }
 
 impl Machine {
@@ -87,7 +95,72 @@ impl Machine {
             cpu_model,
             os: std::env::consts::OS.to_string(),
             arch: std::env::consts::ARCH.to_string(),
+            simd: Some(simd_level().to_string()),
+            threads: Some(rayon::current_num_threads()),
         }
+    }
+
+    /// What differs between two machines in a way that changes the last bits of floating
+    /// point results (processor, vector instructions, threads); empty when nothing does.
+    pub fn differences(&self, other: &Machine) -> Vec<String> {
+        let mut out = Vec::new();
+        let show = |v: &Option<String>| v.clone().unwrap_or_else(|| "unknown".into());
+        if self.cpu_model != other.cpu_model {
+            out.push(format!(
+                "processor {} against {}",
+                show(&self.cpu_model),
+                show(&other.cpu_model)
+            ));
+        }
+        // An older file does not know these: unknown is no difference.
+        if self.simd.is_some() && other.simd.is_some() && self.simd != other.simd {
+            out.push(format!(
+                "vector instructions {} against {}",
+                show(&self.simd),
+                show(&other.simd)
+            ));
+        }
+        if self.threads.is_some() && other.threads.is_some() && self.threads != other.threads {
+            let t = |v: Option<usize>| v.map_or("unknown".into(), |n| n.to_string());
+            out.push(format!(
+                "{} threads against {}",
+                t(self.threads),
+                t(other.threads)
+            ));
+        }
+        if self.arch != other.arch || self.os != other.os {
+            out.push(format!(
+                "{}/{} against {}/{}",
+                self.os, self.arch, other.os, other.arch
+            ));
+        }
+        out
+    }
+}
+
+/// The widest vector instruction set of this processor, detected at run time.
+pub fn simd_level() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return "avx512";
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return "avx2";
+        }
+        if std::arch::is_x86_feature_detected!("sse4.2") {
+            return "sse4.2";
+        }
+        "sse2"
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        "neon"
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        "scalar"
     }
 }
 

@@ -107,6 +107,16 @@ pub struct LearnedConfig {
     /// (seed 001 starts the augmented sets from the weights trained on Real).
     pub init_from_set: Option<String>,
     pub seed: u64,
+    /// In a suite: how many networks to train per training set, with seeds `seed`,
+    /// `seed + 1`, ...: the spread between them is the noise `bench compare` measures a
+    /// change against. Not part of what a network is (left out of hashes when 1, and
+    /// trainings reset it), so that more repeats reuse the ones already trained.
+    #[serde(skip_serializing_if = "is_one")]
+    pub repeats: usize,
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 impl Default for LearnedConfig {
@@ -136,6 +146,7 @@ impl Default for LearnedConfig {
             training_sets: Vec::new(),
             init_from_set: None,
             seed: 0,
+            repeats: 1,
         }
     }
 }
@@ -154,6 +165,7 @@ impl LearnedConfig {
         );
         anyhow::ensure!(self.width > 0.0, "width must be positive");
         anyhow::ensure!(self.batch_size > 0, "batch_size must be positive");
+        anyhow::ensure!(self.repeats > 0, "repeats must be at least 1");
         anyhow::ensure!(
             (0.0..1.0).contains(&self.validation_fraction),
             "validation_fraction must be in [0, 1)"
@@ -173,6 +185,15 @@ impl LearnedConfig {
     pub fn lr_at(&self, epoch: usize) -> f64 {
         let n = self.lr_decay_epochs.iter().filter(|&&d| d <= epoch).count();
         self.lr * self.lr_decay_factor.powi(n as i32)
+    }
+
+    /// The config of repeat `r` (0-based) of this regressor: its seed moved by `r`.
+    pub fn repeat(&self, r: usize) -> LearnedConfig {
+        LearnedConfig {
+            seed: self.seed.wrapping_add(r as u64),
+            repeats: 1,
+            ..self.clone()
+        }
     }
 
     /// The hash of the config (the cache key part that it contributes).

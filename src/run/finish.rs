@@ -11,7 +11,9 @@ use crate::classical::{self, pipeline::ClassicalRun};
 use crate::data::Frame;
 use crate::data::prepare::PreparedData;
 use crate::eval::results::{self, Results};
-use crate::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, classical_queries};
+use crate::eval::{
+    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, classical_queries,
+};
 use crate::geometry::Pose;
 use crate::record::{self, RecordingSummary, RunRecording};
 use crate::report::document::Report;
@@ -68,7 +70,8 @@ pub fn evaluate(suite: &Suite, outcome: &Outcome) -> Evaluated {
             evaluated.push((r, queries));
         }
     }
-    for l in &outcome.learned {
+    // A learned row is its first repeat's network; the others add their figures to it.
+    let learned_result = |l: &super::LearnedRun| {
         let mut r = MethodResult::new(
             l.method.clone(),
             Family::Learned,
@@ -85,6 +88,18 @@ pub fn evaluate(suite: &Suite, outcome: &Outcome) -> Evaluated {
             .iter()
             .find(|e| e.epoch == l.log.best_epoch)
             .and_then(|e| e.val_loss);
+        r
+    };
+    for l in outcome.learned.iter().filter(|l| l.repeat == 0) {
+        let repeats: Vec<RepeatFigures> = outcome
+            .learned
+            .iter()
+            .filter(|o| {
+                o.method == l.method && o.training_set == l.training_set && o.sequence == l.sequence
+            })
+            .map(|o| RepeatFigures::of(o.seed, &learned_result(o)))
+            .collect();
+        let r = learned_result(l).with_repeats(repeats);
         evaluated.push((r, l.queries.clone()));
     }
     evaluated
@@ -136,6 +151,7 @@ pub fn finish(
     let losses: Vec<LossCurve> = outcome
         .learned
         .iter()
+        .filter(|l| l.repeat == 0)
         .map(|l| LossCurve::from_log(&l.method, &l.training_set, &l.sequence, &l.log))
         .collect();
     let figures = figures::write_all(out, &evaluated, &losses, &suite.sequences)?;

@@ -35,6 +35,11 @@ pub struct LearnedRun {
     pub log: TrainingLog,
     /// Loading and network time per query image.
     pub ms_per_image: f64,
+    /// Which repeat (0-based) of the regressor, and the seed it was trained with.
+    #[serde(default)]
+    pub repeat: usize,
+    #[serde(default)]
+    pub seed: u64,
 }
 
 /// What the jobs of a run (or a shard) produced, before evaluation.
@@ -68,6 +73,7 @@ impl Outcome {
                 pos(&names, &r.method),
                 pos(&sets, &r.training_set),
                 pos(&suite.sequences, &r.sequence),
+                r.repeat,
             )
         });
     }
@@ -318,6 +324,7 @@ fn run_job(
             learned: li,
             set,
             sequence,
+            repeat,
             ..
         } => {
             let JobInputs::Model(dir, log) = inputs else {
@@ -361,6 +368,8 @@ fn run_job(
                 queries: p.queries,
                 log,
                 ms_per_image: p.ms_per_image,
+                repeat: *repeat,
+                seed: l.repeat(*repeat).seed,
             })))
         }
     }

@@ -24,13 +24,15 @@ pub enum JobKind {
         set: String,
         sequence: String,
     },
-    /// Train `suite.learned[learned]` on `splits`; `init` is the training job whose weights
-    /// it starts from.
+    /// Train repeat `repeat` (0-based; its seed is the regressor's plus `repeat`) of
+    /// `suite.learned[learned]` on `splits`; `init` is the training job whose weights it
+    /// starts from (the same repeat on the set named by `init_from_set`).
     Train {
         learned: usize,
         set: String,
         splits: Vec<String>,
         init: Option<usize>,
+        repeat: usize,
     },
     /// Predict `sequence` with the model of job `train` and evaluate it.
     Predict {
@@ -38,6 +40,7 @@ pub enum JobKind {
         set: String,
         sequence: String,
         train: usize,
+        repeat: usize,
     },
     /// Evaluate everything, write results.json, tables, figures, report and recordings.
     Report,
@@ -106,49 +109,66 @@ impl Plan {
             let mut sets = suite.learned_training_sets(l);
             // The set others start from trains first.
             sets.sort_by_key(|s| Some(&s.name) != l.init_from_set.as_ref());
-            let mut trains: Vec<(Vec<String>, usize)> = Vec::new();
+            let mut trains: Vec<(Vec<String>, usize, usize)> = Vec::new();
             let mut predicts = Vec::new();
-            for set in sets {
-                for sequence in &suite.sequences {
-                    let splits = set.splits_for(sequence);
-                    let init = l
-                        .init_from_set
-                        .as_ref()
-                        .filter(|init| **init != set.name)
-                        .and_then(|init| suite.splits_of(init, sequence))
-                        .and_then(|s| trains.iter().find(|(sp, _)| *sp == s).map(|(_, j)| *j));
-                    let train = match trains.iter().find(|(s, _)| *s == splits) {
-                        Some((_, j)) => *j,
-                        None => {
-                            let per_sequence = set.splits.iter().any(|s| s.contains("{sequence}"));
-                            let name = match per_sequence {
-                                true => format!("train {} {} ({sequence})", l.name, set.name),
-                                false => format!("train {} {}", l.name, set.name),
-                            };
-                            jobs.push(Job {
-                                name,
-                                kind: JobKind::Train {
-                                    learned: li,
-                                    set: set.name.clone(),
-                                    splits: splits.clone(),
-                                    init,
-                                },
-                                deps: std::iter::once(0).chain(init).collect(),
-                            });
-                            trains.push((splits, jobs.len() - 1));
-                            jobs.len() - 1
-                        }
-                    };
-                    predicts.push(Job {
-                        name: format!("predict {} {} {sequence}", l.name, set.name),
-                        kind: JobKind::Predict {
-                            learned: li,
-                            set: set.name.clone(),
-                            sequence: sequence.clone(),
-                            train,
-                        },
-                        deps: vec![0, train],
-                    });
+            for repeat in 0..l.repeats {
+                let tag = match l.repeats {
+                    1 => String::new(),
+                    n => format!(" [repeat {}/{n}]", repeat + 1),
+                };
+                for set in &sets {
+                    for sequence in &suite.sequences {
+                        let splits = set.splits_for(sequence);
+                        let trained = |s: &[String]| {
+                            trains
+                                .iter()
+                                .find(|(sp, r, _)| sp == s && *r == repeat)
+                                .map(|(_, _, j)| *j)
+                        };
+                        let init = l
+                            .init_from_set
+                            .as_ref()
+                            .filter(|init| **init != set.name)
+                            .and_then(|init| suite.splits_of(init, sequence))
+                            .and_then(|s| trained(&s));
+                        let train = match trained(&splits) {
+                            Some(j) => j,
+                            None => {
+                                let per_sequence =
+                                    set.splits.iter().any(|s| s.contains("{sequence}"));
+                                let name = match per_sequence {
+                                    true => {
+                                        format!("train {} {} ({sequence}){tag}", l.name, set.name)
+                                    }
+                                    false => format!("train {} {}{tag}", l.name, set.name),
+                                };
+                                jobs.push(Job {
+                                    name,
+                                    kind: JobKind::Train {
+                                        learned: li,
+                                        set: set.name.clone(),
+                                        splits: splits.clone(),
+                                        init,
+                                        repeat,
+                                    },
+                                    deps: std::iter::once(0).chain(init).collect(),
+                                });
+                                trains.push((splits, repeat, jobs.len() - 1));
+                                jobs.len() - 1
+                            }
+                        };
+                        predicts.push(Job {
+                            name: format!("predict {} {} {sequence}{tag}", l.name, set.name),
+                            kind: JobKind::Predict {
+                                learned: li,
+                                set: set.name.clone(),
+                                sequence: sequence.clone(),
+                                train,
+                                repeat,
+                            },
+                            deps: vec![0, train],
+                        });
+                    }
                 }
             }
             jobs.extend(predicts);
@@ -270,9 +290,10 @@ impl Plan {
                     learned: li,
                     splits,
                     init,
+                    repeat,
                     ..
                 } => {
-                    let mut config = suite.learned[*li].clone();
+                    let mut config = suite.learned[*li].repeat(*repeat);
                     if let Some(init) = init {
                         let (stage, key) = stage_key[*init].clone().expect("train key");
                         config.init_from =

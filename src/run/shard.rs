@@ -115,11 +115,11 @@ pub fn merge(out: &Path, suite: &Suite) -> Result<Outcome> {
             }
         }
         for run in f.outcome.learned {
-            let key = (&run.method, &run.training_set, &run.sequence);
+            let key = (&run.method, &run.training_set, &run.sequence, run.repeat);
             if !outcome
                 .learned
                 .iter()
-                .any(|r| (&r.method, &r.training_set, &r.sequence) == key)
+                .any(|r| (&r.method, &r.training_set, &r.sequence, r.repeat) == key)
             {
                 outcome.learned.push(run);
             }

@@ -168,10 +168,14 @@ impl Suite {
     }
 
     /// The hash of everything in the suite: results carry it so that only runs of the same
-    /// suite are compared.
+    /// suite are compared. The comparison's tolerances and the number of repeats are left
+    /// out: they say how a suite is measured, not what it measures.
     pub fn hash(&self) -> String {
         let mut s = self.clone();
         s.compare = None;
+        for l in &mut s.learned {
+            l.repeats = 1;
+        }
         crate::cache::key_of(&s)
     }
 
@@ -239,6 +243,9 @@ impl Suite {
             if r.train == r.test || r.train == r.from || r.test == r.from {
                 bail!("field random_splits[{i}]: from, train and test must be three names");
             }
+        }
+        if let Some(t) = &self.compare {
+            t.check().context("field compare")?;
         }
         if self.sequences.is_empty() {
             bail!("field sequences: name at least one evaluation sequence");
