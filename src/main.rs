@@ -369,9 +369,12 @@ fn report_and_compare(
     let done = finish::finish(suite, data, outcome, out)?;
     print!("{}", done.console);
     for sec in done.report.sections.iter().skip(1) {
-        if ["table2", "tableI", "summary"].contains(&sec.file.as_str()) {
+        if ["table2", "tableI", "references", "summary"].contains(&sec.file.as_str()) {
             println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
         }
+    }
+    for w in locbench::report::references::warnings(&done.results.methods) {
+        println!("{w}");
     }
     println!(
         "\nresults of {} methods: {}\nreport: {} (and report.html)",

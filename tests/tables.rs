@@ -292,7 +292,7 @@ fn run_writes_report_md_with_table_2() {
     let text = std::fs::read_to_string(&report).unwrap();
     assert!(text.contains("## Table 2"), "{text}");
     assert!(
-        text.contains("| training set | retrieval/ORB (test) |"),
+        text.contains("| training set | retrieval/ORB (test) | mean-pose (test) | nearest-training-pose (test) |"),
         "{text}"
     );
     assert!(text.contains("| Improvement | 0.00 %, "), "{text}");
@@ -309,7 +309,7 @@ fn run_writes_report_md_with_table_2() {
     }
     let tex = std::fs::read_to_string(folder.join("table2.tex")).unwrap();
     assert!(
-        tex.starts_with("\\begin{tabular}{lr}\n\\toprule\n"),
+        tex.starts_with("\\begin{tabular}{lrrr}\n\\toprule\n"),
         "{tex}"
     );
     // No temporary files are left behind.
@@ -319,4 +319,60 @@ fn run_writes_report_md_with_table_2() {
         .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
         .collect();
     assert!(leftovers.is_empty());
+}
+
+#[test]
+fn a_learned_row_at_the_mean_pose_level_is_flagged_not_learned() {
+    use locbench::eval::MeanPoseRatio;
+    use locbench::eval::reference::{MEAN_POSE, not_learned, ratio_to_mean_pose};
+    use locbench::report::references;
+    let mut results = vec![
+        // Equal to mean-pose on medium; 40% of it on low.
+        result(
+            "squeezeposenet",
+            Family::Learned,
+            "Real",
+            "medium",
+            13.5,
+            60.0,
+        ),
+        result("squeezeposenet", Family::Learned, "Real", "low", 4.0, 20.0),
+        result(MEAN_POSE, Family::Reference, "Real", "medium", 13.5, 120.0),
+        result(MEAN_POSE, Family::Reference, "Real", "low", 10.0, 90.0),
+    ];
+    let all = results.clone();
+    for r in results.iter_mut().filter(|r| r.family == Family::Learned) {
+        let (position, rotation) = ratio_to_mean_pose(r, &all).unwrap();
+        r.mean_pose_ratio = Some(MeanPoseRatio {
+            position,
+            rotation,
+            not_learned: not_learned(position),
+        });
+    }
+    let m = results[0].mean_pose_ratio.unwrap();
+    assert!(
+        (m.position - 1.0).abs() < 1e-9 && (m.rotation - 0.5).abs() < 1e-9,
+        "{m:?}"
+    );
+    assert!(m.not_learned);
+    assert!(!results[1].mean_pose_ratio.unwrap().not_learned);
+    let md = references::build(&results).unwrap().to_markdown();
+    let flagged: Vec<&str> = md.lines().filter(|l| l.contains("NOT LEARNED:")).collect();
+    assert_eq!(flagged.len(), 1, "{md}");
+    assert!(
+        flagged[0].contains("| medium |") && flagged[0].contains("**"),
+        "{md}"
+    );
+    let w = references::warnings(&results);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("NOT LEARNED") && w[0].contains("100%"),
+        "{w:?}"
+    );
+    // Table 2 lists the references as columns with no best set and no improvement.
+    let t = table2::build(&results, &names(&["Real"]), &names(&["medium", "low"]));
+    let md = t.to_markdown();
+    assert!(md.contains("mean-pose (medium)"), "{md}");
+    let improvement = md.lines().find(|l| l.starts_with("| Improvement")).unwrap();
+    assert_eq!(improvement.matches("| – ").count(), 2, "{md}");
 }

@@ -6,6 +6,7 @@
 //! localized queries" show how good the poses that were given are.
 
 pub mod compare;
+pub mod reference;
 pub mod results;
 pub mod significance;
 
@@ -115,6 +116,8 @@ pub fn classical_queries(run: &ClassicalRun, method: PoseMethod) -> Vec<QueryRes
 pub enum Family {
     Classical,
     Learned,
+    /// The reference predictors (`mean-pose`, `nearest-training-pose`), see [`reference`].
+    Reference,
 }
 
 /// Median, mean and 90th percentile of the position (m) and rotation (°) errors of a set of
@@ -244,6 +247,22 @@ pub struct MethodResult {
     /// Mean and standard deviation of the tracked figures over `repeats`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub repeat_spread: Option<RepeatSpread>,
+    /// Learned: the median errors over `mean-pose`'s on the same set and sequence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_pose_ratio: Option<MeanPoseRatio>,
+}
+
+/// A learned row against predicting the mean pose: its median errors over mean-pose's (1:
+/// no better than the mean; above `1 - reference::NOT_LEARNED_MARGIN` in position: flagged).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeanPoseRatio {
+    #[serde(with = "json_f64")]
+    pub position: f64,
+    #[serde(with = "json_f64")]
+    pub rotation: f64,
+    /// Not at least `NOT_LEARNED_MARGIN` better than mean-pose in position.
+    pub not_learned: bool,
 }
 
 /// Per-query errors of a row, in query order, and a hash of the query names so that two
@@ -390,6 +409,7 @@ impl MethodResult {
             errors: Some(QueryErrors::of(queries)),
             repeats: Vec::new(),
             repeat_spread: None,
+            mean_pose_ratio: None,
         }
     }
 

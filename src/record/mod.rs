@@ -81,6 +81,8 @@ pub const LEARNED_PALETTE: [[u8; 3]; 6] = [
     [200, 150, 255],
     [70, 240, 200],
 ];
+/// Reference predictors: greys (they are yardsticks, not methods).
+pub const REFERENCE_PALETTE: [[u8; 3]; 2] = [[128, 128, 128], [190, 190, 190]];
 /// Error lines: green at or below this many metres ...
 pub const ERROR_GOOD_M: f64 = 0.1;
 /// ... red at or above this many, yellow at their geometric mean (1 m), on a log scale.
@@ -217,9 +219,10 @@ pub fn method_color(method: &str, family: Family) -> [u8; 3] {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
-    let palette = match family {
+    let palette: &[[u8; 3]] = match family {
         Family::Classical => &CLASSICAL_PALETTE,
         Family::Learned => &LEARNED_PALETTE,
+        Family::Reference => &REFERENCE_PALETTE,
     };
     palette[(h % palette.len() as u64) as usize]
 }

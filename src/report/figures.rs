@@ -290,7 +290,10 @@ pub fn figure6(
 ) -> Result<Vec<Figure>> {
     let mut figures = Vec::new();
     for seq in sequences {
-        let runs = runs_on(methods, seq);
+        // The reference predictors' estimates are the mean pose and training cameras: no
+        // panel of their own.
+        let mut runs = runs_on(methods, seq);
+        runs.retain(|(r, _)| r.family != Family::Reference);
         if runs.is_empty() {
             continue;
         }

@@ -5,6 +5,7 @@ pub mod accuracy;
 pub mod document;
 pub mod figures;
 pub mod html;
+pub mod references;
 pub mod summary;
 pub mod table;
 pub mod table1;

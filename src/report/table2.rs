@@ -3,7 +3,7 @@
 //! column (lowest position error) in bold, and an "Improvement" row: that best set against
 //! the first training set (Real), in percent per component.
 
-use crate::eval::MethodResult;
+use crate::eval::{Family, MethodResult};
 use crate::report::table::{Cell, Table};
 
 /// "4.91 m, 33.30°" (two decimals, as the paper), `inf` for a failure majority, `–` when
@@ -61,6 +61,12 @@ pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[St
     let mut header = vec!["training set".to_string()];
     header.extend(columns.iter().map(|(m, s)| format!("{m} ({s})")));
     let mut t = Table::new(header);
+    // Reference predictors' columns are yardsticks: no best set, no improvement.
+    let is_reference = |m: &str| {
+        results
+            .iter()
+            .any(|r| r.method == m && r.family == Family::Reference)
+    };
     let find = |set: &str, m: &str, s: &str| {
         results
             .iter()
@@ -71,6 +77,9 @@ pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[St
     let best: Vec<Option<usize>> = columns
         .iter()
         .map(|(m, s)| {
+            if is_reference(m) {
+                return None;
+            }
             let mut best: Option<(usize, f64)> = None;
             for (i, set) in training_sets.iter().enumerate() {
                 if let Some((p, _)) = find(set, m, s).filter(|e| e.0.is_finite()) {
@@ -97,11 +106,20 @@ pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[St
     for (c, (m, s)) in columns.iter().enumerate() {
         let real = training_sets.first().and_then(|set| find(set, m, s));
         let b = best[c].and_then(|i| find(&training_sets[i], m, s));
-        cells.push(Cell::new(improvement_cell(real, b)));
+        cells.push(Cell::new(match is_reference(m) {
+            true => "–".to_string(),
+            false => improvement_cell(real, b),
+        }));
     }
     t.push(cells);
+    let references = match methods.iter().any(|m| is_reference(m)) {
+        true => {
+            " mean-pose and nearest-training-pose are reference predictors, not trained: the training set's mean pose for every query, and the training camera nearest each query (an oracle)."
+        }
+        false => "",
+    };
     t.note = Some(format!(
-        "Median position and rotation errors over all queries (a failed query counts as an infinite error); the best training set per column (lowest position error) in bold; Improvement: that set against {}, per component, (first - best) / first.",
+        "Median position and rotation errors over all queries (a failed query counts as an infinite error); the best training set per column (lowest position error) in bold; Improvement: that set against {}, per component, (first - best) / first.{references}",
         training_sets
             .first()
             .map_or("the first training set", |s| s.as_str())

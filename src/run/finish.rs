@@ -12,14 +12,15 @@ use crate::data::Frame;
 use crate::data::prepare::PreparedData;
 use crate::eval::results::{self, Results};
 use crate::eval::{
-    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, classical_queries,
+    DEFAULT_THRESHOLDS, Family, MeanPoseRatio, MethodResult, QueryResult, RepeatFigures,
+    classical_queries, reference,
 };
 use crate::geometry::Pose;
 use crate::record::{self, RecordingSummary, RunRecording};
 use crate::report::document::Report;
 use crate::report::figures::{self, LossCurve};
 use crate::report::table::Table;
-use crate::report::{accuracy, summary, table_i, table1, table2, table3};
+use crate::report::{accuracy, references, summary, table_i, table1, table2, table3};
 use crate::suite::{DataSpec, Suite};
 
 /// Per-method results with their per-query results.
@@ -37,8 +38,10 @@ pub struct Finished {
     pub console: String,
 }
 
-/// Each classical pose method's and each regressor's results, in plan order.
-pub fn evaluate(suite: &Suite, outcome: &Outcome) -> Evaluated {
+/// Each classical pose method's and each regressor's results, in plan order, then the
+/// reference predictors' per training set and sequence (with each learned row's ratio to
+/// `mean-pose`).
+pub fn evaluate(suite: &Suite, data: &PreparedData, outcome: &Outcome) -> Result<Evaluated> {
     let mut evaluated = Vec::new();
     let methods = suite
         .classical
@@ -102,7 +105,62 @@ pub fn evaluate(suite: &Suite, outcome: &Outcome) -> Evaluated {
         let r = learned_result(l).with_repeats(repeats);
         evaluated.push((r, l.queries.clone()));
     }
-    evaluated
+    evaluated.extend(references(suite, data)?);
+    let all: Vec<MethodResult> = evaluated.iter().map(|(r, _)| r.clone()).collect();
+    for (r, _) in &mut evaluated {
+        if r.family == Family::Learned {
+            r.mean_pose_ratio =
+                reference::ratio_to_mean_pose(r, &all).map(|(position, rotation)| MeanPoseRatio {
+                    position,
+                    rotation,
+                    not_learned: reference::not_learned(position),
+                });
+        }
+    }
+    Ok(evaluated)
+}
+
+/// `mean-pose` and `nearest-training-pose` for each training set a method uses (every set
+/// when the suite has regressors, else the classical database) and each sequence, on the
+/// targets the regressors learn (poses, or seed 002's (x, y, z, theta)).
+fn references(suite: &Suite, data: &PreparedData) -> Result<Evaluated> {
+    let dataset = &data.dataset;
+    let sets = match suite.learned.is_empty() {
+        true => suite.classical_training_sets(),
+        false => suite.training_sets.iter().collect(),
+    };
+    let kind = suite.learned.first().cloned().unwrap_or_default();
+    let labels = super::plan::labels(suite, dataset)?;
+    let mut out = Vec::new();
+    for set in sets {
+        for sequence in &suite.sequences {
+            let targets =
+                |splits: &[String]| super::plan::learned_pairs(&kind, dataset, &labels, splits);
+            let train: Vec<_> = targets(&set.splits_for(sequence))?
+                .into_iter()
+                .map(|(_, t)| t)
+                .collect();
+            let test: Vec<(String, _)> = targets(std::slice::from_ref(sequence))?
+                .into_iter()
+                .map(|(path, t)| {
+                    let name = path.strip_prefix(&dataset.root).unwrap_or(&path);
+                    (name.to_string_lossy().into_owned(), t)
+                })
+                .collect();
+            for (name, queries) in reference::reference_queries(&train, &test) {
+                let r = MethodResult::new(
+                    name.to_string(),
+                    Family::Reference,
+                    set.name.clone(),
+                    sequence.clone(),
+                    &queries,
+                    &DEFAULT_THRESHOLDS,
+                );
+                out.push((r, queries));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Table 3 per classical training set.
@@ -135,7 +193,7 @@ pub fn finish(
         ));
         classical::log::write_csv(run, &log)?;
     }
-    let evaluated = evaluate(suite, outcome);
+    let evaluated = evaluate(suite, data, outcome)?;
     let mut console = String::new();
     if !outcome.classical.is_empty() {
         console += &format!(
@@ -267,12 +325,12 @@ pub fn build_report(
     let learned: Vec<MethodResult> = results
         .methods
         .iter()
-        .filter(|r| r.family == Family::Learned)
+        .filter(|r| r.family != Family::Classical)
         .cloned()
         .collect();
-    let (of, which) = match learned.is_empty() {
-        true => (results.methods.clone(), "classical methods"),
-        false => (learned, "learned regressors"),
+    let (of, which) = match learned.iter().any(|r| r.family == Family::Learned) {
+        false => (results.methods.clone(), "classical methods"),
+        true => (learned, "learned regressors and reference predictors"),
     };
     report.add(
         format!("Table 2: median position and rotation errors per training set ({which})"),
@@ -312,6 +370,9 @@ pub fn build_report(
             "tableI",
             table_i::build(&results.methods, &four_dof, &sets, &suite.sequences),
         );
+    }
+    if let Some(t) = references::build(&results.methods) {
+        report.add("Learned against the reference predictors", "references", t);
     }
     report.add(
         "Classical against learned",
