@@ -7,6 +7,7 @@ use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
 use locbench::geometry::Pose;
 use locbench::learned::Target;
 use locbench::report::table::{Cell, Table, latex_escape};
+use locbench::report::table2::Statistic;
 use locbench::report::{summary, table_i, table2};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -51,10 +52,21 @@ fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
-/// Seed 001's VGG16 column on the medium sequence, and a SqueezePoseNet column.
+/// Seed 001's Table 2, all four columns (one query per cell, so that mean and median are
+/// the paper's value).
 fn paper_results() -> Vec<MethodResult> {
     let l = Family::Learned;
     vec![
+        result("vgg16", l, "Real", "low", 11.34, 37.33),
+        result("vgg16", l, "Coincide", "low", 4.53, 16.67),
+        result("vgg16", l, "Real-Coincide", "low", 4.46, 20.90),
+        result("vgg16", l, "Diverge", "low", 4.48, 26.76),
+        result("vgg16", l, "Real-Diverge", "low", 6.38, 19.02),
+        result("squeezeposenet", l, "Real", "low", 15.18, 65.02),
+        result("squeezeposenet", l, "Coincide", "low", 5.26, 24.90),
+        result("squeezeposenet", l, "Real-Coincide", "low", 6.6, 31.88),
+        result("squeezeposenet", l, "Diverge", "low", 4.65, 24.96),
+        result("squeezeposenet", l, "Real-Diverge", "low", 6.86, 26.43),
         result("vgg16", l, "Real", "medium", 4.91, 33.30),
         result("vgg16", l, "Coincide", "medium", 3.36, 21.83),
         result("vgg16", l, "Real-Coincide", "medium", 3.37, 19.63),
@@ -77,30 +89,31 @@ const SETS: [&str; 5] = [
 ];
 
 #[test]
-fn the_improvement_row_compares_the_best_set_with_real() {
-    let t = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+fn the_paper_numbers_give_the_paper_bold_cells_and_improvement_row() {
+    let t = table2::build(
+        &paper_results(),
+        &names(&SETS),
+        &names(&["medium", "low"]),
+        Statistic::Mean,
+    );
     assert_eq!(
         t.header,
-        names(&["training set", "vgg16 (medium)", "squeezeposenet (medium)"])
+        names(&[
+            "training set",
+            "vgg16 (medium)",
+            "squeezeposenet (medium)",
+            "vgg16 (low)",
+            "squeezeposenet (low)"
+        ])
     );
     assert_eq!(t.rows.len(), 6);
     let last = &t.rows[5];
     assert_eq!(last[0].text, "Improvement");
-    // (4.91 - 3.14) / 4.91 = 36.05 %, (33.30 - 18.40) / 33.30 = 44.74 %.
+    // Seed 001's Improvement row, to the hundredth of a percent.
     assert_eq!(last[1].text, "36.05 %, 44.74 %");
-    // Best SqueezePoseNet: Real-Diverge 3.89 m, 19.90°: (5.19 - 3.89) / 5.19 = 25.05 %,
-    // (29.28 - 19.90) / 29.28 = 32.04 %.
-    assert_eq!(last[2].text, "25.05 %, 32.04 %");
-    assert_eq!(t.rows[0][1].text, "4.91 m, 33.30°");
-    assert_eq!(
-        table2::improvement(4.91, 3.14).map(|v| format!("{v:.2}")),
-        Some("36.05".into())
-    );
-}
-
-#[test]
-fn the_best_cell_of_each_column_is_bold() {
-    let t = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+    assert_eq!(last[2].text, "24.66 %, 35.08 %");
+    assert_eq!(last[3].text, "60.05 %, 55.34 %");
+    assert_eq!(last[4].text, "69.37 %, 61.61 %");
     let bold = |c: usize| -> Vec<&str> {
         t.rows
             .iter()
@@ -108,22 +121,66 @@ fn the_best_cell_of_each_column_is_bold() {
             .map(|r| r[0].text.as_str())
             .collect()
     };
+    // Seed 001's bold cells. For SqueezePoseNet on medium, Real-Coincide (3.91 m, 19.01°:
+    // 24.66 % + 35.08 %) beats Real-Diverge (3.89 m, 19.90°: 25.05 % + 32.04 %); for VGG16
+    // on low, Coincide (4.53 m, 16.67°) beats Real-Coincide's lower 4.46 m (20.90°).
     assert_eq!(bold(1), vec!["Real-Diverge"]);
-    // 3.89 m (Real-Diverge) beats 3.91 m (Real-Coincide) on position, though not rotation.
-    assert_eq!(bold(2), vec!["Real-Diverge"]);
-    let md = t.to_markdown();
-    assert!(
-        md.contains("| Real-Diverge | **3.14 m, 18.40°** | **3.89 m, 19.90°** |"),
-        "{md}"
+    assert_eq!(bold(2), vec!["Real-Coincide"]);
+    assert_eq!(bold(3), vec!["Coincide"]);
+    assert_eq!(bold(4), vec!["Diverge"]);
+    assert_eq!(t.rows[0][1].text, "4.91 m, 33.30°");
+    assert_eq!(
+        table2::improvement(4.91, 3.14).map(|v| format!("{v:.2}")),
+        Some("36.05".into())
     );
     assert!(
-        md.contains("| Real | 4.91 m, 33.30° | 5.19 m, 29.28° |"),
+        t.note.as_ref().unwrap().starts_with("Mean position"),
+        "{:?}",
+        t.note
+    );
+    let md = t.to_markdown();
+    assert!(
+        md.contains("| Real-Diverge | **3.14 m, 18.40°** | 3.89 m, 19.90° |"),
         "{md}"
     );
     let tex = t.to_latex();
     assert!(
         tex.contains("\\textbf{3.14 m, 18.40\\ensuremath{^\\circ}}"),
         "{tex}"
+    );
+}
+
+#[test]
+fn the_mean_and_median_tables_show_their_statistic() {
+    let q = |p: f64| {
+        QueryResult::new(
+            "q.png".into(),
+            Target::Pose(Pose::new(Vector3::zeros(), UnitQuaternion::identity())),
+            Some(Target::Pose(Pose::new(
+                Vector3::new(p, 0.0, 0.0),
+                UnitQuaternion::identity(),
+            ))),
+            false,
+        )
+    };
+    // Errors 1, 2 and 9 m: mean 4, median 2.
+    let r = vec![MethodResult::new(
+        "net".into(),
+        Family::Learned,
+        "Real".into(),
+        "medium".into(),
+        &[q(1.0), q(2.0), q(9.0)],
+        &DEFAULT_THRESHOLDS,
+    )];
+    let sets = names(&["Real"]);
+    let seqs = names(&["medium"]);
+    assert_eq!(
+        table2::build(&r, &sets, &seqs, Statistic::Mean).rows[0][1].text,
+        "4.00 m, 0.00°"
+    );
+    assert_eq!(
+        table2::build(&r, &sets, &seqs, Statistic::Median).rows[0][1].text,
+        "2.00 m, 0.00°"
     );
 }
 
@@ -135,7 +192,12 @@ fn improvement_is_a_dash_when_it_cannot_be_computed() {
         // Another method with no Real result.
         result("other", Family::Learned, "Diverge", "low", 1.0, 1.0),
     ];
-    let t = table2::build(&r, &names(&["Real", "Diverge"]), &names(&["low"]));
+    let t = table2::build(
+        &r,
+        &names(&["Real", "Diverge"]),
+        &names(&["low"]),
+        Statistic::Median,
+    );
     let last = t.rows.last().unwrap();
     assert_eq!(last[1].text, "–");
     assert_eq!(last[2].text, "–");
@@ -144,7 +206,12 @@ fn improvement_is_a_dash_when_it_cannot_be_computed() {
     assert!(t.rows[1][1].bold && !t.rows[0][1].bold);
     // When Real is best itself the improvement is 0.
     r[0] = result("net", Family::Learned, "Real", "low", 1.0, 5.0);
-    let t = table2::build(&r, &names(&["Real", "Diverge"]), &names(&["low"]));
+    let t = table2::build(
+        &r,
+        &names(&["Real", "Diverge"]),
+        &names(&["low"]),
+        Statistic::Median,
+    );
     assert_eq!(t.rows.last().unwrap()[1].text, "0.00 %, 0.00 %");
     assert!(t.rows[0][1].bold);
 }
@@ -169,8 +236,18 @@ fn latex_escapes_special_characters_and_uses_booktabs() {
 
 #[test]
 fn the_same_results_render_to_identical_tables() {
-    let a = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
-    let b = table2::build(&paper_results(), &names(&SETS), &names(&["medium"]));
+    let a = table2::build(
+        &paper_results(),
+        &names(&SETS),
+        &names(&["medium"]),
+        Statistic::Mean,
+    );
+    let b = table2::build(
+        &paper_results(),
+        &names(&SETS),
+        &names(&["medium"]),
+        Statistic::Mean,
+    );
     assert_eq!(a, b);
     assert_eq!(a.to_markdown(), b.to_markdown());
     assert_eq!(a.to_csv(), b.to_csv());
@@ -370,7 +447,12 @@ fn a_learned_row_at_the_mean_pose_level_is_flagged_not_learned() {
         "{w:?}"
     );
     // Table 2 lists the references as columns with no best set and no improvement.
-    let t = table2::build(&results, &names(&["Real"]), &names(&["medium", "low"]));
+    let t = table2::build(
+        &results,
+        &names(&["Real"]),
+        &names(&["medium", "low"]),
+        Statistic::Median,
+    );
     let md = t.to_markdown();
     assert!(md.contains("mean-pose (medium)"), "{md}");
     let improvement = md.lines().find(|l| l.starts_with("| Improvement")).unwrap();

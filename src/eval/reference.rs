@@ -44,13 +44,13 @@ pub fn mean_rotation(rotations: &[UnitQuaternion<f64>]) -> UnitQuaternion<f64> {
         m += v * v.transpose();
     }
     let eig = m.symmetric_eigen();
-    let (i, _) = eig
-        .eigenvalues
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |best, (i, &v)| {
-            if v > best.1 { (i, v) } else { best }
-        });
+    let (i, _) =
+        eig.eigenvalues
+            .iter()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |best, (i, &v)| {
+                if v > best.1 { (i, v) } else { best }
+            });
     let v = eig.eigenvectors.column(i);
     // nalgebra stores (i, j, k, w).
     let q = Quaternion::new(v[3], v[0], v[1], v[2]);

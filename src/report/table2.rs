@@ -1,7 +1,11 @@
-//! Seed 001's Table 2: median position and rotation errors over all queries per training
-//! set (rows, in suite order) and method x sequence (columns), the best training set of each
-//! column (lowest position error) in bold, and an "Improvement" row: that best set against
-//! the first training set (Real), in percent per component.
+//! Seed 001's Table 2: mean position and rotation errors over all queries per training set
+//! (rows, in suite order) and method x sequence (columns), the best training set of each
+//! column in bold, and an "Improvement" row: that best set against the first training set
+//! (Real), in percent per component. The best set is the one whose relative improvements
+//! over the first set, position plus rotation, sum highest: the rule that gives seed 001's
+//! bold cells from its own numbers (lowest position error alone would pick Real-Diverge,
+//! 3.89 m, 19.90°, over the paper's Real-Coincide, 3.91 m, 19.01°, for SqueezePoseNet on
+//! medium). The same table of medians (`table2-median`) is what most later work reports.
 
 use crate::eval::{Family, MethodResult};
 use crate::report::table::{Cell, Table};
@@ -50,9 +54,54 @@ pub fn methods(results: &[MethodResult]) -> Vec<String> {
     m
 }
 
+/// Which statistic of the errors over all queries a table shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Statistic {
+    /// Seed 001's Table 2 and Figure 5.
+    Mean,
+    Median,
+}
+
+impl Statistic {
+    pub fn name(self) -> &'static str {
+        match self {
+            Statistic::Mean => "mean",
+            Statistic::Median => "median",
+        }
+    }
+
+    fn of(self, r: &MethodResult) -> (f64, f64) {
+        match self {
+            Statistic::Mean => (r.all.mean_position_m, r.all.mean_rotation_deg),
+            Statistic::Median => (r.all.median_position_m, r.all.median_rotation_deg),
+        }
+    }
+}
+
+/// The sum of the relative improvements of `e` over `first` (position and rotation); None
+/// when `e` is not finite. Without a usable first row, minus the position error.
+fn improvement_score(first: Option<(f64, f64)>, e: (f64, f64)) -> Option<f64> {
+    if !e.0.is_finite() {
+        return None;
+    }
+    match first {
+        Some(f)
+            if f.0.is_finite() && f.0 > 0.0 && f.1.is_finite() && f.1 > 0.0 && e.1.is_finite() =>
+        {
+            Some((f.0 - e.0) / f.0 + (f.1 - e.1) / f.1)
+        }
+        _ => Some(-e.0),
+    }
+}
+
 /// Columns: for each sequence, each method (as the paper: sequence outer, method inner);
 /// rows: `training_sets` in order, then "Improvement" against the first of them.
-pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[String]) -> Table {
+pub fn build(
+    results: &[MethodResult],
+    training_sets: &[String],
+    sequences: &[String],
+    statistic: Statistic,
+) -> Table {
     let methods = methods(results);
     let columns: Vec<(&String, &String)> = sequences
         .iter()
@@ -71,20 +120,22 @@ pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[St
         results
             .iter()
             .find(|r| r.training_set == set && r.method == m && r.sequence == s)
-            .map(|r| (r.all.median_position_m, r.all.median_rotation_deg))
+            .map(|r| statistic.of(r))
     };
-    // The best row per column: the lowest finite median position error, first on ties.
+    // The best row per column: the highest sum of relative improvements over the first
+    // set, first on ties.
     let best: Vec<Option<usize>> = columns
         .iter()
         .map(|(m, s)| {
             if is_reference(m) {
                 return None;
             }
+            let first = training_sets.first().and_then(|set| find(set, m, s));
             let mut best: Option<(usize, f64)> = None;
             for (i, set) in training_sets.iter().enumerate() {
-                if let Some((p, _)) = find(set, m, s).filter(|e| e.0.is_finite()) {
-                    if best.is_none_or(|b| p < b.1) {
-                        best = Some((i, p));
+                if let Some(score) = find(set, m, s).and_then(|e| improvement_score(first, e)) {
+                    if best.is_none_or(|b| score > b.1) {
+                        best = Some((i, score));
                     }
                 }
             }
@@ -119,8 +170,16 @@ pub fn build(results: &[MethodResult], training_sets: &[String], sequences: &[St
         false => "",
     };
     t.note = Some(format!(
-        "Median position and rotation errors over all queries (a failed query counts as an infinite error); the best training set per column (lowest position error) in bold; Improvement: that set against {}, per component, (first - best) / first.{references}",
-        training_sets
+        "{} position and rotation errors over all queries (a failed query counts as an infinite error){}; the best training set per column in bold: the highest sum of its relative improvements in position and rotation over {first} (the rule that gives seed 001's bold cells); Improvement: that set against {first}, per component, (first - best) / first.{references}",
+        match statistic {
+            Statistic::Mean => "Mean",
+            Statistic::Median => "Median",
+        },
+        match statistic {
+            Statistic::Mean => ", as in seed 001's Table 2",
+            Statistic::Median => "",
+        },
+        first = training_sets
             .first()
             .map_or("the first training set", |s| s.as_str())
     ));

@@ -333,9 +333,16 @@ pub fn build_report(
         true => (learned, "learned regressors and reference predictors"),
     };
     report.add(
-        format!("Table 2: median position and rotation errors per training set ({which})"),
+        format!("Table 2: mean position and rotation errors per training set ({which})"),
         "table2",
-        table2::build(&of, &sets, &suite.sequences),
+        table2::build(&of, &sets, &suite.sequences, table2::Statistic::Mean),
+    );
+    report.add(
+        format!(
+            "Table 2 (medians): median position and rotation errors per training set ({which})"
+        ),
+        "table2-median",
+        table2::build(&of, &sets, &suite.sequences, table2::Statistic::Median),
     );
     let top_k = suite.classical.as_ref().map_or(0, |c| c.top_k);
     let single = table3s.len() == 1;
