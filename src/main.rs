@@ -216,6 +216,10 @@ fn run(cli: Cli) -> Result<i32> {
             after,
         } => {
             let mut suite = Suite::load(&suite)?;
+            let stale = cache.remove_stale()?;
+            if stale > 0 {
+                eprintln!("removed {stale} temporary folders that killed runs left in the cache");
+            }
             if let Some(n) = repeats {
                 anyhow::ensure!(n > 0, "--repeats must be at least 1");
                 for l in &mut suite.learned {

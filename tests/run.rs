@@ -180,18 +180,28 @@ fn assert_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
     }
 }
 
+/// The methods of a results.json without their timings, which differ from run to run
+/// (everything else must not).
+fn strip(mut m: Vec<serde_json::Value>) -> Vec<serde_json::Value> {
+    for r in &mut m {
+        r.as_object_mut().unwrap().remove("training_seconds");
+        r.as_object_mut().unwrap().remove("inference_ms_per_image");
+    }
+    m
+}
+
 fn results_methods(path: &Path) -> Vec<serde_json::Value> {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     v["methods"].as_array().unwrap().clone()
 }
 
-#[test]
-fn a_sharded_run_merges_into_the_results_of_a_whole_run_and_a_rerun_is_cached() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("line");
+/// The tiny suite on [`manifest_fixture`]'s data: ORB and SIFT with retrieval and PnP, and
+/// a small regressor trained twice (two repeats).
+fn line_suite(dir: &Path) -> std::path::PathBuf {
+    let data = dir.join("line");
     manifest_fixture(&data);
-    let suite = dir.path().join("line.toml");
+    let suite = dir.join("line.toml");
     std::fs::write(
         &suite,
         format!(
@@ -227,6 +237,13 @@ repeats = 2
         ),
     )
     .unwrap();
+    suite
+}
+
+#[test]
+fn a_sharded_run_merges_into_the_results_of_a_whole_run_and_a_rerun_is_cached() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = line_suite(dir.path());
     let s = suite.to_str().unwrap();
     let cache = dir.path().join("cache");
     let whole = dir.path().join("whole");
@@ -248,20 +265,12 @@ repeats = 2
     assert!(ok, "{stderr}");
     let (ok, _, stderr) = bench(&["-q", "merge", s, "--reports", r], &cache2);
     assert!(ok, "{stderr}");
-    let strip = |mut m: Vec<serde_json::Value>| {
-        for r in &mut m {
-            // Timings differ from run to run; everything else must not.
-            r.as_object_mut().unwrap().remove("training_seconds");
-            r.as_object_mut().unwrap().remove("inference_ms_per_image");
-        }
-        m
-    };
     let a = strip(results_methods(&whole.join("line/results.json")));
     let b = strip(results_methods(&sharded.join("line/results.json")));
     assert_eq!(
         a.len(),
-        2 * 2 + 1,
-        "two classical methods x two features, one regressor"
+        2 * 2 + 1 + 2,
+        "two classical methods x two features, one regressor, two reference predictors"
     );
     assert_close(&a.clone().into(), &b.into(), "methods");
     // The learned row is the first repeat's network, with both repeats' figures beside it.
@@ -374,4 +383,135 @@ fn every_suite_in_the_repository_parses_and_plans() {
         let suite = Suite::load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
         assert!(Plan::new(&suite).jobs.len() > 2, "{}", path.display());
     }
+}
+
+#[test]
+fn a_damaged_cache_entry_of_any_stage_is_rebuilt_and_the_run_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = line_suite(dir.path());
+    let s = suite.to_str().unwrap();
+    let cache = dir.path().join("cache");
+    let first = dir.path().join("first");
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", first.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    // Truncate the largest file of every entry of every stage: the run reads each stage
+    // again (a damaged classical run rebuilds from its features, vocabulary and map).
+    let mut stages = Vec::new();
+    for stage in std::fs::read_dir(&cache).unwrap().flatten() {
+        for entry in std::fs::read_dir(stage.path()).unwrap().flatten() {
+            let mut files: Vec<(u64, std::path::PathBuf)> = walk(&entry.path())
+                .into_iter()
+                .filter(|p| !p.ends_with(".checksums"))
+                .map(|p| (std::fs::metadata(&p).unwrap().len(), p))
+                .collect();
+            files.sort();
+            let (size, largest) = files.pop().unwrap();
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(&largest)
+                .unwrap()
+                .set_len(size / 2)
+                .unwrap();
+        }
+        stages.push(stage.file_name().to_string_lossy().into_owned());
+    }
+    stages.sort();
+    assert_eq!(
+        stages,
+        [
+            "classical",
+            "features",
+            "learned",
+            "map",
+            "prediction",
+            "vocabulary"
+        ]
+    );
+    let second = dir.path().join("second");
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", second.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    for stage in &stages {
+        assert!(
+            stderr.contains(&format!("cache entry {stage}/")),
+            "{stage}: {stderr}"
+        );
+    }
+    assert!(
+        stderr.contains("is damaged") && stderr.contains("building it again"),
+        "{stderr}"
+    );
+    assert_eq!(
+        strip(results_methods(&first.join("line/results.json"))),
+        strip(results_methods(&second.join("line/results.json")))
+    );
+    // A third run finds everything sound.
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", second.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok && !stderr.contains("damaged"), "{stderr}");
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        match e.file_type().unwrap().is_dir() {
+            true => out.extend(walk(&e.path())),
+            false => out.push(e.path()),
+        }
+    }
+    out
+}
+
+#[test]
+fn runs_killed_at_random_points_resume_to_the_uninterrupted_results() {
+    use rand::{Rng, SeedableRng};
+    let dir = tempfile::tempdir().unwrap();
+    let suite = line_suite(dir.path());
+    let s = suite.to_str().unwrap();
+    let whole = dir.path().join("whole");
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", whole.to_str().unwrap()],
+        &dir.path().join("cache1"),
+    );
+    assert!(ok, "{stderr}");
+    // Piped (not a terminal) and without --quiet, the log still shows each finished job.
+    assert!(stderr.contains("[1/") && stderr.contains("ETA"), "{stderr}");
+
+    let cache = dir.path().join("cache2");
+    let killed = dir.path().join("killed");
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+    for _ in 0..6 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_bench"))
+            .args(["-q", "run", s, "--reports", killed.to_str().unwrap()])
+            .env("LOCBENCH_CACHE", &cache)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(rng.gen_range(100..1500)));
+        let _ = child.kill();
+        child.wait().unwrap();
+    }
+    let (ok, _, stderr) = bench(
+        &["-q", "run", s, "--reports", killed.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    assert_eq!(
+        strip(results_methods(&whole.join("line/results.json"))),
+        strip(results_methods(&killed.join("line/results.json")))
+    );
+    // Nothing of the killed runs is left in the cache.
+    let leftovers: Vec<_> = walk(&cache)
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
 }

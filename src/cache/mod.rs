@@ -2,6 +2,12 @@
 //! where `key` is a hash of everything the output depends on. It is built in a temporary
 //! sibling folder and renamed into place only when complete, so a killed run leaves no entry
 //! that looks finished, and the same inputs again are a no-op.
+//!
+//! Every entry carries a list of its files with their sizes and BLAKE3 hashes
+//! ([`CHECKSUMS`]), written last. An entry is checked against it each time it is used: one
+//! that fails (a file truncated, changed or missing) is reported once, moved aside to
+//! `<root>/damaged/`, and built again, so that a damaged cache never stops a run. Entries of
+//! a locbench from before the checksums get theirs on first use.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -12,6 +18,9 @@ use serde::Serialize;
 
 /// Bumped when the meaning of cached outputs changes, so that old entries are not reused.
 const CACHE_FORMAT: u32 = 1;
+
+/// The file in each entry that lists the others: `<blake3 hex> <size> <relative path>`.
+pub const CHECKSUMS: &str = ".checksums";
 
 #[derive(Debug, Clone)]
 pub struct Cache {
@@ -54,6 +63,72 @@ impl Cache {
         self.entry_path(stage, key).is_dir()
     }
 
+    /// Removes every temporary folder that a build killed before it finished left behind
+    /// (its process no longer runs); returns how many.
+    pub fn remove_stale(&self) -> Result<usize> {
+        let Ok(stages) = fs::read_dir(&self.root) else {
+            return Ok(0);
+        };
+        let mut removed = 0;
+        for stage in stages.flatten().filter(|e| e.path().is_dir()) {
+            removed += remove_abandoned(&stage.path(), "")?;
+        }
+        Ok(removed)
+    }
+
+    /// Checks entry `path` against its checksums (writing them when an older locbench left
+    /// none); on a mismatch, moves it aside and says what was wrong.
+    fn verify(&self, stage: &str, key: &str, path: &Path) -> Result<Option<String>> {
+        let listed = match fs::read_to_string(path.join(CHECKSUMS)) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                write_checksums(path)?;
+                return Ok(None);
+            }
+            Err(e) => {
+                return Err(e)
+                    .with_context(|| format!("reading {}", path.join(CHECKSUMS).display()));
+            }
+        };
+        let problem = match parse_checksums(&listed) {
+            None => Some(format!("{CHECKSUMS} is unreadable")),
+            Some(files) => files.iter().find_map(|(hash, size, name)| {
+                let file = path.join(name);
+                match fs::metadata(&file) {
+                    Err(_) => Some(format!("{name} is missing")),
+                    Ok(m) if m.len() != *size => {
+                        Some(format!("{name} has {} bytes, {size} were written", m.len()))
+                    }
+                    Ok(_) => match hash_file(&file) {
+                        Ok(h) if &h == hash => None,
+                        Ok(_) => Some(format!("{name} changed since it was written")),
+                        Err(e) => Some(format!("{name} cannot be read: {e}")),
+                    },
+                }
+            }),
+        };
+        let Some(problem) = problem else {
+            return Ok(None);
+        };
+        let damaged = self.root.join("damaged");
+        fs::create_dir_all(&damaged)?;
+        let aside = damaged.join(format!("{stage}-{key}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&aside);
+        match fs::rename(path, &aside) {
+            Ok(()) => {}
+            // Another process moved it first.
+            Err(_) if !path.exists() => {}
+            Err(e) => {
+                return Err(e)
+                    .with_context(|| format!("moving the damaged {} aside", path.display()));
+            }
+        }
+        Ok(Some(format!(
+            "cache entry {stage}/{key} is damaged ({problem}): moved to {}, building it again",
+            aside.display()
+        )))
+    }
+
     /// The entry for `key`, built by `build` into an empty folder when it is not cached.
     /// `build` receives the temporary folder; whatever it writes there becomes the entry.
     pub fn get_or_build(
@@ -63,14 +138,14 @@ impl Cache {
         build: impl FnOnce(&Path) -> Result<()>,
     ) -> Result<(PathBuf, Origin)> {
         let path = self.entry_path(stage, key);
-        if path.is_dir() {
-            return Ok((path, Origin::Cached));
-        }
         // Jobs of one run may need the same entry at once (two sequences, one vocabulary):
-        // one thread builds it, the others wait and take it.
+        // one thread builds (or checks) it, the others wait and take it.
         let _building = Building::claim(&path);
         if path.is_dir() {
-            return Ok((path, Origin::Cached));
+            match self.verify(stage, key, &path)? {
+                None => return Ok((path, Origin::Cached)),
+                Some(message) => eprintln!("warning: {message}"),
+            }
         }
         let parent = self.root.join(stage);
         fs::create_dir_all(&parent)
@@ -81,7 +156,7 @@ impl Cache {
             fs::remove_dir_all(&tmp)?;
         }
         fs::create_dir(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        if let Err(e) = build(&tmp) {
+        if let Err(e) = build(&tmp).and_then(|()| write_checksums(&tmp)) {
             let _ = fs::remove_dir_all(&tmp);
             return Err(e);
         }
@@ -123,21 +198,87 @@ impl Drop for Building {
     }
 }
 
-/// Removes temporary folders that killed builds of `key` left behind (their process is gone).
-fn remove_abandoned(parent: &Path, key: &str) -> Result<()> {
-    let prefix = format!(".tmp-{key}-");
-    let Ok(entries) = fs::read_dir(parent) else {
-        return Ok(());
+/// Removes temporary folders that killed builds of `key` (of any key when empty) left
+/// behind: their process is gone. Returns how many.
+fn remove_abandoned(parent: &Path, key: &str) -> Result<usize> {
+    let prefix = match key {
+        "" => ".tmp-".to_string(),
+        key => format!(".tmp-{key}-"),
     };
+    let Ok(entries) = fs::read_dir(parent) else {
+        return Ok(0);
+    };
+    let mut removed = 0;
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        if let Some(pid) = name.strip_prefix(&prefix) {
-            if !Path::new("/proc").join(pid).exists() {
-                fs::remove_dir_all(entry.path())?;
+        let Some(rest) = name.strip_prefix(&prefix) else {
+            continue;
+        };
+        // `.tmp-<key>-<pid>`: the process id is after the last dash.
+        let Some(pid) = rest.rsplit('-').next().filter(|p| p.parse::<u32>().is_ok()) else {
+            continue;
+        };
+        if !Path::new("/proc").join(pid).exists() {
+            fs::remove_dir_all(entry.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
+fn hash_file(path: &Path) -> std::io::Result<String> {
+    let mut hasher = blake3::Hasher::new();
+    hasher.update_reader(fs::File::open(path)?)?;
+    Ok(hasher.finalize().to_hex().to_string())
+}
+
+/// Every file under `dir` (but the list itself), as paths relative to it, sorted.
+fn files_under(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut todo = vec![PathBuf::new()];
+    while let Some(rel) = todo.pop() {
+        for entry in fs::read_dir(dir.join(&rel))
+            .with_context(|| format!("listing {}", dir.join(&rel).display()))?
+        {
+            let entry = entry?;
+            let name = rel.join(entry.file_name());
+            if entry.file_type()?.is_dir() {
+                todo.push(name);
+            } else if !name.to_string_lossy().starts_with(CHECKSUMS) {
+                out.push(name);
             }
         }
     }
-    Ok(())
+    out.sort();
+    Ok(out)
+}
+
+/// Writes [`CHECKSUMS`] into `dir` (through a temporary file and a rename).
+fn write_checksums(dir: &Path) -> Result<()> {
+    let mut text = String::new();
+    for name in files_under(dir)? {
+        let file = dir.join(&name);
+        let size = fs::metadata(&file)?.len();
+        let hash = hash_file(&file).with_context(|| format!("hashing {}", file.display()))?;
+        text += &format!("{hash} {size} {}\n", name.to_string_lossy());
+    }
+    let tmp = dir.join(format!("{CHECKSUMS}.tmp-{}", std::process::id()));
+    fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    fs::rename(&tmp, dir.join(CHECKSUMS))
+        .with_context(|| format!("writing {}", dir.join(CHECKSUMS).display()))
+}
+
+/// `(hash, size, relative path)` per line; None when a line is not of that form.
+fn parse_checksums(text: &str) -> Option<Vec<(String, u64, String)>> {
+    text.lines()
+        .map(|line| {
+            let mut parts = line.splitn(3, ' ');
+            let hash = parts.next()?.to_string();
+            let size = parts.next()?.parse().ok()?;
+            let name = parts.next()?.to_string();
+            (hash.len() == 64).then_some((hash, size, name))
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -209,6 +350,65 @@ mod tests {
             }
         });
         assert_eq!(builds.into_inner(), 1);
+    }
+
+    #[test]
+    fn a_damaged_entry_is_moved_aside_and_built_again() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let build = |out: &Path| -> Result<()> {
+            fs::create_dir(out.join("sub"))?;
+            fs::write(out.join("sub/run.bin"), "the whole output")?;
+            Ok(fs::write(out.join("log.json"), "{}")?)
+        };
+        let (path, _) = cache.get_or_build("classical", "k", build).unwrap();
+        assert!(
+            fs::read_to_string(path.join(CHECKSUMS))
+                .unwrap()
+                .contains("sub/run.bin")
+        );
+        // Truncated, changed in place (same size), removed: each is found and rebuilt.
+        let damage: [&dyn Fn(&Path); 3] = [
+            &|p| fs::write(p.join("sub/run.bin"), "the whole").unwrap(),
+            &|p| fs::write(p.join("sub/run.bin"), "THE whole output").unwrap(),
+            &|p| fs::remove_file(p.join("log.json")).unwrap(),
+        ];
+        for (i, d) in damage.iter().enumerate() {
+            d(&path);
+            let (again, origin) = cache.get_or_build("classical", "k", build).unwrap();
+            assert_eq!(origin, Origin::Built, "damage {i}");
+            assert_eq!(
+                fs::read_to_string(again.join("sub/run.bin")).unwrap(),
+                "the whole output"
+            );
+            assert_eq!(
+                cache.get_or_build("classical", "k", build).unwrap().1,
+                Origin::Cached
+            );
+        }
+        assert_eq!(fs::read_dir(dir.path().join("damaged")).unwrap().count(), 1);
+        // An entry without checksums (an older locbench's) is kept and given them.
+        fs::remove_file(path.join(CHECKSUMS)).unwrap();
+        assert_eq!(
+            cache.get_or_build("classical", "k", build).unwrap().1,
+            Origin::Cached
+        );
+        assert!(path.join(CHECKSUMS).exists());
+    }
+
+    #[test]
+    fn stale_temporary_folders_are_removed_at_the_start_of_a_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let cache = Cache::new(dir.path());
+        let dead = dir.path().join("learned").join(".tmp-abc-999999999");
+        let alive = dir
+            .path()
+            .join("learned")
+            .join(format!(".tmp-def-{}", std::process::id()));
+        fs::create_dir_all(&dead).unwrap();
+        fs::create_dir_all(&alive).unwrap();
+        assert_eq!(cache.remove_stale().unwrap(), 1);
+        assert!(!dead.exists() && alive.exists());
     }
 
     #[test]

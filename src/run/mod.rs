@@ -9,6 +9,7 @@ pub mod plan;
 pub mod shard;
 
 use std::collections::HashMap;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -121,9 +122,12 @@ pub fn run_jobs(
         .collect();
     let total: f64 = todo.iter().map(|&i| costs[i]).sum();
 
-    let multi = MultiProgress::with_draw_target(match quiet {
-        true => ProgressDrawTarget::hidden(),
-        false => ProgressDrawTarget::stderr(),
+    // Bars on a terminal; a log (a file, a pipe, or --quiet) gets a line per finished job
+    // with the overall ETA instead, so that it shows where a long run is.
+    let bars = !quiet && std::io::stderr().is_terminal();
+    let multi = MultiProgress::with_draw_target(match bars {
+        false => ProgressDrawTarget::hidden(),
+        true => ProgressDrawTarget::stderr(),
     });
     let overall = multi.add(ProgressBar::new(total.ceil().max(1.0) as u64));
     overall.set_style(
@@ -219,9 +223,15 @@ pub fn run_jobs(
                                 status[next].label(),
                                 start.elapsed().as_secs_f64()
                             );
-                            match quiet {
-                                true => eprintln!("{msg}"),
-                                false => multi.println(msg).unwrap_or(()),
+                            match bars {
+                                false => eprintln!(
+                                    "{msg}; {:.0}% of the estimated work done, {} elapsed, ETA {}",
+                                    100.0 * overall.position() as f64
+                                        / overall.length().unwrap_or(1).max(1) as f64,
+                                    clock(overall.elapsed()),
+                                    clock(overall.eta())
+                                ),
+                                true => multi.println(msg).unwrap_or(()),
                             }
                         }
                         Err(e) => st.failed = Some(e),
@@ -248,6 +258,12 @@ pub fn run_jobs(
     }
     outcome.sort_for(suite);
     Ok(outcome)
+}
+
+/// `h:mm:ss`.
+fn clock(d: Duration) -> String {
+    let s = d.as_secs();
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }
 
 /// What a job takes from the jobs before it.
