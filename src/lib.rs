@@ -5,6 +5,7 @@
 //! (the suite file), `report` (tables), and the `bench` CLI on top.
 
 pub mod cache;
+pub mod check;
 pub mod classical;
 pub mod data;
 pub mod eval;

@@ -1014,3 +1014,57 @@ fn manifest_write_refuses_paths_outside_the_root() {
     let e = manifest::write(&dataset, &dir.path().join("b")).unwrap_err();
     assert!(e.to_string().contains("not a path relative"), "{e}");
 }
+
+#[test]
+fn images_that_do_not_fit_the_camera_are_refused_with_both_sizes() {
+    // The manifest's camera says 4 x 3; image b is 6 x 3.
+    let poses =
+        format!("{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\nimages/b.png,test,1,0,0,1,0,0,0\n");
+    let dir = manifest_fixture(&poses);
+    png(&dir.path().join("images/b.png"), 6, 3);
+    let e = error(import(
+        Format::Manifest,
+        dir.path(),
+        &ImportOptions::default(),
+    ));
+    assert_has(
+        &e,
+        &[
+            "images/b.png",
+            "6 x 3 pixels where the camera is 4 x 3",
+            "1 of 2 images",
+        ],
+    );
+    // A depth image of another size than its colour image.
+    let poses = format!("{HEADER},depth\nimages/a.png,train,0,0,0,1,0,0,0,depth/a.png\n");
+    let dir = manifest_fixture(&poses);
+    png16(&dir.path().join("depth/a.png"), 2, 3);
+    let e = error(import(
+        Format::Manifest,
+        dir.path(),
+        &ImportOptions::default(),
+    ));
+    assert_has(
+        &e,
+        &[
+            "depth/a.png",
+            "depth image of 2 x 3 pixels",
+            "images/a.png is 4 x 3",
+        ],
+    );
+    // 7-Scenes takes its camera from the first image: a later one of another size is named.
+    let dir = sevenscenes_fixture((8, 6));
+    png(&dir.path().join("seq-02/frame-000000.color.png"), 10, 6);
+    let e = error(import(
+        Format::SevenScenes,
+        dir.path(),
+        &ImportOptions::default(),
+    ));
+    assert_has(
+        &e,
+        &[
+            "seq-02/frame-000000.color.png",
+            "10 x 6 pixels where the camera is 8 x 6",
+        ],
+    );
+}

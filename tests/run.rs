@@ -340,6 +340,31 @@ fn bad_suites_are_refused_before_any_work_with_line_and_field() {
             format!("{base}[classical]\nwords = 50\ncolour = true\n"),
             vec!["line 11", "colour"],
         ),
+        // Values that parse but cannot be meant: each named with its allowed range.
+        (
+            format!("{base}[[learned]]\nname = \"n\"\nepochs = 0\n"),
+            vec!["field learned[0] (\"n\")", "epochs must be at least 1, got 0"],
+        ),
+        (
+            format!("{base}[[learned]]\nname = \"n\"\nlr = -1.0\n"),
+            vec!["field learned[0] (\"n\")", "lr must be in (0, 10], got -1"],
+        ),
+        (
+            format!("{base}[[learned]]\nname = \"n\"\nepochs = 5\nlr_decay_epochs = [7]\n"),
+            vec!["lr_decay_epochs must be epochs within 0..5", "got 7"],
+        ),
+        (
+            format!("{base}[classical]\nratio = 1.5\n"),
+            vec!["field classical", "ratio must be in (0, 1], got 1.5"],
+        ),
+        (
+            format!("{base}[classical]\n[classical.ransac]\nconfidence = 1.0\n"),
+            vec!["field classical", "ransac.confidence must be in (0, 1), got 1"],
+        ),
+        (
+            format!("{base}[compare]\nconfidence = 1.5\n"),
+            vec!["field compare", "compare.confidence must be in (0, 1), got 1.5"],
+        ),
         (
             "name = \"x\"\nsequences = [\"test\"]\n[data.import]\nformat = \"cambridge\"\npath = \"/no/such/folder\"\n[[training_sets]]\nname = \"T\"\nsplits = [\"train\"]\n".to_string(),
             vec!["field data.import.path", "/no/such/folder", "dataset_train.txt"],

@@ -104,6 +104,68 @@ pub struct ClassicalConfig {
     pub sift: SiftConfig,
 }
 
+impl ClassicalConfig {
+    /// Every field's allowed values, in one list: a refusal names the field and its range.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        use crate::check::{at_least, within};
+        anyhow::ensure!(
+            !self.features.is_empty() && !self.methods.is_empty(),
+            "name at least one feature type and one method"
+        );
+        at_least("words", self.words, 1)?;
+        at_least("top_k", self.top_k, 1)?;
+        at_least("vocabulary_samples", self.vocabulary_samples, self.words)?;
+        at_least("kmeans_iterations", self.kmeans_iterations, 1)?;
+        // A ratio of 1 keeps every match whose second neighbour is no closer: no test at all
+        // above it.
+        within("ratio", self.ratio as f64, "(0, 1]")?;
+        at_least("min_inliers", self.min_inliers, 1)?;
+        within("ransac.threshold_px", self.ransac.threshold_px, "(0, 100]")?;
+        within("ransac.confidence", self.ransac.confidence, "(0, 1)")?;
+        at_least("ransac.max_iterations", self.ransac.max_iterations, 1)?;
+        within(
+            "pnp.reprojection_px",
+            self.pnp.reprojection_px as f64,
+            "(0, 100]",
+        )?;
+        within("pnp.confidence", self.pnp.confidence, "(0, 1)")?;
+        at_least("pnp.iterations", self.pnp.iterations, 1)?;
+        at_least("pnp.min_inliers", self.pnp.min_inliers, 4)?;
+        at_least("map.covisible", self.map.covisible, 1)?;
+        within(
+            "map.max_view_angle_deg",
+            self.map.max_view_angle_deg,
+            "(0, 180]",
+        )?;
+        within(
+            "map.max_reprojection_px",
+            self.map.max_reprojection_px,
+            "(0, 100]",
+        )?;
+        within("map.max_depth_step", self.map.max_depth_step, "(0, 1]")?;
+        within(
+            "surf.hessian_threshold",
+            self.surf.hessian_threshold,
+            "[0, inf)",
+        )?;
+        at_least("surf.octaves", self.surf.octaves, 1)?;
+        at_least("surf.layers", self.surf.layers, 1)?;
+        at_least("orb.n_features", self.orb.n_features, 1)?;
+        within("orb.scale_factor", self.orb.scale_factor as f64, "(1, 4]")?;
+        at_least("orb.n_levels", self.orb.n_levels, 1)?;
+        at_least("orb.fast_threshold", self.orb.fast_threshold, 1)?;
+        at_least("sift.n_octave_layers", self.sift.n_octave_layers, 1)?;
+        within(
+            "sift.contrast_threshold",
+            self.sift.contrast_threshold,
+            "(0, 1)",
+        )?;
+        within("sift.edge_threshold", self.sift.edge_threshold, "(0, inf)")?;
+        within("sift.sigma", self.sift.sigma, "(0, 10]")?;
+        Ok(())
+    }
+}
+
 impl Default for ClassicalConfig {
     fn default() -> Self {
         ClassicalConfig {

@@ -123,12 +123,61 @@ pub fn import(format: Format, path: &Path, options: &ImportOptions) -> Result<Da
             format!("not found (importing a {format} data set)"),
         ));
     }
-    match format {
+    let dataset = match format {
         Format::Manifest => manifest::read(path),
         Format::Cambridge => cambridge::read(path, options.focal),
         Format::SevenScenes => sevenscenes::read(path),
         Format::Kitti => kitti::read(path),
+    }?;
+    check_image_sizes(&dataset)?;
+    Ok(dataset)
+}
+
+/// Every image must have the camera's size and every depth image its colour image's (read
+/// from the headers only): intrinsics of another size would give wrong poses silently.
+pub fn check_image_sizes(dataset: &Dataset) -> Result<(), DataError> {
+    let expected = (dataset.camera.width, dataset.camera.height);
+    let mut wrong: Vec<(&Path, (u32, u32))> = Vec::new();
+    let mut sizes = Vec::with_capacity(dataset.frames.len());
+    for f in &dataset.frames {
+        let size = image_size(&dataset.root, &f.image)?;
+        if size != expected {
+            wrong.push((&f.image, size));
+        }
+        sizes.push(size);
     }
+    if let Some(&(first, size)) = wrong.first() {
+        return Err(DataError::file(
+            &dataset.root.join(first),
+            format!(
+                "{} x {} pixels where the camera is {} x {} ({} of {} images differ): the camera does not fit the images",
+                size.0,
+                size.1,
+                expected.0,
+                expected.1,
+                wrong.len(),
+                dataset.frames.len()
+            ),
+        ));
+    }
+    for (f, size) in dataset.frames.iter().zip(sizes) {
+        let Some(depth) = &f.depth else { continue };
+        let d = image_size(&dataset.root, depth)?;
+        if d != size {
+            return Err(DataError::file(
+                &dataset.root.join(depth),
+                format!(
+                    "depth image of {} x {} pixels, its colour image {} is {} x {}",
+                    d.0,
+                    d.1,
+                    f.image.display(),
+                    size.0,
+                    size.1
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------

@@ -157,19 +157,41 @@ impl LearnedConfig {
         self.head == HeadKind::Xyztheta
     }
 
+    /// Every field's allowed values, in one list: a refusal names the field and its range.
     pub fn validate(&self) -> anyhow::Result<()> {
+        use crate::check::{at_least, within};
         let min = self.backbone.min_input();
         anyhow::ensure!(
             self.input[0] >= min && self.input[1] >= min,
-            "input must be at least {min} x {min}"
+            "input must be at least {min} x {min}, got {} x {}",
+            self.input[0],
+            self.input[1]
         );
-        anyhow::ensure!(self.width > 0.0, "width must be positive");
-        anyhow::ensure!(self.batch_size > 0, "batch_size must be positive");
-        anyhow::ensure!(self.repeats > 0, "repeats must be at least 1");
-        anyhow::ensure!(
-            (0.0..1.0).contains(&self.validation_fraction),
-            "validation_fraction must be in [0, 1)"
-        );
+        within("width", self.width, "(0, 16]")?;
+        at_least("epochs", self.epochs, 1)?;
+        at_least("batch_size", self.batch_size, 1)?;
+        at_least("repeats", self.repeats, 1)?;
+        within("lr", self.lr, "(0, 10]")?;
+        within("weight_decay", self.weight_decay, "[0, 1)")?;
+        within("lr_decay_factor", self.lr_decay_factor, "(0, 1]")?;
+        if let Some(&e) = self.lr_decay_epochs.iter().find(|&&e| e >= self.epochs) {
+            anyhow::bail!(
+                "lr_decay_epochs must be epochs within 0..{} (0-based), got {e}",
+                self.epochs
+            );
+        }
+        within("beta", self.beta, "[0, inf)")?;
+        within("lambda", self.lambda, "[0, inf)")?;
+        within("s_p_init", self.s_p_init, "[-20, 20]")?;
+        within("s_o_init", self.s_o_init, "[-20, 20]")?;
+        within("validation_fraction", self.validation_fraction, "[0, 1)")?;
+        within("augment.shift", self.augment.shift, "[0, 0.5)")?;
+        within(
+            "augment.rotation_deg",
+            self.augment.rotation_deg,
+            "[0, 180]",
+        )?;
+        within("augment.jitter", self.augment.jitter, "[0, 1)")?;
         let pose_loss = matches!(self.loss, LossKind::Static | LossKind::Learned);
         anyhow::ensure!(
             pose_loss != self.is_xyztheta(),

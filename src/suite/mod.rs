@@ -264,12 +264,7 @@ impl Suite {
                     );
                 }
             }
-            if c.features.is_empty() || c.methods.is_empty() {
-                bail!("field classical: name at least one feature type and one method");
-            }
-            if c.words == 0 || c.top_k == 0 {
-                bail!("field classical: words and top_k must be positive");
-            }
+            c.validate().context("field classical")?;
         }
         for (i, l) in self.learned.iter().enumerate() {
             let field = format!("learned[{i}] ({:?})", l.name);
