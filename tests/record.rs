@@ -258,7 +258,7 @@ fn recording_reads_back_with_the_given_poses() {
     assert_eq!(beside.len(), 1);
 
     let dec = record::read::read(&out).unwrap();
-    assert!(dec.has_blueprint);
+    assert!(dec.has_blueprint && dec.blueprint_active);
     assert_eq!(dec.application_id.as_deref(), Some(record::APP_ID));
     let timelines = dec.timelines();
     assert_eq!(

@@ -440,7 +440,9 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
     let stream = RecordingStreamBuilder::new(APP_ID)
         .enabled(true)
         .recording_name(rec.suite)
-        .with_default_blueprint(blueprint(rec))
+        // Active, not only the default: a viewer keeps the layout it made itself for an app
+        // it has seen unless the file says to show this one.
+        .with_blueprint(blueprint(rec))
         .save(tmp)
         .with_context(|| format!("creating {}", tmp.display()))?;
     stream.set_log_time_enabled(false);

@@ -20,6 +20,9 @@ pub struct Decoded {
     pub chunks: Vec<Chunk>,
     /// Whether the file holds a blueprint store.
     pub has_blueprint: bool,
+    /// Whether the blueprint is to be made active when the file is opened (not only kept as
+    /// the default, which a viewer with a layout of its own for the app ignores).
+    pub blueprint_active: bool,
     /// The recording's application id, if the file named one.
     pub application_id: Option<String>,
 }
@@ -47,7 +50,10 @@ pub fn read(path: &Path) -> Result<Decoded> {
                     .with_context(|| format!("decoding a chunk of {}", path.display()))?;
                 out.chunks.push(chunk);
             }
-            LogMsg::BlueprintActivationCommand(_) => out.has_blueprint = true,
+            LogMsg::BlueprintActivationCommand(c) => {
+                out.has_blueprint = true;
+                out.blueprint_active |= c.make_active;
+            }
         }
     }
     Ok(out)
