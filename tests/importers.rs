@@ -1020,13 +1020,16 @@ fn images_that_do_not_fit_the_camera_are_refused_with_both_sizes() {
     // The manifest's camera says 4 x 3; image b is 6 x 3.
     let poses =
         format!("{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\nimages/b.png,test,1,0,0,1,0,0,0\n");
+    let imported = |dir: &TempDir| {
+        error(import(
+            Format::Manifest,
+            dir.path(),
+            &ImportOptions::default(),
+        ))
+    };
     let dir = manifest_fixture(&poses);
     png(&dir.path().join("images/b.png"), 6, 3);
-    let e = error(import(
-        Format::Manifest,
-        dir.path(),
-        &ImportOptions::default(),
-    ));
+    let e = imported(&dir);
     assert_has(
         &e,
         &[
@@ -1039,11 +1042,7 @@ fn images_that_do_not_fit_the_camera_are_refused_with_both_sizes() {
     let poses = format!("{HEADER},depth\nimages/a.png,train,0,0,0,1,0,0,0,depth/a.png\n");
     let dir = manifest_fixture(&poses);
     png16(&dir.path().join("depth/a.png"), 2, 3);
-    let e = error(import(
-        Format::Manifest,
-        dir.path(),
-        &ImportOptions::default(),
-    ));
+    let e = imported(&dir);
     assert_has(
         &e,
         &[
