@@ -190,7 +190,7 @@ impl Metric {
 
 /// How a row is decided.
 #[derive(Debug, Clone, PartialEq)]
-enum Method {
+enum Decision {
     /// Bit-identical figures: nothing to test.
     Identical,
     /// Per-query pairs (Wilcoxon, McNemar) over this many queries.
@@ -203,16 +203,16 @@ enum Method {
     ToleranceOnly,
 }
 
-impl Method {
+impl Decision {
     fn label(&self) -> String {
         match self {
-            Method::Identical => "identical".into(),
-            Method::Paired(n) => format!("paired over {n} queries (Wilcoxon, McNemar)"),
-            Method::Repeats(b, n) => format!("t-test over {b} + {n} repeats"),
-            Method::NoSpread => {
+            Decision::Identical => "identical".into(),
+            Decision::Paired(n) => format!("paired over {n} queries (Wilcoxon, McNemar)"),
+            Decision::Repeats(b, n) => format!("t-test over {b} + {n} repeats"),
+            Decision::NoSpread => {
                 "not tested: one network each side, noise unknown (set repeats)".into()
             }
-            Method::ToleranceOnly => "tolerance only (no per-query errors in a file)".into(),
+            Decision::ToleranceOnly => "tolerance only (no per-query errors in a file)".into(),
         }
     }
 }
@@ -261,7 +261,7 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 }
 
 /// Decides how a row is tested and fills its three cells (p-values not yet corrected).
-fn test_row(b: &MethodResult, n: &MethodResult, tol: &Tolerances) -> (Method, Vec<Cell>) {
+fn test_row(b: &MethodResult, n: &MethodResult, tol: &Tolerances) -> (Decision, Vec<Cell>) {
     let c = tol.confidence;
     let learned = b.family == Family::Learned || n.family == Family::Learned;
     let (fb, fnew) = (repeat_figures(b), repeat_figures(n));
@@ -300,11 +300,11 @@ fn test_row(b: &MethodResult, n: &MethodResult, tol: &Tolerances) -> (Method, Ve
                 }
             })
             .collect();
-        let method = match identical {
-            true => Method::Identical,
-            false => Method::Repeats(fb.len(), fnew.len()),
+        let decision = match identical {
+            true => Decision::Identical,
+            false => Decision::Repeats(fb.len(), fnew.len()),
         };
-        return (method, cells);
+        return (decision, cells);
     }
     let headline = |r: &MethodResult, m: Metric| match m {
         Metric::Position => r.all.median_position_m,
@@ -333,23 +333,23 @@ fn test_row(b: &MethodResult, n: &MethodResult, tol: &Tolerances) -> (Method, Ve
             .iter()
             .all(|&m| same_bits(&[headline(b, m)], &[headline(n, m)]));
         let cells = Metric::ALL.iter().map(|&m| plain(None, None, m)).collect();
-        let method = match (identical, learned) {
-            (true, _) => Method::Identical,
-            (false, true) => Method::NoSpread,
-            (false, false) => Method::ToleranceOnly,
+        let decision = match (identical, learned) {
+            (true, _) => Decision::Identical,
+            (false, true) => Decision::NoSpread,
+            (false, false) => Decision::ToleranceOnly,
         };
-        return (method, cells);
+        return (decision, cells);
     };
     if same_bits(&eb.position_m, &en.position_m) && same_bits(&eb.rotation_deg, &en.rotation_deg) {
         return (
-            Method::Identical,
+            Decision::Identical,
             Metric::ALL.iter().map(|&m| plain(None, None, m)).collect(),
         );
     }
     if learned {
         // One network per side: the queries are paired, but the seed's noise is not in them.
         return (
-            Method::NoSpread,
+            Decision::NoSpread,
             Metric::ALL.iter().map(|&m| plain(None, None, m)).collect(),
         );
     }
@@ -397,7 +397,7 @@ fn test_row(b: &MethodResult, n: &MethodResult, tol: &Tolerances) -> (Method, Ve
             ),
         })
         .collect();
-    (Method::Paired(eb.position_m.len()), cells)
+    (Decision::Paired(eb.position_m.len()), cells)
 }
 
 fn show_cell(c: &Cell, unit: &str, scale: f64, significant: bool) -> String {
@@ -495,7 +495,7 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
     }
     struct Row {
         key: (String, String, String),
-        method: Method,
+        decision: Decision,
         cells: Vec<Cell>,
     }
     let mut rows: Vec<Row> = Vec::new();
@@ -522,10 +522,10 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
                 k.0, k.1, k.2
             ));
         }
-        let (method, cells) = test_row(&b, &n, tol);
+        let (decision, cells) = test_row(&b, &n, tol);
         rows.push(Row {
             key: k.clone(),
-            method,
+            decision,
             cells,
         });
     }
@@ -561,26 +561,28 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
         let mut worse = Vec::new();
         for (j, m) in Metric::ALL.iter().enumerate() {
             let c = &r.cells[j];
-            let decided = match r.method {
-                Method::Identical => false,
-                Method::NoSpread => false,
-                Method::ToleranceOnly => c.beyond_tolerance,
-                Method::Paired(_) | Method::Repeats(..) => significant(i, j) && c.beyond_tolerance,
+            let decided = match r.decision {
+                Decision::Identical => false,
+                Decision::NoSpread => false,
+                Decision::ToleranceOnly => c.beyond_tolerance,
+                Decision::Paired(_) | Decision::Repeats(..) => {
+                    significant(i, j) && c.beyond_tolerance
+                }
             };
             if decided {
                 worse.push(m.name());
             }
         }
-        if r.method == Method::NoSpread {
+        if r.decision == Decision::NoSpread {
             untested += 1;
         }
-        let status = match (worse.is_empty(), &r.method) {
+        let status = match (worse.is_empty(), &r.decision) {
             (false, _) => {
                 regressed = true;
                 format!("REGRESSED ({})", worse.join(", "))
             }
-            (true, Method::Identical) => "ok (identical)".into(),
-            (true, Method::NoSpread) => "not tested".into(),
+            (true, Decision::Identical) => "ok (identical)".into(),
+            (true, Decision::NoSpread) => "not tested".into(),
             (true, _) => "ok".into(),
         };
         let units = [(" m", 1.0), ("°", 1.0), ("%", 100.0)];
@@ -599,7 +601,7 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
             cells[0],
             cells[1],
             cells[2],
-            r.method.label()
+            r.decision.label()
         )
         .unwrap();
     }
