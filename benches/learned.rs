@@ -70,6 +70,7 @@ fn main() {
         width,
         input: [side, side],
         epochs: 2,
+        lr_decay_epochs: vec![],
         batch_size: 8,
         lr: 1e-4,
         validation_fraction: 0.0,

@@ -249,6 +249,7 @@ fn a_small_regressor_fits_synthetic_images_and_its_checkpoint_reloads() {
     // Initialization from the checkpoint starts where it ended.
     let again = LearnedConfig {
         epochs: 1,
+        lr_decay_epochs: vec![],
         lr: 1e-9,
         init_from: Some(ckpt.display().to_string()),
         ..cfg.clone()
@@ -268,6 +269,7 @@ fn learned_loss_and_xyztheta_training_record_their_components_and_are_seeded() {
     let cfg = LearnedConfig {
         loss: LossKind::Learned,
         epochs: 2,
+        lr_decay_epochs: vec![],
         validation_fraction: 0.25,
         ..small_config()
     };
@@ -311,6 +313,7 @@ fn learned_loss_and_xyztheta_training_record_their_components_and_are_seeded() {
             head: HeadKind::Xyztheta,
             loss,
             epochs: 1,
+            lr_decay_epochs: vec![],
             augment: locbench::learned::Augment {
                 shift: 0.1,
                 rotation_deg: 5.0,
@@ -330,6 +333,7 @@ fn learned_loss_and_xyztheta_training_record_their_components_and_are_seeded() {
     let cache = locbench::cache::Cache::new(dir.path().join("cache"));
     let cfg = LearnedConfig {
         epochs: 1,
+        lr_decay_epochs: vec![],
         ..small_config()
     };
     let (m1, l1, o1, _) = locbench::learned::train_cached(&cache, &cfg, &data, true).unwrap();

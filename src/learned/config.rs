@@ -176,7 +176,7 @@ impl LearnedConfig {
         within("lr_decay_factor", self.lr_decay_factor, "(0, 1]")?;
         if let Some(&e) = self.lr_decay_epochs.iter().find(|&&e| e >= self.epochs) {
             anyhow::bail!(
-                "lr_decay_epochs must be epochs within 0..{} (0-based), got {e}",
+                "lr_decay_epochs must be epochs within 0..{} (0-based), got {e} (the default, [5, 12], is seed 002's schedule for 20 epochs: set lr_decay_epochs for a shorter training)",
                 self.epochs
             );
         }

@@ -298,17 +298,23 @@ pub fn build_report(
     table3s: Vec<(String, Table)>,
 ) -> Report {
     let mut report = Report::new(format!("locbench report: {}", suite.name));
+    // A few names and the pattern: a suite has dozens of them.
+    let csvs: Vec<&String> = results
+        .methods
+        .iter()
+        .filter_map(|r| r.per_query_csv.as_ref())
+        .collect();
     let mut files = format!(
-        "Results: `results.json` (suite hash {}); per-query CSVs:",
+        "Results: `results.json` (suite hash {}); per-query CSVs, `queries-<method>-<training set>-<sequence>.csv`:",
         results.suite_hash
     );
-    for r in &results.methods {
-        if let Some(name) = &r.per_query_csv {
-            files += &format!(" `{name}`");
-        }
+    for name in csvs.iter().take(4) {
+        files += &format!(" `{name}`");
     }
-    if results.methods.is_empty() {
-        files += " none (no methods ran)";
+    match csvs.len() {
+        0 => files += " none (no methods ran)",
+        n if n > 4 => files += &format!(" and {} more", n - 4),
+        _ => {}
     }
     report.preamble.push(files);
     report.add(
