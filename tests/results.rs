@@ -424,6 +424,27 @@ fn compare_decides_learned_rows_by_their_repeats() {
 }
 
 #[test]
+fn reference_rows_missing_from_an_older_baseline_are_noted_not_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = write(dir.path(), "base.json", &sample("abc"));
+    let mut with = sample("abc");
+    let mut reference = classical(2.0, 2.0);
+    reference.method = "mean-pose".into();
+    reference.family = Family::Reference;
+    with.methods.push(reference);
+    let with = write(dir.path(), "with.json", &with);
+    let (code, out, _) = bench(&["compare", &base, &with]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("a reference row the baseline does not have"),
+        "{out}"
+    );
+    // A method (not a reference) on one side only is still not comparable.
+    let (code, out, _) = bench(&["compare", &with, &base]);
+    assert_eq!(code, 3, "{out}");
+}
+
+#[test]
 fn compare_names_the_machines_that_differ() {
     let dir = tempfile::tempdir().unwrap();
     let base = write(dir.path(), "base.json", &sample("abc"));

@@ -507,6 +507,16 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
             } else {
                 "new run"
             };
+            // Reference rows are newer than some baselines: new ones are not a change.
+            if side == "baseline"
+                && find(&new.methods, k).is_some_and(|m| m.family == Family::Reference)
+            {
+                notes.push(format!(
+                    "{} on {} / {}: a reference row the baseline does not have",
+                    k.0, k.1, k.2
+                ));
+                continue;
+            }
             problems.push(format!(
                 "{} on {} / {}: missing in the {side}",
                 k.0, k.1, k.2
