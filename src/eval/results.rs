@@ -12,11 +12,13 @@
 //!   "git_revision": "844136b…",       // `git rev-parse HEAD` at run time, or null
 //!   "git_dirty": false,               // uncommitted changes, or null without git
 //!   "seed": 7,
-//!   "machine": { "cores": 2, "cpu_model": "AMD EPYC …", "os": "linux", "arch": "x86_64" },
+//!   "machine": { "cores": 2, "cpu_model": "AMD EPYC …", "os": "linux", "arch": "x86_64",
+//!                "simd": "avx2", "threads": 2 },
 //!   "methods": [
 //!     {
 //!       "method": "pnp/SIFT",         // <pose method>/<features>, or a [[learned]] name
-//!       "family": "classical",        // or "learned"
+//!       "family": "classical",        // or "learned", or "reference" (mean-pose,
+//!                                     // nearest-training-pose: see eval::reference)
 //!       "training_set": "Real", "sequence": "medium",
 //!       "queries": 12, "localized": 11, "fallbacks": 1,
 //!       "all":            { "median_position_m": 0.21, "mean_position_m": "inf", "p90_position_m": "inf",
@@ -25,11 +27,21 @@
 //!       "within": [ { "position_m": 0.25, "rotation_deg": 2.0, "fraction": 0.5 }, ... ],
 //!       "training_seconds": null,      // learned: seconds of training
 //!       "inference_ms_per_image": 35.1,
-//!       "per_query_csv": "queries-pnp-sift-Real-medium.csv"
+//!       "per_query_csv": "queries-pnp-sift-Real-medium.csv",
+//!       "errors": { "queries_hash": "…", "position_m": [0.2, "inf", …], "rotation_deg": [1.1, "inf", …] },
+//!       // learned rows with repeats >= 2: every network's tracked figures, the first being
+//!       // the row's own, and their mean and sd; and the row against mean-pose:
+//!       "repeats": [ { "seed": 0, "median_position_m": 7.4, "median_rotation_deg": 13.4,
+//!                      "mean_position_m": 8.1, "mean_rotation_deg": 20.2, "within": 0.0 }, … ],
+//!       "repeat_spread": { "repeats": 3, "median_position_m": { "mean": 8.4, "sd": 1.0 }, … },
+//!       "mean_pose_ratio": { "position": 0.55, "rotation": 0.15, "not_learned": false }
 //!     }
 //!   ]
 //! }
 //! ```
+//!
+//! Fields added since the first format-1 files (`errors`, `repeats`, `repeat_spread`,
+//! `mean_pose_ratio`, `simd`, `threads`) are optional, so older files still read.
 //!
 //! Errors are metres and degrees. JSON has no infinity: an infinite statistic (a failed query
 //! counts as an infinite error, so a mean over all queries with one failure is infinite) is
