@@ -31,7 +31,7 @@ splits = ["real"]
 fn config() -> ClassicalConfig {
     ClassicalConfig {
         features: vec![FeatureKind::Sift],
-        methods: vec![PoseMethod::Retrieval, PoseMethod::Pnp],
+        methods: vec![PoseMethod::Retrieval, PoseMethod::Pnp, PoseMethod::PnpDepth],
         vocabulary_samples: 20_000,
         top_k: 5,
         ..Default::default()
@@ -62,7 +62,7 @@ fn without_times(run: &ClassicalRun) -> String {
 }
 
 #[test]
-fn pnp_localizes_medium_queries_deterministically_with_and_without_depth() {
+fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_map() {
     let dir = tempfile::tempdir().unwrap();
     let suite = Suite::parse(SUITE, Path::new("classical-test.toml")).unwrap();
     let cache = Cache::new(dir.path().join("cache"));
@@ -85,14 +85,22 @@ fn pnp_localizes_medium_queries_deterministically_with_and_without_depth() {
     let first = run();
     assert_eq!(first.queries.len(), 8);
     let pnp = good(&first, PoseMethod::Pnp);
+    let pnp_depth = good(&first, PoseMethod::PnpDepth);
     println!(
-        "pnp with depth: {pnp}/8 within 0.5 m, 5 deg; retrieval: {}/8",
+        "pnp on a triangulated map: {pnp}/8 within 0.5 m, 5 deg; on the depth map: {pnp_depth}/8; retrieval: {}/8",
         good(&first, PoseMethod::Retrieval)
     );
-    assert!(pnp >= 6, "pnp localized only {pnp} of 8 medium queries");
+    assert!(
+        pnp >= 5,
+        "pnp on the triangulated map localized only {pnp} of 8"
+    );
+    assert!(
+        pnp_depth >= 6,
+        "pnp-depth localized only {pnp_depth} of 8 medium queries"
+    );
     // Every query gets an estimate from every method; matches and inliers per retrieved image.
     for q in &first.queries {
-        assert_eq!(q.estimates.len(), 2);
+        assert_eq!(q.estimates.len(), 3);
         assert_eq!(q.retrieved.len(), 5);
         assert_eq!(q.matches.len(), 5);
         assert!(q.inliers.iter().zip(&q.matches).all(|(i, m)| i <= m));
@@ -116,26 +124,42 @@ fn pnp_localizes_medium_queries_deterministically_with_and_without_depth() {
     .unwrap();
     assert_eq!(without_times(&first), without_times(&again));
 
-    // The same images without depth: the map is triangulated between covisible training
-    // cameras with their known poses.
+    // The same images without depth: pnp gives the same poses (its map never read depth),
+    // pnp-depth is refused with the image that lacks it.
     let mut no_depth = data.dataset.clone();
     no_depth.frames.iter_mut().for_each(|f| f.depth = None);
-    let triangulated = pipeline::run(
-        &no_depth,
-        FeatureKind::Sift,
-        "Real",
-        &["real".into()],
-        "medium",
-        &config,
-        suite.seed,
-        &cache,
-        true,
-    )
-    .unwrap();
-    let pnp = good(&triangulated, PoseMethod::Pnp);
-    println!("pnp with a triangulated map: {pnp}/8 within 0.5 m, 5 deg");
-    assert!(
-        pnp >= 5,
-        "pnp on the triangulated map localized only {pnp} of 8"
-    );
+    let run_without_depth = |methods| {
+        pipeline::run(
+            &no_depth,
+            FeatureKind::Sift,
+            "Real",
+            &["real".into()],
+            "medium",
+            &ClassicalConfig {
+                methods,
+                ..config.clone()
+            },
+            suite.seed,
+            &cache,
+            true,
+        )
+    };
+    let triangulated = run_without_depth(vec![PoseMethod::Retrieval, PoseMethod::Pnp]).unwrap();
+    let pose_of = |run: &ClassicalRun| -> Vec<_> {
+        run.queries
+            .iter()
+            .map(|q| {
+                q.estimates
+                    .iter()
+                    .find(|e| e.method == PoseMethod::Pnp)
+                    .unwrap()
+                    .pose
+            })
+            .collect()
+    };
+    assert_eq!(pose_of(&triangulated), pose_of(&first));
+    let e = run_without_depth(vec![PoseMethod::PnpDepth])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("pnp-depth") && e.contains(".png"), "{e}");
 }

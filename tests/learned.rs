@@ -375,4 +375,100 @@ fn config_parses_with_defaults_and_refuses_unknown_fields() {
     assert!(toml::from_str::<LearnedConfig>("nope = 1").is_err());
     assert!(locbench::learned::device_for("ndarray").is_ok());
     assert!(locbench::learned::device_for("tpu").is_err());
+
+    // A training from another set's weights: fewer epochs, the steps at the same share.
+    let cfg: LearnedConfig =
+        toml::from_str("epochs = 30\nlr_decay_epochs = [22]\nfine_tune_epochs = 10\n").unwrap();
+    let tuned = cfg.fine_tuned();
+    assert_eq!((tuned.epochs, tuned.lr_decay_epochs), (10, vec![7]));
+    let plain: LearnedConfig = toml::from_str("epochs = 30\nlr_decay_epochs = [22]\n").unwrap();
+    assert_eq!(plain.fine_tuned(), plain);
+    let bad: LearnedConfig = toml::from_str("fine_tune_epochs = 0").unwrap();
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("fine_tune_epochs"), "{e}");
+}
+
+/// The mean over `data` of the distance from each position to `predicted[i]`.
+fn mean_position_error(data: &[(PathBuf, Target)], predicted: &[[f64; 3]]) -> f64 {
+    let n = data.len() as f64;
+    data.iter()
+        .zip(predicted)
+        .map(|((_, t), p)| {
+            let g = t.position();
+            ((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2) + (g[2] - p[2]).powi(2)).sqrt()
+        })
+        .sum::<f64>()
+        / n
+}
+
+#[test]
+fn a_small_network_fits_its_training_images_far_better_than_their_mean_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic(dir.path(), 32);
+    let cfg = LearnedConfig {
+        backbone: BackboneKind::Vgg16,
+        head: HeadKind::Posenet,
+        width: 0.25,
+        epochs: 40,
+        lr: 1e-3,
+        lr_decay_epochs: vec![30],
+        ..small_config()
+    };
+    let (model, _) = train(&cfg, &data, &TrainOptions { quiet: true }).unwrap();
+    let images: Vec<PathBuf> = data.iter().map(|(p, _)| p.clone()).collect();
+    let fitted: Vec<[f64; 3]> = model
+        .predict(&images, 8)
+        .unwrap()
+        .targets
+        .iter()
+        .map(|t| t.position())
+        .collect();
+    // The mean pose, worked out here from the targets themselves.
+    let mut mean = [0.0; 3];
+    for (_, t) in &data {
+        for k in 0..3 {
+            mean[k] += t.position()[k] / data.len() as f64;
+        }
+    }
+    let network = mean_position_error(&data, &fitted);
+    let constant = mean_position_error(&data, &vec![mean; data.len()]);
+    eprintln!("training position error {network:.3} m against the mean pose's {constant:.3} m");
+    assert!(network < 0.1 * constant, "{network} vs {constant}");
+}
+
+#[test]
+fn two_trainings_at_once_give_the_weights_each_gives_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic(dir.path(), 16);
+    let cfg = |seed| LearnedConfig {
+        epochs: 2,
+        lr_decay_epochs: vec![],
+        seed,
+        ..small_config()
+    };
+    let images: Vec<PathBuf> = data.iter().map(|(p, _)| p.clone()).collect();
+    let outputs = |seed| {
+        let (m, _) = train(&cfg(seed), &data, &TrainOptions { quiet: true }).unwrap();
+        m.predict(&images, 8).unwrap().targets
+    };
+    let alone = [outputs(1), outputs(2)];
+    assert_ne!(alone[0], alone[1], "another seed, another network");
+    let together = std::thread::scope(|s| {
+        let a = s.spawn(|| outputs(1));
+        let b = s.spawn(|| outputs(2));
+        [a.join().unwrap(), b.join().unwrap()]
+    });
+    assert_eq!(alone, together);
+}
+
+#[test]
+fn seed_001s_vgg16_has_batch_norm_and_leaky_relu_after_every_conv() {
+    use locbench::learned::backbone::Vgg16;
+    use locbench::learned::layers::Act;
+    let vgg = Vgg16::new(0.125, &Device::flex());
+    assert_eq!(vgg.convs.len(), 13);
+    for (i, c) in vgg.convs.iter().enumerate() {
+        assert!(c.bn.is_some(), "conv {i} has no batch norm");
+        assert_eq!(Act::from_code(c.act), Act::Leaky, "conv {i}");
+    }
 }

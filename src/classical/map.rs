@@ -1,6 +1,6 @@
-//! The sparse 3D map for PnP: a world point for training keypoints, from the data set's
-//! depth where it has depth, else triangulated between covisible training images with their
-//! known poses and kept when the reprojection error is low.
+//! The sparse 3D maps for PnP: a world point for training keypoints, triangulated between
+//! covisible training images with their known poses and kept when the reprojection error is
+//! low (`pnp`), or read from the data set's depth images (`pnp-depth`).
 
 use anyhow::{Context, Result};
 use rayon::prelude::*;
@@ -14,8 +14,6 @@ use crate::geometry::rotation_error_deg;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MapConfig {
-    /// Use depth images when the data set has them.
-    pub use_depth: bool,
     /// Covisible training images to triangulate each image with (nearest cameras).
     pub covisible: usize,
     /// Only pair cameras whose viewing directions differ by less than this.
@@ -30,7 +28,6 @@ pub struct MapConfig {
 impl Default for MapConfig {
     fn default() -> Self {
         MapConfig {
-            use_depth: true,
             covisible: 4,
             max_view_angle_deg: 40.0,
             max_reprojection_px: 2.0,
@@ -62,9 +59,9 @@ pub fn build(
     ratio: f32,
     ransac: &RansacConfig,
     config: &MapConfig,
+    use_depth: bool,
 ) -> Result<SparseMap> {
-    let has_depth = frames.iter().all(|f| f.depth.is_some());
-    let points = if config.use_depth && has_depth {
+    let points = if use_depth {
         frames
             .par_iter()
             .zip(features)

@@ -50,8 +50,12 @@ pub enum PoseMethod {
     RetrievalWeighted,
     /// Relative poses from essential matrices; centre from intersecting rays.
     Essential,
-    /// 2D-3D matches against the sparse map, PnP with RANSAC.
+    /// 2D-3D matches against a sparse map triangulated from the training images and their
+    /// poses (what a user with posed images has), PnP with RANSAC.
     Pnp,
+    /// As `pnp`, on a map read from the data set's depth images: for rendered data that is
+    /// exact depth, an oracle that a user with images and poses does not have.
+    PnpDepth,
 }
 
 impl PoseMethod {
@@ -61,6 +65,7 @@ impl PoseMethod {
             PoseMethod::RetrievalWeighted => "retrieval-weighted",
             PoseMethod::Essential => "essential",
             PoseMethod::Pnp => "pnp",
+            PoseMethod::PnpDepth => "pnp-depth",
         }
     }
 }
@@ -360,13 +365,15 @@ impl ClassicalRun {
 }
 
 /// A training database for one feature type: its frames' features, word histograms and
-/// (when `pnp` runs) the sparse map.
+/// the sparse maps that the PnP methods use (triangulated for `pnp`, from depth for
+/// `pnp-depth`).
 struct Database<'a> {
     frames: Vec<&'a Frame>,
     features: Vec<Features>,
     vocabulary: Vocabulary,
     histograms: Vec<Vec<f64>>,
     map: Option<SparseMap>,
+    depth_map: Option<SparseMap>,
 }
 
 /// The cache key of one [`run`]: the frames of its splits (images and poses under the data's
@@ -509,6 +516,17 @@ fn database<'a>(
     cache: &Cache,
     quiet: bool,
 ) -> Result<Database<'a>> {
+    if config.methods.contains(&PoseMethod::PnpDepth)
+        && let Some(f) = splits
+            .iter()
+            .flat_map(|s| dataset.split(s))
+            .find(|f| f.depth.is_none())
+    {
+        anyhow::bail!(
+            "method pnp-depth needs a depth image for every training image, and {} has none (pnp triangulates its map from the images and their poses instead)",
+            f.image.display()
+        );
+    }
     let mut frames = Vec::new();
     let mut features = Vec::new();
     let mut keys = Vec::new();
@@ -543,7 +561,15 @@ fn database<'a>(
         .par_iter()
         .map(|f| vocabulary.histogram(&f.descriptors))
         .collect();
-    let map = if config.methods.contains(&PoseMethod::Pnp) {
+    let sparse_map = |from_depth: bool| -> Result<Option<SparseMap>> {
+        let method = if from_depth {
+            PoseMethod::PnpDepth
+        } else {
+            PoseMethod::Pnp
+        };
+        if !config.methods.contains(&method) {
+            return Ok(None);
+        }
         let code = source_hash(&[include_str!("map.rs"), include_str!("cv.rs")]);
         let depth: Vec<_> = frames.iter().map(|f| &f.depth).collect();
         let map_key = key_of(&(
@@ -552,7 +578,7 @@ fn database<'a>(
             config.ratio,
             &config.ransac,
             &dataset.camera,
-            depth,
+            from_depth.then_some(depth),
             code,
         ));
         let (path, _) = cache.get_or_build("map", &map_key, |out| {
@@ -563,19 +589,21 @@ fn database<'a>(
                 config.ratio,
                 &config.ransac,
                 &config.map,
+                from_depth,
             )?;
             write_postcard(&out.join("map.bin"), &m)
         })?;
-        Some(read_postcard(&path.join("map.bin"))?)
-    } else {
-        None
+        Ok(Some(read_postcard(&path.join("map.bin"))?))
     };
+    let map = sparse_map(false)?;
+    let depth_map = sparse_map(true)?;
     Ok(Database {
         frames,
         features,
         vocabulary,
         histograms,
         map,
+        depth_map,
     })
 }
 
@@ -667,7 +695,14 @@ fn localize(
                     db, features, &retrieved, &matches, &essential, camera, config,
                 )?
             }
-            PoseMethod::Pnp => pnp_pose(db, features, &retrieved, &matches, camera, config)?,
+            PoseMethod::Pnp | PoseMethod::PnpDepth => {
+                let map = match method {
+                    PoseMethod::Pnp => db.map.as_ref(),
+                    _ => db.depth_map.as_ref(),
+                };
+                let map = map.expect("map built for the methods that run");
+                pnp_pose(map, features, &retrieved, &matches, camera, config)?
+            }
         };
         let estimate = match (pose, config.fallback) {
             (Some(pose), _) => Estimate {
@@ -754,14 +789,13 @@ fn essential_pose(
 
 /// 2D-3D correspondences through the retrieved images' map points, then PnP with RANSAC.
 fn pnp_pose(
-    db: &Database,
+    map: &SparseMap,
     features: &Features,
     retrieved: &[(usize, f64)],
     matches: &[Vec<cv::Match>],
     camera: &crate::data::Camera,
     config: &ClassicalConfig,
 ) -> Result<(Option<Pose>, usize)> {
-    let map = db.map.as_ref().expect("map built when pnp runs");
     // One correspondence per query keypoint: the closest descriptor match.
     let mut best: std::collections::BTreeMap<usize, (f32, [f64; 3])> = Default::default();
     for ((train, _), m) in retrieved.iter().zip(matches) {

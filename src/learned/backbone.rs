@@ -11,7 +11,8 @@ use super::layers::{Act, ConvBn, ConvSpec, Dense, global_avg, max_pool, scaled};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackboneKind {
-    /// PoseNet-style modified VGG16 (seed 001): 13 convs in 5 blocks, flattened features.
+    /// PoseNet-style modified VGG16 (seed 001): 13 convs in 5 blocks, batch norm after each
+    /// conv, Leaky ReLU, flattened features.
     Vgg16,
     /// SqueezePoseNet (seed 001): SqueezeNet 1.1 fire modules, batch norm after each conv,
     /// Leaky ReLU.
@@ -126,7 +127,8 @@ impl Backbone {
 }
 
 /// VGG16's convolutional part (configuration D): blocks of 2, 2, 3, 3, 3 3x3 convs with
-/// 64, 128, 256, 512, 512 channels, each block followed by 2x2 max pooling; the pose layers
+/// 64, 128, 256, 512, 512 channels, each block followed by 2x2 max pooling; as seed 001 (section
+/// 3.1) modifies both of its networks, batch norm and Leaky ReLU after every conv. The pose layers
 /// (the fully connected layer and the two dense outputs) are the `posenet` head.
 #[derive(Module, Debug)]
 pub struct Vgg16 {
@@ -142,12 +144,7 @@ impl Vgg16 {
         for (c, n) in VGG_BLOCKS {
             let c = scaled(c, width, 1);
             for _ in 0..n {
-                convs.push(
-                    ConvSpec::new(cin, c, 3)
-                        .bn(false)
-                        .act(Act::Relu)
-                        .init(device),
-                );
+                convs.push(ConvSpec::new(cin, c, 3).act(Act::Leaky).init(device));
                 cin = c;
             }
         }

@@ -68,7 +68,9 @@ impl Augment {
 
 /// One learned regressor. Defaults follow the papers where they say (seed 002: Adam, lr 1e-4,
 /// batch 4, 20 epochs, lr / 10 at epochs 5 and 12; seed 001: beta = 500); the rest (width 1,
-/// 224 x 224 input, lambda 1, validation 10 %) are ours.
+/// 224 x 224 input, lambda 1) are ours. No validation split by default: the papers train a
+/// fixed schedule and keep the last weights, and a split drawn at random from a walking path
+/// holds near-duplicates of the training frames, so it says little about the queries.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LearnedConfig {
@@ -98,6 +100,8 @@ pub struct LearnedConfig {
     pub augment: Augment,
     /// "flex" (default), "ndarray", "cuda" or "wgpu" (the last two need cargo features).
     pub backend: String,
+    /// A share of the training images held out; with it, the epoch of lowest validation loss
+    /// is kept instead of the last.
     pub validation_fraction: f64,
     /// A checkpoint folder to initialize the weights from (same architecture).
     pub init_from: Option<String>,
@@ -106,6 +110,11 @@ pub struct LearnedConfig {
     /// In a suite: initialize from this same regressor trained on another training set
     /// (seed 001 starts the augmented sets from the weights trained on Real).
     pub init_from_set: Option<String>,
+    /// In a suite: the epochs of a training that starts from another training set's weights
+    /// (`init_from_set`), its learning-rate steps moved in proportion; default `epochs`. Seed
+    /// 001 starts its augmented sets from the Real weights "for faster convergence".
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fine_tune_epochs: Option<usize>,
     pub seed: u64,
     /// In a suite: how many networks to train per training set, with seeds `seed`,
     /// `seed + 1`, ...: the spread between them is the noise `bench compare` measures a
@@ -141,10 +150,11 @@ impl Default for LearnedConfig {
             use_prior: false,
             augment: Augment::default(),
             backend: "flex".into(),
-            validation_fraction: 0.1,
+            validation_fraction: 0.0,
             init_from: None,
             training_sets: Vec::new(),
             init_from_set: None,
+            fine_tune_epochs: None,
             seed: 0,
             repeats: 1,
         }
@@ -171,6 +181,9 @@ impl LearnedConfig {
         at_least("epochs", self.epochs, 1)?;
         at_least("batch_size", self.batch_size, 1)?;
         at_least("repeats", self.repeats, 1)?;
+        if let Some(e) = self.fine_tune_epochs {
+            at_least("fine_tune_epochs", e, 1)?;
+        }
         within("lr", self.lr, "(0, 10]")?;
         within("weight_decay", self.weight_decay, "[0, 1)")?;
         within("lr_decay_factor", self.lr_decay_factor, "(0, 1]")?;
@@ -214,6 +227,24 @@ impl LearnedConfig {
         LearnedConfig {
             seed: self.seed.wrapping_add(r as u64),
             repeats: 1,
+            ..self.clone()
+        }
+    }
+
+    /// The config of a training that starts from another training set's weights: the
+    /// `fine_tune_epochs` schedule, each learning-rate step at the same share of the training.
+    pub fn fine_tuned(&self) -> LearnedConfig {
+        let epochs = self.fine_tune_epochs.unwrap_or(self.epochs);
+        let mut lr_decay_epochs: Vec<usize> = self
+            .lr_decay_epochs
+            .iter()
+            .map(|&e| e * epochs / self.epochs)
+            .collect();
+        lr_decay_epochs.dedup();
+        LearnedConfig {
+            epochs,
+            lr_decay_epochs,
+            fine_tune_epochs: None,
             ..self.clone()
         }
     }

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
-use burn::module::Module;
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::decay::WeightDecayConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};
@@ -45,6 +45,18 @@ pub struct EpochRecord {
     /// Mean orientation error on the validation split, degrees (rotation angle for poses,
     /// |theta - theta_hat| wrapped to [0, 180] for (x, y, z, theta)).
     pub val_angle_deg: Option<f64>,
+    /// Mean position error on the training images over the epoch (training mode, augmented
+    /// as drawn), metres: with `val_position_m`, tells under-fitting from over-fitting.
+    #[serde(default)]
+    pub train_position_m: f64,
+    /// Mean orientation error on the training images over the epoch, degrees.
+    #[serde(default)]
+    pub train_angle_deg: f64,
+    /// The spread of the predicted positions over the epoch against the targets': the square
+    /// root of the ratio of their total variances. Near 0, the network predicts about the same
+    /// position for every image, whatever the loss says.
+    #[serde(default)]
+    pub prediction_spread: f64,
     /// The learned loss's weights after the epoch.
     pub s_p: Option<f64>,
     pub s_o: Option<f64>,
@@ -58,10 +70,67 @@ pub struct TrainingLog {
     pub config_hash: String,
     pub train_images: usize,
     pub val_images: usize,
-    /// The epoch whose weights were kept (lowest validation loss, or training loss without a
-    /// validation split).
+    /// The epoch whose weights were kept: the lowest validation loss, or without a validation
+    /// split the last.
     pub best_epoch: usize,
     pub epochs: Vec<EpochRecord>,
+}
+
+/// The fit of an epoch's predictions on the training images, gathered batch by batch.
+#[derive(Default)]
+struct Fit {
+    position: f64,
+    angle: f64,
+    predicted: Vec<[f64; 3]>,
+    truth: Vec<[f64; 3]>,
+}
+
+impl Fit {
+    fn add(
+        &mut self,
+        out: &Tensor<2>,
+        chunk: &[usize],
+        data: &[(PathBuf, Target)],
+        norm: &Normalization,
+        xyztheta: bool,
+    ) -> Result<()> {
+        let d = out.dims()[1];
+        let v: Vec<f32> = out
+            .clone()
+            .into_data()
+            .try_to_vec::<f32>()
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        for (row, &i) in v.chunks(d).zip(chunk) {
+            let est = row_target(row, norm, xyztheta);
+            let (pe, ae) = target_errors(&data[i].1, &est);
+            self.position += pe;
+            self.angle += ae;
+            self.predicted.push(est.position());
+            self.truth.push(data[i].1.position());
+        }
+        Ok(())
+    }
+    fn n(&self) -> f64 {
+        self.predicted.len().max(1) as f64
+    }
+    fn position_m(&self) -> f64 {
+        self.position / self.n()
+    }
+    fn angle_deg(&self) -> f64 {
+        self.angle / self.n()
+    }
+    /// sqrt(total variance of the predicted positions / total variance of the true ones).
+    fn spread(&self) -> f64 {
+        let variance = |v: &[[f64; 3]]| {
+            (0..3)
+                .map(|k| {
+                    let m = v.iter().map(|p| p[k]).sum::<f64>() / self.n();
+                    v.iter().map(|p| (p[k] - m).powi(2)).sum::<f64>() / self.n()
+                })
+                .sum::<f64>()
+        };
+        (variance(&self.predicted) / variance(&self.truth).max(1e-12)).sqrt()
+    }
 }
 
 fn scalar(t: Tensor<1>) -> f64 {
@@ -74,7 +143,27 @@ fn target_batch(rows: &[Vec<f32>], device: &Device) -> Tensor<2> {
     Tensor::from_data(TensorData::new(data, [rows.len(), d]), device)
 }
 
-static TRAINING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+/// Draws every parameter that burn initializes lazily, so that no draw happens later.
+struct InitializeAll;
+
+impl ModuleVisitor for InitializeAll {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        let _ = param.val();
+    }
+}
+
+/// burn's seeded generator is one per process, and it is the only randomness that training
+/// takes from burn (weights; no layer here uses dropout; shuffling and augmentation use the
+/// training's own generator). Seeding it and drawing every weight under one lock makes each
+/// network's initial weights depend on its seed only, so trainings can run side by side.
+fn initial_model(cfg: &LearnedConfig, device: &Device) -> Regressor {
+    static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = INIT.lock().unwrap_or_else(|e| e.into_inner());
+    device.seed(cfg.seed);
+    let model = Regressor::new(cfg, device);
+    model.visit(&mut InitializeAll);
+    model
+}
 
 /// Trains a regressor on `(image, target)` pairs. Images are loaded once at the input size.
 /// With `use_prior`, an image's previous frame is the one before it in `data`.
@@ -135,13 +224,9 @@ pub fn train(
     };
     let rows: Vec<Vec<f32>> = data.iter().map(|(_, t)| target_row(t, &norm)).collect();
 
-    // Model and optimizer. burn's seeded generator (weights, dropout) is one per process: two
-    // trainings at once would draw from it in turn, and their results would depend on timing.
-    let _one_training_at_a_time = TRAINING.lock().unwrap_or_else(|e| e.into_inner());
     let device = device_for(&cfg.backend)?;
-    device.seed(cfg.seed);
     let ad = device.clone().autodiff();
-    let mut model = Regressor::new(cfg, &ad);
+    let mut model = initial_model(cfg, &ad);
     if let Some(init) = &cfg.init_from {
         let file = Path::new(init).join(super::WEIGHTS_FILE);
         model = model
@@ -172,6 +257,7 @@ pub fn train(
         let mut idx = train_idx.clone();
         idx.shuffle(&mut rng);
         let (mut sum, mut sum_lp, mut sum_lo, mut batches) = (0.0, 0.0, 0.0, 0usize);
+        let mut fit = Fit::default();
         for chunk in idx.chunks(bs) {
             let augmented: Vec<Chw> = chunk
                 .iter()
@@ -189,6 +275,7 @@ pub fn train(
             let target_rows: Vec<Vec<f32>> = chunk.iter().map(|&i| rows[i].clone()).collect();
             let y = target_batch(&target_rows, &ad);
             let out = model.forward(x, prior);
+            fit.add(&out, chunk, &data, &norm, cfg.is_xyztheta())?;
             let parts = loss(
                 cfg.loss,
                 cfg.beta,
@@ -291,6 +378,9 @@ pub fn train(
             val_lo,
             val_position_m: val_loss.map(|_| pos_err),
             val_angle_deg: val_loss.map(|_| ang_err),
+            train_position_m: fit.position_m(),
+            train_angle_deg: fit.angle_deg(),
+            prediction_spread: fit.spread(),
             s_p,
             s_o,
             seconds,
@@ -302,8 +392,10 @@ pub fn train(
             epoch + 1,
             val_loss.unwrap_or(train_loss)
         ));
-        let score = val_loss.unwrap_or(train_loss);
-        if score.is_finite() && best.as_ref().is_none_or(|(b, _, _)| score < *b) {
+        if let Some(score) = val_loss
+            && score.is_finite()
+            && best.as_ref().is_none_or(|(b, _, _)| score < *b)
+        {
             best = Some((score, epoch, model.clone()));
         }
         records.push(record);

@@ -172,15 +172,9 @@ pub fn run_jobs(
                         if st.failed.is_some() {
                             return;
                         }
-                        // Trainings run one at a time (see `learned::train`): while one
-                        // runs, a free worker takes other work instead of waiting for it.
-                        let is_training =
-                            |i: usize| matches!(plan.jobs[i].kind, JobKind::Train { .. });
-                        let training = st.running.iter().any(|&r| is_training(r));
                         let ready = todo.iter().copied().find(|&i| {
                             !st.outputs.contains_key(&i)
                                 && !st.running.contains(&i)
-                                && !(training && is_training(i))
                                 && plan.jobs[i].deps.iter().all(|d| st.outputs.contains_key(d))
                         });
                         match ready {
@@ -418,11 +412,16 @@ fn estimated_seconds(suite: &Suite, data: &PreparedData, kind: &JobKind) -> f64 
         JobKind::Train {
             learned: li,
             splits,
+            init,
             ..
         } => {
             let l = &suite.learned[*li];
             let size = (l.input[0] * l.input[1]) as f64 / (64.0 * 48.0) * (l.width / 0.25).powi(2);
-            count(splits) * l.epochs as f64 * size / 300.0
+            let epochs = match init {
+                Some(_) => l.fine_tuned().epochs,
+                None => l.epochs,
+            };
+            count(splits) * epochs as f64 * size / 300.0
         }
         JobKind::Predict { sequence, .. } => 0.5 + count(std::slice::from_ref(sequence)) * 0.005,
         JobKind::Data | JobKind::Report => 1.0,

@@ -296,6 +296,7 @@ impl Plan {
                     let mut config = suite.learned[*li].repeat(*repeat);
                     if let Some(init) = init {
                         let (stage, key) = stage_key[*init].clone().expect("train key");
+                        config = config.fine_tuned();
                         config.init_from =
                             Some(cache.entry_path(stage, &key).to_string_lossy().into_owned());
                     }
