@@ -812,8 +812,54 @@ fn pnp_pose(
     let pixels: Vec<[f64; 2]> = best.keys().map(|&q| features.pixel(q)).collect();
     Ok(
         match cv::pnp_ransac(&world, &pixels, camera, &config.pnp)? {
-            Some((pose, inliers)) => (Some(pose), inliers.len()),
-            None => (None, 0),
+            Some((pose, inliers)) if well_conditioned(&pose, &world, &inliers) => {
+                (Some(pose), inliers.len())
+            }
+            _ => (None, 0),
         },
     )
+}
+
+/// The smallest spread of a PnP solution's inliers, as seen from its camera: the RMS distance
+/// of the points from their centroid over the camera's distance to it (0.1 is about 6
+/// degrees). Below it the inliers sit nearly on one ray, the solution slides along it, and
+/// RANSAC can return a camera thousands of kilometres away (seen on the atrium with ORB).
+const MIN_INLIER_SPREAD: f64 = 0.1;
+
+fn well_conditioned(pose: &Pose, world: &[[f64; 3]], inliers: &[usize]) -> bool {
+    let points: Vec<nalgebra::Vector3<f64>> = inliers
+        .iter()
+        .map(|&i| nalgebra::Vector3::from(world[i]))
+        .collect();
+    let n = points.len().max(1) as f64;
+    let centroid = points.iter().sum::<nalgebra::Vector3<f64>>() / n;
+    let rms = (points
+        .iter()
+        .map(|p| (p - centroid).norm_squared())
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let distance = (pose.position - centroid).norm();
+    rms >= MIN_INLIER_SPREAD * distance
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    #[test]
+    fn a_pnp_camera_far_beyond_its_inliers_spread_is_refused() {
+        // A 3 x 3 grid of points 1 m apart on a wall 5 m ahead: RMS spread sqrt(4/3) m.
+        let world: Vec<[f64; 3]> = (0..9)
+            .map(|i| [(i % 3) as f64 - 1.0, (i / 3) as f64 - 1.0, 5.0])
+            .collect();
+        let all: Vec<usize> = (0..9).collect();
+        let at = |z: f64| Pose::new(Vector3::new(0.0, 0.0, z), UnitQuaternion::identity());
+        assert!(well_conditioned(&at(0.0), &world, &all));
+        // 1.155 / 0.1 = 11.55 m is the farthest a camera may be from their centroid.
+        assert!(well_conditioned(&at(5.0 - 11.4), &world, &all));
+        assert!(!well_conditioned(&at(5.0 - 11.7), &world, &all));
+        assert!(!well_conditioned(&at(-1.3e7), &world, &all));
+    }
 }

@@ -6,6 +6,7 @@ pub mod document;
 pub mod figures;
 pub mod html;
 pub mod references;
+pub mod setting;
 pub mod summary;
 pub mod table;
 pub mod table1;

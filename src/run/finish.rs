@@ -20,7 +20,7 @@ use crate::record::{self, RecordingSummary, RunRecording};
 use crate::report::document::Report;
 use crate::report::figures::{self, LossCurve};
 use crate::report::table::Table;
-use crate::report::{accuracy, references, summary, table_i, table1, table2, table3};
+use crate::report::{accuracy, references, setting, summary, table_i, table1, table2, table3};
 use crate::suite::{DataSpec, Suite};
 
 /// Per-method results with their per-query results.
@@ -327,6 +327,23 @@ pub fn build_report(
         table1::build(suite, data).to_table(),
     );
     let sets: Vec<String> = suite.training_sets.iter().map(|t| t.name.clone()).collect();
+    if !suite.learned.is_empty() {
+        report.add(
+            "Setting: the learned regressors",
+            "setting-learned",
+            setting::learned_table(&suite.learned, &sets),
+        );
+    }
+    if let Some(c) = &suite.classical {
+        report.add(
+            "Setting: the classical pipeline",
+            "setting-classical",
+            setting::classical_table(c),
+        );
+    }
+    if let Some(t) = setting::deviations_table(&suite.deviations) {
+        report.add("Deviations from the papers", "deviations", t);
+    }
     // As the paper, the learned regressors' table; the classical methods' when none ran.
     let learned: Vec<MethodResult> = results
         .methods

@@ -13,6 +13,7 @@ use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::data::import::Format;
 use crate::eval::compare::Tolerances;
 use crate::learned::LearnedConfig;
+use crate::report::setting::Deviation;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -41,6 +42,10 @@ pub struct Suite {
     /// What the Rerun recording of a run holds (`[recording]`, optional).
     #[serde(default)]
     pub recording: RecordingSpec,
+    /// `[[deviations]]`: where the suite departs from the papers it reproduces; the report
+    /// lists them beside the settings (not part of the hash: wording, not what is measured).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub deviations: Vec<Deviation>,
 }
 
 /// `[[random_splits]]`: the frames of split `from` divided at random (seeded by the suite's
@@ -173,6 +178,7 @@ impl Suite {
     pub fn hash(&self) -> String {
         let mut s = self.clone();
         s.compare = None;
+        s.deviations.clear();
         for l in &mut s.learned {
             l.repeats = 1;
         }
