@@ -472,3 +472,24 @@ fn seed_001s_vgg16_has_batch_norm_and_leaky_relu_after_every_conv() {
         assert_eq!(Act::from_code(c.act), Act::Leaky, "conv {i}");
     }
 }
+
+#[test]
+fn the_4dof_loss_on_test_data_matches_a_hand_computation() {
+    use locbench::learned::xyztheta_loss;
+    let gt = Target::XyzTheta {
+        xyz: [1.0, 2.0, 3.0],
+        theta_deg: 170.0,
+    };
+    let est = Target::XyzTheta {
+        xyz: [1.0, 2.0, 4.0],
+        theta_deg: -170.0,
+    };
+    // cos 170 = cos -170: the cosine loss sees only the squared 1 m.
+    let cosine = xyztheta_loss(LossKind::Cosine, 2.0, &gt, &est).unwrap();
+    assert!((cosine - 1.0).abs() < 1e-12, "{cosine}");
+    // 20 degrees apart across the wrap: 1 + 2 (1 - cos 20).
+    let angular = xyztheta_loss(LossKind::Angular, 2.0, &gt, &est).unwrap();
+    let by_hand = 1.0 + 2.0 * (1.0 - 20f64.to_radians().cos());
+    assert!((angular - by_hand).abs() < 1e-12, "{angular} vs {by_hand}");
+    assert_eq!(xyztheta_loss(LossKind::Static, 2.0, &gt, &est), None);
+}

@@ -255,16 +255,17 @@ fn the_same_results_render_to_identical_tables() {
 }
 
 #[test]
-fn table_i_lists_validation_loss_and_errors_per_backbone() {
+fn table_i_lists_the_test_loss_and_errors_per_backbone() {
     let mut r = result("sq", Family::Learned, "Rotation", "test", 0.5, 12.0);
-    r.validation_loss = Some(51.75);
+    r.test_loss = Some(51.75);
+    r.validation_loss = Some(1.0);
     let t = table_i::build(
         &[r],
         &[("sq".into(), "squeezenet".into())],
         &names(&["Rotation", "NoRotation"]),
         &names(&["test"]),
     );
-    assert_eq!(t.header[1], "Rotation: val loss");
+    assert_eq!(t.header[1], "Rotation: test loss");
     let row: Vec<&str> = t.rows[0].iter().map(|c| c.text.as_str()).collect();
     assert_eq!(
         row,
@@ -348,7 +349,7 @@ fn run_writes_report_md_with_table_2() {
     std::fs::write(
         &suite,
         format!(
-            "name = \"tiny\"\nsequences = [\"test\"]\n[data.import]\nformat = \"manifest\"\npath = {:?}\n[[training_sets]]\nname = \"Train\"\nsplits = [\"train\"]\n[classical]\nfeatures = [\"orb\"]\nmethods = [\"retrieval\"]\nwords = 4\n",
+            "name = \"tiny\"\nsequences = [\"test\"]\n[data.import]\nformat = \"manifest\"\npath = {:?}\n[[training_sets]]\nname = \"Train\"\nsplits = [\"train\"]\n[classical]\nfeatures = [\"orb\"]\nmethods = [\"retrieval\"]\nwords = 4\n[[deviations]]\npaper = \"seed 001\"\npaper_does = \"SURF\"\nhere = \"ORB, to be quick\"\n",
             root.display().to_string()
         ),
     )
@@ -378,6 +379,17 @@ fn run_writes_report_md_with_table_2() {
         "{text}"
     );
     assert!(text.contains("## Classical against learned"), "{text}");
+    // The setting, generated from the suite, and its deviations.
+    assert!(
+        text.contains("## Setting: the classical pipeline")
+            && text.contains("| ORB | 4 (k-means) | top 3 | ratio test 0.8 | fundamental RANSAC | retrieval | all |"),
+        "{text}"
+    );
+    assert!(
+        text.contains("## Deviations from the papers")
+            && text.contains("| seed 001 | SURF | ORB, to be quick |"),
+        "{text}"
+    );
     assert!(text.contains("results.json") && text.contains("queries-retrieval-orb-Train-test.csv"));
     for t in ["table1", "table2", "table3", "summary"] {
         for ext in ["csv", "tex"] {
@@ -457,4 +469,38 @@ fn a_learned_row_at_the_mean_pose_level_is_flagged_not_learned() {
     assert!(md.contains("mean-pose (medium)"), "{md}");
     let improvement = md.lines().find(|l| l.starts_with("| Improvement")).unwrap();
     assert_eq!(improvement.matches("| – ").count(), 2, "{md}");
+}
+
+#[test]
+fn the_setting_table_lists_each_regressors_training() {
+    use locbench::learned::LearnedConfig;
+    use locbench::report::setting;
+    let cfg: LearnedConfig = toml::from_str(
+        "name = \"vgg16\"\nbackbone = \"vgg16\"\nhead = \"posenet\"\nloss = \"learned\"\nwidth = 0.125\ninput = [64, 48]\nepochs = 30\nfine_tune_epochs = 8\nlr = 1e-3\nbatch_size = 16\nlr_decay_epochs = [22]\ninit_from_set = \"Real\"\nrepeats = 3\naugment = { shift = 0.1, jitter = 0.2 }\n",
+    )
+    .unwrap();
+    let t = setting::learned_table(&[cfg], &names(&["Real", "Diverge"]));
+    let row: Vec<&str> = t.rows[0].iter().map(|c| c.text.as_str()).collect();
+    assert_eq!(
+        row,
+        [
+            "vgg16",
+            "vgg16",
+            "0.125",
+            "64 x 48",
+            "30 (8 from Real)",
+            "from scratch on Real; the other sets from its Real weights",
+            "learned weighting (s_p 0, s_o -3 at start)",
+            "Adam, lr 0.001, x0.1 from epoch 23, batch 16",
+            "shift 0.1, colour jitter 0.2",
+            "Real, Diverge",
+            "3",
+        ]
+    );
+    assert!(t.note.as_ref().unwrap().contains("from random weights"));
+    // A deviation must name all three fields.
+    let e = toml::from_str::<setting::Deviation>("paper = \"seed 001\"\nhere = \"x\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("paper_does"), "{e}");
 }

@@ -237,6 +237,10 @@ pub struct MethodResult {
     /// split.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub validation_loss: Option<f64>,
+    /// Learned, 4-DoF targets: the training loss (its kind and lambda) averaged over the
+    /// evaluation sequence's queries, as seed 002's Table I reports it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_loss: Option<f64>,
     /// Every query's errors in query order: what `bench compare` pairs between two runs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub errors: Option<QueryErrors>,
@@ -406,6 +410,7 @@ impl MethodResult {
             inference_ms_per_image: None,
             per_query_csv: None,
             validation_loss: None,
+            test_loss: None,
             errors: Some(QueryErrors::of(queries)),
             repeats: Vec::new(),
             repeat_spread: None,

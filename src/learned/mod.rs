@@ -79,6 +79,33 @@ pub fn theta_error_deg(a_deg: f64, b_deg: f64) -> f64 {
     d.sin().atan2(d.cos()).abs().to_degrees()
 }
 
+/// Seed 002's loss of one (x, y, z, theta) estimate, as training computes it: the squared xyz
+/// distance plus lambda times the orientation term (`|cos theta - cos theta_hat|` for the
+/// cosine loss, `1 - cos(theta - theta_hat)` for the angular one). None for other losses.
+pub fn xyztheta_loss(kind: LossKind, lambda: f64, gt: &Target, est: &Target) -> Option<f64> {
+    let (
+        Target::XyzTheta {
+            xyz: a,
+            theta_deg: ta,
+        },
+        Target::XyzTheta {
+            xyz: b,
+            theta_deg: tb,
+        },
+    ) = (gt, est)
+    else {
+        return None;
+    };
+    let squared: f64 = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum();
+    let (ta, tb) = (ta.to_radians(), tb.to_radians());
+    let orientation = match kind {
+        LossKind::Cosine => (ta.cos() - tb.cos()).abs(),
+        LossKind::Angular => 1.0 - (ta - tb).cos(),
+        LossKind::Static | LossKind::Learned => return None,
+    };
+    Some(squared + lambda * orientation)
+}
+
 /// Position error (metres) and orientation error (degrees) of an estimate.
 pub fn target_errors(gt: &Target, est: &Target) -> (f64, f64) {
     match (gt, est) {

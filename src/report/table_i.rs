@@ -1,5 +1,6 @@
-//! Seed 002's Table I: the validation loss per backbone (rows) for each data set (training
-//! set, columns), with the median position and angle errors of the same regressor beside it.
+//! Seed 002's Table I: the loss on the test data per backbone (rows) for each data set
+//! (training set, columns), with the median position and angle errors of the same regressor
+//! beside it.
 
 use crate::eval::MethodResult;
 use crate::report::table::{Cell, Table};
@@ -32,7 +33,7 @@ pub fn build(
             _ => format!("{t} ({s})"),
         };
         header.extend([
-            format!("{name}: val loss"),
+            format!("{name}: test loss"),
             "position (m)".into(),
             "angle (°)".into(),
         ]);
@@ -48,12 +49,12 @@ pub fn build(
             let r = results
                 .iter()
                 .find(|r| &r.method == name && &r.training_set == *t && &r.sequence == *s);
-            cells.push(num(r.and_then(|r| r.validation_loss), 4));
+            cells.push(num(r.and_then(|r| r.test_loss), 4));
             cells.push(num(r.map(|r| r.all.median_position_m), 2));
             cells.push(num(r.map(|r| r.all.median_rotation_deg), 2));
         }
         table.push(cells);
     }
-    table.note = Some("val loss: the validation loss of the kept epoch; position and angle: median errors over the evaluation sequence.".into());
+    table.note = Some("test loss: the training loss (squared xyz error plus lambda times the orientation term) averaged over the evaluation sequence, as seed 002's Table I; position and angle: median errors over the same queries.".into());
     table
 }

@@ -16,6 +16,7 @@ use crate::eval::{
     classical_queries, reference,
 };
 use crate::geometry::Pose;
+use crate::learned;
 use crate::record::{self, RecordingSummary, RunRecording};
 use crate::report::document::Report;
 use crate::report::figures::{self, LossCurve};
@@ -91,6 +92,19 @@ pub fn evaluate(suite: &Suite, data: &PreparedData, outcome: &Outcome) -> Result
             .iter()
             .find(|e| e.epoch == l.log.best_epoch)
             .and_then(|e| e.val_loss);
+        let config = suite.learned.iter().find(|c| c.name == l.method);
+        let losses: Option<Vec<f64>> = config.and_then(|c| {
+            l.queries
+                .iter()
+                .map(|q| {
+                    let est = q.estimate.as_ref()?;
+                    learned::xyztheta_loss(c.loss, c.lambda, &q.ground_truth, est)
+                })
+                .collect()
+        });
+        r.test_loss = losses
+            .filter(|v| !v.is_empty())
+            .map(|v| v.iter().sum::<f64>() / v.len() as f64);
         r
     };
     for l in outcome.learned.iter().filter(|l| l.repeat == 0) {
@@ -396,7 +410,7 @@ pub fn build_report(
         .collect();
     if !four_dof.is_empty() {
         report.add(
-            "Table I: validation loss for each data set",
+            "Table I: loss on the test data for each data set",
             "tableI",
             table_i::build(&results.methods, &four_dof, &sets, &suite.sequences),
         );
