@@ -11,8 +11,8 @@ use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
 use locbench::geometry::Pose;
 use locbench::learned::{EpochRecord, Target};
 use locbench::record::{
-    self, FRAME, LossCurve, RunRecording, camera_path, error_lines_path, gt_path, image_path,
-    method_path, path_part, position_error_path, rotation_error_path,
+    self, BlueprintMode, FRAME, LossCurve, RunRecording, camera_path, error_lines_path, gt_path,
+    image_path, method_path, path_part, position_error_path, rotation_error_path,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -29,6 +29,9 @@ fn epoch(epoch: usize, train: f64, val: Option<f64>) -> EpochRecord {
         val_lo: val.map(|_| 0.0),
         val_position_m: None,
         val_angle_deg: None,
+        train_position_m: 1.0,
+        train_angle_deg: 1.0,
+        prediction_spread: 1.0,
         s_p: None,
         s_o: None,
         seconds: 1.0,
@@ -246,6 +249,7 @@ fn recording_reads_back_with_the_given_poses() {
             scene: Some(&scene),
             image_width: Some(32),
             z_up: true,
+            blueprint: BlueprintMode::Active,
         },
     )
     .unwrap();
@@ -259,6 +263,27 @@ fn recording_reads_back_with_the_given_poses() {
 
     let dec = record::read::read(&out).unwrap();
     assert!(dec.has_blueprint && dec.blueprint_active);
+    // With `blueprint = "default"` the layout is only the viewer's fallback.
+    let fallback = tmp.path().join("report/fallback.rrd");
+    record::write(
+        &fallback,
+        &RunRecording {
+            suite: "test suite",
+            dataset: &ds,
+            training: &training,
+            sequences: &sequences,
+            methods: &methods,
+            losses: &losses,
+            scene: None,
+            image_width: None,
+            z_up: true,
+            blueprint: BlueprintMode::Default,
+        },
+    )
+    .unwrap();
+    let only_default = record::read::read(&fallback).unwrap();
+    assert!(only_default.has_blueprint && !only_default.blueprint_active);
+    std::fs::remove_file(&fallback).unwrap();
     assert_eq!(dec.application_id.as_deref(), Some(record::APP_ID));
     let timelines = dec.timelines();
     assert_eq!(
@@ -421,6 +446,7 @@ fn one_file_per_sequence_holds_only_that_sequence() {
             scene: None,
             image_width: None,
             z_up: false,
+            blueprint: BlueprintMode::Active,
         },
     )
     .unwrap();
@@ -532,6 +558,7 @@ fn atrium_sized_recording_time() {
                 scene: Some(&scene),
                 image_width: width,
                 z_up: true,
+                blueprint: BlueprintMode::Active,
             },
         )
         .unwrap();
@@ -616,6 +643,7 @@ fn dataset_recording_time() {
                 scene: scene.as_ref(),
                 image_width: width,
                 z_up: true,
+                blueprint: BlueprintMode::Active,
             },
         )
         .unwrap();

@@ -45,6 +45,7 @@ use rerun::{
     Clear, EncodedImage, LineStrips3D, MediaType, Pinhole, Points3D, Quaternion, RecordingStream,
     RecordingStreamBuilder, Scalars, SeriesLines, Transform3D, ViewCoordinates,
 };
+use serde::{Deserialize, Serialize};
 
 pub use scene::{MAP_COLOR, ScenePoints, scene_from_depth, scene_from_points};
 
@@ -91,6 +92,18 @@ pub const ERROR_BAD_M: f64 = 10.0;
 /// The loss curves are the figures' (one per regressor, training set and sequence).
 pub use crate::report::figures::LossCurve;
 
+/// How the recording's layout meets the viewer's own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BlueprintMode {
+    /// The designed layout opens, whatever the viewer last showed for this app.
+    #[default]
+    Active,
+    /// The designed layout is only the default: a layout the user arranged for this app in
+    /// the viewer wins (and a viewer that has seen the app keeps its own).
+    Default,
+}
+
 /// Everything one recording shows. Only methods whose `sequence` is in `sequences` are
 /// recorded, so one call per sequence (with the same other fields) gives one small file per
 /// sequence.
@@ -112,6 +125,7 @@ pub struct RunRecording<'a> {
     pub image_width: Option<u32>,
     /// The world's z axis points up (the synthetic scenes); sets the 3D view's up axis.
     pub z_up: bool,
+    pub blueprint: BlueprintMode,
 }
 
 /// What [`write`] wrote.
@@ -332,12 +346,14 @@ impl Logger {
             .with_context(|| format!("logging {entity}"))
     }
 
-    /// Positions as points and their path as line strips broken at `None`.
+    /// Positions as points and their path as line strips broken at `None`, `width` UI points
+    /// wide.
     fn trajectory(
         &mut self,
         entity: &str,
         positions: &[Option<[f32; 3]>],
         color: [u8; 3],
+        width: f32,
     ) -> Result<usize> {
         let points: Vec<[f32; 3]> = positions.iter().flatten().copied().collect();
         let strips: Vec<Vec<[f32; 3]>> = positions
@@ -355,7 +371,7 @@ impl Logger {
             entity,
             &LineStrips3D::new(strips)
                 .with_colors([color])
-                .with_radii([Radius::new_ui_points(1.0)]),
+                .with_radii([Radius::new_ui_points(width)]),
         )?;
         Ok(points.len())
     }
@@ -437,12 +453,16 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
         }
     }
 
-    let stream = RecordingStreamBuilder::new(APP_ID)
+    let builder = RecordingStreamBuilder::new(APP_ID)
         .enabled(true)
-        .recording_name(rec.suite)
-        // Active, not only the default: a viewer keeps the layout it made itself for an app
-        // it has seen unless the file says to show this one.
-        .with_blueprint(blueprint(rec))
+        .recording_name(rec.suite);
+    // Active, not only the default: a viewer keeps the layout it made itself for an app it
+    // has seen unless the file says to show this one.
+    let builder = match rec.blueprint {
+        BlueprintMode::Active => builder.with_blueprint(blueprint(rec)),
+        BlueprintMode::Default => builder.with_default_blueprint(blueprint(rec)),
+    };
+    let stream = builder
         .save(tmp)
         .with_context(|| format!("creating {}", tmp.display()))?;
     stream.set_log_time_enabled(false);
@@ -472,7 +492,7 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
             .iter()
             .map(|p| Some(f32x3(p.position.into())))
             .collect();
-        lg.trajectory("world/train", &train, TRAIN_COLOR)?;
+        lg.trajectory("world/train", &train, TRAIN_COLOR, 1.0)?;
     }
 
     let (iw, ih) = image_size(cam, rec.image_width);
@@ -490,7 +510,10 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
             .iter()
             .map(|f| Some(f32x3(f.pose.position.into())))
             .collect();
-        poses.insert(gt.clone(), lg.trajectory(&gt, &gt_positions, GT_COLOR)?);
+        poses.insert(
+            gt.clone(),
+            lg.trajectory(&gt, &gt_positions, GT_COLOR, 3.0)?,
+        );
         let gt_cam = camera_path(&gt);
         if !frames.is_empty() {
             lg.log_static(&gt_cam, &pinhole(cam, iw, ih, GT_COLOR))?;
@@ -534,15 +557,19 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
                 .iter()
                 .map(|(_, q)| q.estimate.as_ref().map(|e| f32x3(e.position())))
                 .collect();
-            poses.insert(traj.clone(), lg.trajectory(&traj, &positions, color)?);
+            poses.insert(traj.clone(), lg.trajectory(&traj, &positions, color, 1.0)?);
 
-            let (lines, colors): (Vec<Vec<[f32; 3]>>, Vec<[u8; 3]>) = ordered
+            // Thin and translucent: with dozens of methods, opaque error lines hide the paths.
+            let (lines, colors): (Vec<Vec<[f32; 3]>>, Vec<[u8; 4]>) = ordered
                 .iter()
                 .filter_map(|(_, q)| {
                     let e = q.estimate.as_ref()?;
                     Some((
                         vec![f32x3(e.position()), f32x3(q.ground_truth.position())],
-                        error_color(q.position_error_m),
+                        {
+                            let [r, g, b] = error_color(q.position_error_m);
+                            [r, g, b, 90]
+                        },
                     ))
                 })
                 .unzip();
@@ -550,7 +577,7 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
                 &error_lines_path(&traj),
                 &LineStrips3D::new(lines)
                     .with_colors(colors)
-                    .with_radii([Radius::new_ui_points(1.0)]),
+                    .with_radii([Radius::new_ui_points(0.5)]),
             )?;
 
             let pos_path = position_error_path(&m.method, &m.training_set, seq);

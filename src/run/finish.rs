@@ -299,6 +299,7 @@ fn write_recording(
             scene: scene.as_ref(),
             image_width: (spec.image_width > 0).then_some(spec.image_width),
             z_up: !matches!(suite.data, DataSpec::Import(_)),
+            blueprint: spec.blueprint,
         },
     )
 }

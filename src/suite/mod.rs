@@ -13,6 +13,7 @@ use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::data::import::Format;
 use crate::eval::compare::Tolerances;
 use crate::learned::LearnedConfig;
+use crate::record::BlueprintMode;
 use crate::report::setting::Deviation;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -68,6 +69,9 @@ pub struct RecordingSpec {
     pub image_width: u32,
     /// Scene points sampled from the training images' depth (when the data has depth).
     pub scene_points: usize,
+    /// "active" (the designed layout opens) or "default" (a layout the user arranged in the
+    /// viewer for this app wins).
+    pub blueprint: BlueprintMode,
 }
 
 impl Default for RecordingSpec {
@@ -76,6 +80,7 @@ impl Default for RecordingSpec {
             enabled: true,
             image_width: 160,
             scene_points: 50_000,
+            blueprint: BlueprintMode::Active,
         }
     }
 }
