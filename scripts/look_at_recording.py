@@ -19,6 +19,7 @@ Exit 0 when both hold, 1 (with the reason) when not.
 
 import argparse
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -84,7 +85,7 @@ def main():
         ["rerun", "--web-viewer", "--web-viewer-port", str(web), "--port", str(grpc),
          args.recording],
         env=dict(os.environ, BROWSER="true"), stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL)
+        stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         time.sleep(5)
         url = (f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy")
@@ -112,7 +113,8 @@ def main():
                 page.screenshot(path=shot)
             browser.close()
     finally:
-        viewer.terminate()
+        # `rerun` is a launcher: the viewer server is its child, so stop the whole group.
+        os.killpg(viewer.pid, signal.SIGTERM)
         viewer.wait()
 
     text, pixels = ocr(shot), gt_pixels(shot)
