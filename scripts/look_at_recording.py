@@ -99,15 +99,23 @@ def main():
             page.goto(url)
             # The software renderer takes tens of seconds to load the viewer and the file:
             # look again until the titles show or time runs out.
-            start, found, text = time.time(), [], ""
+            # Loaded: the titles and the ground truth show, the time panel has the `frame`
+            # timeline (a file still streaming in has none yet), and nothing moved since the
+            # last look.
+            start, previous = time.time(), None
             with tempfile.TemporaryDirectory() as tmp:
                 probe = os.path.join(tmp, "probe.png")
                 while time.time() - start < args.timeout:
                     time.sleep(10)
                     page.screenshot(path=probe)
+                    pixels = np.asarray(Image.open(probe).convert("RGB")).astype(int)
+                    still = previous is not None and np.abs(pixels - previous).mean() < 0.5
+                    previous = pixels
                     text = ocr(probe)
                     found = [t for t in titles if normalized(t) in text]
-                    if len(found) == len(titles) and gt_pixels(probe) >= args.min_gt_pixels:
+                    streaming = "hasnotimeline" in text
+                    if (len(found) == len(titles) and not streaming and still
+                            and gt_pixels(probe) >= args.min_gt_pixels):
                         break
                 time.sleep(3)
                 page.screenshot(path=shot)

@@ -428,8 +428,25 @@ fn blueprint(rec: &RunRecording) -> Blueprint {
                 .into(),
         );
     }
+    // The first look shows the paths: with dozens of methods, their error lines (still in
+    // the file, one click away in the blueprint panel) bury the ground truth.
+    let mut contents = vec!["+ $origin/**".to_string()];
+    contents.extend(
+        rec.methods
+            .iter()
+            .filter(|(m, _)| rec.sequences.contains(&m.sequence))
+            .map(|(m, _)| {
+                format!(
+                    "- /{}",
+                    error_lines_path(&method_path(&m.method, &m.training_set, &m.sequence))
+                )
+            }),
+    );
     Blueprint::new(Horizontal::new([
-        Spatial3DView::new("world").with_origin("world").into(),
+        Spatial3DView::new("world")
+            .with_origin("world")
+            .with_contents(contents)
+            .into(),
         Tabs::new(tabs).into(),
     ]))
     .with_time_panel(TimePanel::new().with_timeline(FRAME))
