@@ -7,7 +7,7 @@ renderer (Debian's `chromium`, driven by the PyPI package `playwright`), waits u
 loaded, and saves a screenshot beside the recording (`<name>-viewer.png`). Then it checks:
 
 - the designed layout is the one on screen: the titles of the first sequence's views
-  ("query <seq>", "position error <seq>", "rotation error <seq>"), read from the
+  ("paths <seq>", "query <seq>", "position error <seq>", "rotation error <seq>"), read from the
   screenshot with tesseract (Debian's `tesseract-ocr`), are there; the viewer's own layout
   names its views after entity paths instead;
 - the 3D view is not empty: pixels of the ground truth's colour are inside it.
@@ -33,9 +33,10 @@ from playwright.sync_api import sync_playwright
 # `record::GT_COLOR` in src/record/mod.rs.
 GT_COLOR = np.array([31, 119, 230])
 VIEWPORT = (1600, 1000)
-# Where the designed layout puts the 3D view at this viewport size (fractions of width and
-# height): between the blueprint panel and the tabs, under the top bar, above the time panel.
-VIEW_3D = (0.125, 0.47, 0.06, 0.84)
+# Where the designed layout puts the first sequence's 3D view at this viewport size
+# (fractions of width and height): right of the blueprint panel, left of the query image
+# and the plots, under the tab bar, above the time panel.
+VIEW_3D = (0.125, 0.56, 0.08, 0.84)
 
 
 def free_port():
@@ -77,8 +78,8 @@ def main():
     args = ap.parse_args()
     shot = args.screenshot or os.path.splitext(args.recording)[0] + "-viewer.png"
     # The units are left out: tesseract reads "(m)" and "(deg)" unreliably.
-    titles = [f"query {args.sequence}", f"position error {args.sequence}",
-              f"rotation error {args.sequence}"]
+    titles = [f"paths {args.sequence}", f"query {args.sequence}",
+              f"position error {args.sequence}", f"rotation error {args.sequence}"]
 
     web, grpc = free_port(), free_port()
     viewer = subprocess.Popen(

@@ -657,3 +657,76 @@ fn dataset_recording_time() {
         );
     }
 }
+
+#[test]
+fn the_first_look_shows_the_best_method_of_each_family_per_sequence() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = dataset(
+        tmp.path(),
+        &[("train", 4), ("medium", 6), ("low", 5)],
+        64,
+        48,
+        false,
+    );
+    let all_missed = [0, 1, 2, 3, 4];
+    // Shifts of 0.5, 2 and 4 m: the closer method wins whatever its order; one that missed
+    // every query (infinite median) loses to any that localized; references never show.
+    let methods = vec![
+        result(
+            "essential/ORB",
+            Family::Classical,
+            "Real",
+            "medium",
+            six_dof(&ds, "medium", 2.0, &[]),
+        ),
+        result(
+            "pnp/SIFT",
+            Family::Classical,
+            "Real",
+            "medium",
+            six_dof(&ds, "medium", 0.5, &[]),
+        ),
+        result(
+            "vgg16",
+            Family::Learned,
+            "Real",
+            "medium",
+            six_dof(&ds, "medium", 4.0, &[]),
+        ),
+        result(
+            "vgg16",
+            Family::Learned,
+            "Real",
+            "low",
+            six_dof(&ds, "low", 0.5, &all_missed),
+        ),
+        result(
+            "posenet",
+            Family::Learned,
+            "Real",
+            "low",
+            six_dof(&ds, "low", 4.0, &[]),
+        ),
+        result(
+            "mean-pose",
+            Family::Reference,
+            "Real",
+            "medium",
+            six_dof(&ds, "medium", 0.0, &[]),
+        ),
+    ];
+    let best = |seq| -> Vec<(String, Family)> {
+        record::best_of_each_family(methods.iter().map(|(m, _)| m), seq)
+            .into_iter()
+            .map(|m| (m.method.clone(), m.family))
+            .collect()
+    };
+    assert_eq!(
+        best("medium"),
+        [
+            ("pnp/SIFT".to_string(), Family::Classical),
+            ("vgg16".to_string(), Family::Learned)
+        ]
+    );
+    assert_eq!(best("low"), [("posenet".to_string(), Family::Learned)]);
+}

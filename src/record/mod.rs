@@ -36,9 +36,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
+use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, Tabs, TimePanel,
-    TimeSeriesView, Vertical,
+    Blueprint, ContainerLike, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView, Tabs,
+    TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::components::{PinholeProjection, Radius};
 use rerun::{
@@ -398,29 +399,93 @@ fn load_image(dataset: &Dataset, relative: &Path, w: u32, h: u32) -> Result<Vec<
     Ok(png)
 }
 
-/// A 3D view of `world` beside one tab per sequence (its query image above its position
-/// and rotation errors) and a tab of losses (shown when the time panel is on `epoch`).
+/// The classical and the learned method with the lowest median position error (over all
+/// queries) on `sequence`, in that order; a family without a method on it is left out.
+/// With dozens of methods (the atrium has 60 per sequence), every path together buries the
+/// ground truth: these are what a reviewer compares first.
+pub fn best_of_each_family<'m>(
+    methods: impl Iterator<Item = &'m MethodResult> + Clone,
+    sequence: &str,
+) -> Vec<&'m MethodResult> {
+    [Family::Classical, Family::Learned]
+        .into_iter()
+        .filter_map(|family| {
+            methods
+                .clone()
+                .filter(|m| m.sequence == sequence && m.family == family)
+                .min_by(|a, b| a.all.median_position_m.total_cmp(&b.all.median_position_m))
+        })
+        .collect()
+}
+
+/// One tab per sequence: a 3D view of the ground truth, the training path and the best
+/// method of each family beside the query image above the position and rotation errors of
+/// every method. Then a tab with every method's path, and one of losses (shown when the time
+/// panel is on `epoch`).
 fn blueprint(rec: &RunRecording) -> Blueprint {
+    let recorded = || {
+        rec.methods
+            .iter()
+            .map(|(m, _)| m)
+            .filter(|m| rec.sequences.contains(&m.sequence))
+    };
+    let path_of = |m: &MethodResult| method_path(&m.method, &m.training_set, &m.sequence);
     let mut tabs: Vec<ContainerLike> = rec
         .sequences
         .iter()
         .map(|s| {
             let errors = errors_path(s);
-            Vertical::new([
-                Spatial2DView::new(format!("query {s}"))
-                    .with_origin(camera_path(&gt_path(s)).as_str())
+            let best = best_of_each_family(recorded(), s);
+            let mut contents = vec![
+                format!("+ /{}/**", gt_path(s)),
+                "+ /world/train/**".to_string(),
+            ];
+            for m in &best {
+                let p = path_of(m);
+                contents.push(format!("+ /{p}/**"));
+                contents.push(format!("- /{}", error_lines_path(&p)));
+            }
+            let names: Vec<String> = best
+                .iter()
+                .map(|m| format!("{} ({})", m.method, m.training_set))
+                .collect();
+            let title = match names.is_empty() {
+                true => format!("paths {s}: ground truth"),
+                false => format!("paths {s}: ground truth, best {}", names.join(", ")),
+            };
+            Horizontal::new([
+                Spatial3DView::new(title)
+                    .with_origin("world")
+                    .with_contents(contents)
                     .into(),
-                TimeSeriesView::new(format!("position error {s} (m)"))
-                    .with_origin(format!("{errors}/position_m").as_str())
-                    .into(),
-                TimeSeriesView::new(format!("rotation error {s} (deg)"))
-                    .with_origin(format!("{errors}/rotation_deg").as_str())
-                    .into(),
+                Vertical::new([
+                    Spatial2DView::new(format!("query {s}"))
+                        .with_origin(camera_path(&gt_path(s)).as_str())
+                        .into(),
+                    TimeSeriesView::new(format!("position error {s} (m)"))
+                        .with_origin(format!("{errors}/position_m").as_str())
+                        .into(),
+                    TimeSeriesView::new(format!("rotation error {s} (deg)"))
+                        .with_origin(format!("{errors}/rotation_deg").as_str())
+                        .into(),
+                ])
+                .into(),
             ])
+            .with_column_shares([1.2, 1.0])
             .with_name(s.as_str())
             .into()
         })
         .collect();
+    // Every path; the error lines (still in the file, one click away in the blueprint
+    // panel) are left out of the first look.
+    let mut all = vec!["+ $origin/**".to_string()];
+    all.extend(recorded().map(|m| format!("- /{}", error_lines_path(&path_of(m)))));
+    tabs.push(
+        Spatial3DView::new("all methods")
+            .with_origin("world")
+            .with_contents(all)
+            .into(),
+    );
     if !rec.losses.is_empty() {
         tabs.push(
             TimeSeriesView::new("loss (epoch timeline)")
@@ -428,28 +493,9 @@ fn blueprint(rec: &RunRecording) -> Blueprint {
                 .into(),
         );
     }
-    // The first look shows the paths: with dozens of methods, their error lines (still in
-    // the file, one click away in the blueprint panel) bury the ground truth.
-    let mut contents = vec!["+ $origin/**".to_string()];
-    contents.extend(
-        rec.methods
-            .iter()
-            .filter(|(m, _)| rec.sequences.contains(&m.sequence))
-            .map(|(m, _)| {
-                format!(
-                    "- /{}",
-                    error_lines_path(&method_path(&m.method, &m.training_set, &m.sequence))
-                )
-            }),
-    );
-    Blueprint::new(Horizontal::new([
-        Spatial3DView::new("world")
-            .with_origin("world")
-            .with_contents(contents)
-            .into(),
-        Tabs::new(tabs).into(),
-    ]))
-    .with_time_panel(TimePanel::new().with_timeline(FRAME))
+    Blueprint::new(Tabs::new(tabs))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+        .with_time_panel(TimePanel::new().with_timeline(FRAME))
 }
 
 fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
