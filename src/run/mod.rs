@@ -129,7 +129,9 @@ pub fn run_jobs(
         false => ProgressDrawTarget::hidden(),
         true => ProgressDrawTarget::stderr(),
     });
-    let overall = multi.add(ProgressBar::new(total.ceil().max(1.0) as u64));
+    // In tenths of an estimated second, so that cached jobs (a fifth of one) count too.
+    let tenths = |seconds: f64| (10.0 * seconds).round() as u64;
+    let overall = multi.add(ProgressBar::new(tenths(total).max(1)));
     overall.set_style(
         ProgressStyle::with_template(
             "{prefix:>8} [{bar:30}] {msg} elapsed {elapsed_precise} ETA {eta_precise}",
@@ -152,12 +154,14 @@ pub fn run_jobs(
         running: Vec<usize>,
         failed: Option<anyhow::Error>,
         done: usize,
+        done_seconds: f64,
     }
     let state = Mutex::new(State {
         outputs: HashMap::from([(0, Output::Done)]),
         running: Vec::new(),
         failed: None,
         done: 0,
+        done_seconds: 0.0,
     });
     let wake = Condvar::new();
     let n_todo = todo.len();
@@ -208,7 +212,8 @@ pub fn run_jobs(
                         Ok(out) => {
                             st.done += 1;
                             st.outputs.insert(next, out);
-                            overall.inc(costs[next].ceil() as u64);
+                            st.done_seconds += costs[next];
+                            overall.set_position(tenths(st.done_seconds));
                             overall.set_message(format!("{}/{n_todo}", st.done));
                             let msg = format!(
                                 "[{}/{n_todo}] {} ({}) in {:.1} s",
