@@ -213,7 +213,7 @@ fn generation_is_deterministic_cached_and_reads_back_as_a_manifest() {
 #[test]
 fn quadrotor_sets_have_the_papers_counts_and_labels() {
     let config = QuadrotorConfig::default();
-    let scene = scene::quadrotor::build(1);
+    let scene = scene::quadrotor::build(1, scene::quadrotor::Cuboid::Marked);
     let plan = config.plan(&scene, 1);
     let norot = plan.iter().filter(|(f, _)| f.split == "norot").count();
     let rot = plan.iter().filter(|(f, _)| f.split == "rot").count();

@@ -493,3 +493,69 @@ fn the_4dof_loss_on_test_data_matches_a_hand_computation() {
     assert!((angular - by_hand).abs() < 1e-12, "{angular} vs {by_hand}");
     assert_eq!(xyztheta_loss(LossKind::Static, 2.0, &gt, &est), None);
 }
+
+/// Rotation augmentation turns a 4-DoF label with the image: the object's centre, drawn as
+/// a bright blob where the label projects, is found where the turned label projects.
+#[test]
+fn rotation_augmentation_turns_the_object_label_with_the_image() {
+    use locbench::learned::config::Augment;
+    use locbench::learned::images::{Chw, augment};
+    use rand::SeedableRng;
+    let (w, h, f) = (96usize, 54usize, 70.0);
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let label = Target::XyzTheta {
+        xyz: [0.9, -0.35, 4.0],
+        theta_deg: 40.0,
+    };
+    let project = |t: &Target| {
+        let [x, y, z] = t.position();
+        (cx + f * x / z, cy + f * y / z)
+    };
+    let (u0, v0) = project(&label);
+    let mut data = vec![0f32; 3 * w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let d2 = (x as f64 - u0).powi(2) + (y as f64 - v0).powi(2);
+            for ch in 0..3 {
+                data[ch * w * h + y * w + x] = (-d2 / 2.0).exp() as f32;
+            }
+        }
+    }
+    let image = Chw { w, h, data };
+    let aug = Augment {
+        rotation_deg: 25.0,
+        ..Augment::default()
+    };
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+    let mut checked = 0;
+    for _ in 0..6 {
+        let (out, turned) = augment(&image, &aug, &mut rng);
+        if turned.to_degrees().abs() < 5.0 {
+            continue;
+        }
+        // The blob's centroid in the output.
+        let (mut sum, mut su, mut sv) = (0.0, 0.0, 0.0);
+        for y in 0..h {
+            for x in 0..w {
+                let v = out.data[y * w + x] as f64;
+                sum += v;
+                su += v * x as f64;
+                sv += v * y as f64;
+            }
+        }
+        let (u, v) = (su / sum, sv / sum);
+        let (pu, pv) = project(&label.turned_in_image(turned));
+        assert!(
+            (u - pu).hypot(v - pv) < 0.3,
+            "turned by {:.1} deg: blob at ({u:.2}, {v:.2}), label projects to ({pu:.2}, {pv:.2}), unturned ({u0:.2}, {v0:.2})",
+            turned.to_degrees()
+        );
+        // z and theta are unchanged; a 6-DoF label is not turned.
+        let Target::XyzTheta { xyz, theta_deg } = label.turned_in_image(turned) else {
+            unreachable!()
+        };
+        assert_eq!((xyz[2], theta_deg), (4.0, 40.0));
+        checked += 1;
+    }
+    assert!(checked >= 3, "too few rotations drawn: {checked}");
+}

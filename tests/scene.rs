@@ -24,7 +24,7 @@ fn quadrotor_3() -> &'static Scene {
     static SCENE: OnceLock<Scene> = OnceLock::new();
     SCENE.get_or_init(|| {
         let t = Instant::now();
-        let s = quadrotor::build(3);
+        let s = quadrotor::build(3, quadrotor::Cuboid::Marked);
         eprintln!("quadrotor::build(3): {:.2} s", t.elapsed().as_secs_f64());
         s
     })
@@ -472,7 +472,7 @@ fn pedestrians_stand_on_the_ground_clear_of_the_camera() {
 fn quadrotor_scene_is_deterministic_and_valid() {
     let a = quadrotor_3();
     check_scene_is_valid(a);
-    let b = quadrotor::build(3);
+    let b = quadrotor::build(3, quadrotor::Cuboid::Marked);
     assert!(same_surfaces(a, &b));
     assert!(
         a.textures
@@ -480,7 +480,7 @@ fn quadrotor_scene_is_deterministic_and_valid() {
             .zip(&b.textures)
             .all(|(x, y)| same_texels(x, y))
     );
-    let c = quadrotor::build(4);
+    let c = quadrotor::build(4, quadrotor::Cuboid::Marked);
     assert!(!same_texels(
         &a.textures[a.surfaces[0].texture],
         &c.textures[c.surfaces[0].texture]
@@ -692,4 +692,49 @@ fn dump_textures() {
                 .unwrap();
         }
     }
+}
+
+#[test]
+fn a_flight_keeps_the_cuboid_still_while_the_camera_moves_steadily() {
+    let scene = quadrotor_3();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
+    for _ in 0..5 {
+        let flight = quadrotor::flight(scene, 20, &mut rng);
+        assert_eq!(flight.len(), 20);
+        let (centre, axis) = cuboid_pose(&flight[0].dynamic);
+        let mut path = 0.0;
+        for (k, view) in flight.iter().enumerate() {
+            // The cuboid only, where it was; the labels are its pose seen from this camera.
+            assert_eq!(view.dynamic.len(), quadrotor::CUBOID_FACES);
+            let (c, a) = cuboid_pose(&view.dynamic);
+            assert!((c - centre).norm() < 1e-9 && (a - axis).norm() < 1e-9);
+            let r = view.camera.rotation.to_rotation_matrix();
+            let local = r.transpose() * (centre - view.camera.position);
+            assert!((local - Vector3::new(view.label.x, view.label.y, view.label.z)).norm() < 1e-9);
+            let f = r * Vector3::z();
+            let theta = (axis.y.atan2(axis.x) - f.y.atan2(f.x)).to_degrees();
+            let diff = (theta - view.label.theta_deg).rem_euclid(360.0);
+            assert!(diff.min(360.0 - diff) < 1e-6);
+            if k > 0 {
+                let step = (view.camera.position - flight[k - 1].camera.position).norm();
+                assert!(step < 1.2, "frame {k}: the camera jumped {step:.2} m");
+                path += step;
+            }
+        }
+        assert!(path > 0.1, "the camera did not move");
+    }
+}
+
+#[test]
+fn the_plain_cuboid_is_red_all_over_and_the_marked_one_is_not() {
+    let plain = quadrotor::build(3, quadrotor::Cuboid::Plain);
+    let marked = quadrotor_3();
+    let dark_share = |s: &Scene| {
+        let texels: Vec<&[f32; 3]> = quadrotor::CUBOID_TEXTURES
+            .flat_map(|t| s.textures[t].texels.iter())
+            .collect();
+        texels.iter().filter(|t| t[0] < 0.15).count() as f64 / texels.len() as f64
+    };
+    assert!(dark_share(&plain) < 0.01, "plain: {}", dark_share(&plain));
+    assert!(dark_share(marked) > 0.1, "marked: {}", dark_share(marked));
 }

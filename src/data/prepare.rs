@@ -93,7 +93,7 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
         DataSpec::Quadrotor(config) => {
             let key = data_key(suite).expect("generated");
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
-                let scene = scene::quadrotor::build(seed);
+                let scene = scene::quadrotor::build(seed, config.cuboid);
                 let (frames, labels): (Vec<_>, Vec<_>) =
                     config.plan(&scene, seed).into_iter().unzip();
                 let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;

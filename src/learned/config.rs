@@ -40,7 +40,10 @@ pub enum LossKind {
 pub struct Augment {
     /// Largest random shift (crop offset), as a fraction of the image side.
     pub shift: f64,
-    /// Largest in-plane rotation, degrees (labels are not changed).
+    /// Largest in-plane rotation about the image centre, degrees. A 6-DoF pose label is not
+    /// changed (PoseNet's practice); a 4-DoF label's (x, y) turn with the image (the camera
+    /// rolled about its optical axis, which leaves z and theta as they are), so it stays
+    /// exact.
     pub rotation_deg: f64,
     /// Colour jitter amplitude: brightness, contrast and saturation factors in [1 - j, 1 + j].
     pub jitter: f64,
@@ -98,6 +101,10 @@ pub struct LearnedConfig {
     /// The head also sees the previous frame's features (seed 000): its input is doubled.
     pub use_prior: bool,
     pub augment: Augment,
+    /// Draw each epoch's batches in a new random order (default). `false` keeps the
+    /// training images in data set order, as frames of a video come: seed 002's sequence
+    /// test trains both ways.
+    pub shuffle: bool,
     /// "flex" (default), "ndarray", "cuda" or "wgpu" (the last two need cargo features).
     pub backend: String,
     /// A share of the training images held out; with it, the epoch of lowest validation loss
@@ -149,6 +156,7 @@ impl Default for LearnedConfig {
             s_o_init: -3.0,
             use_prior: false,
             augment: Augment::default(),
+            shuffle: true,
             backend: "flex".into(),
             validation_fraction: 0.0,
             init_from: None,

@@ -74,14 +74,16 @@ pub fn channel_stats(images: &[Chw]) -> ([f32; 3], [f32; 3]) {
     (mean, std)
 }
 
-/// A randomly augmented copy of `im`.
-pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> Chw {
+/// A randomly augmented copy of `im`, and the angle (radians) by which its content turned
+/// in the image plane (clockwise on screen, as x right and y down turn).
+pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> (Chw, f64) {
     if aug.is_off() {
-        return im.clone();
+        return (im.clone(), 0.0);
     }
     let (w, h) = (im.w, im.h);
     let plane = w * h;
     let mut out = im.clone();
+    let mut turned = 0.0;
     // Geometry: shift and rotation about the centre, bilinear, edges clamped.
     if aug.shift > 0.0 || aug.rotation_deg > 0.0 {
         let dx = if aug.shift > 0.0 {
@@ -100,6 +102,8 @@ pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> Chw {
         } else {
             0.0
         };
+        turned = a;
+        // The source offset (u, v) from the centre lands at (c u - s v, s u + c v) + shift.
         let (s, c) = a.sin_cos();
         let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
         for y in 0..h {
@@ -161,5 +165,5 @@ pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> Chw {
             }
         }
     }
-    out
+    (out, turned)
 }

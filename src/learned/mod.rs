@@ -48,6 +48,25 @@ impl Target {
         }
     }
 
+    /// The label of the image turned by `angle` radians in its plane about its centre (see
+    /// `images::augment`): a 4-DoF object position turns with it, since that is the camera
+    /// rolled about its optical axis; a 6-DoF pose stays as it is (PoseNet's practice).
+    pub fn turned_in_image(&self, angle: f64) -> Target {
+        match *self {
+            Target::XyzTheta {
+                xyz: [x, y, z],
+                theta_deg,
+            } if angle != 0.0 => {
+                let (s, c) = angle.sin_cos();
+                Target::XyzTheta {
+                    xyz: [c * x - s * y, s * x + c * y, z],
+                    theta_deg,
+                }
+            }
+            _ => *self,
+        }
+    }
+
     /// The pose, if this is one.
     pub fn pose(&self) -> Option<Pose> {
         match self {

@@ -89,8 +89,7 @@ impl Fit {
     fn add(
         &mut self,
         out: &Tensor<2>,
-        chunk: &[usize],
-        data: &[(PathBuf, Target)],
+        truth: &[Target],
         norm: &Normalization,
         xyztheta: bool,
     ) -> Result<()> {
@@ -100,13 +99,13 @@ impl Fit {
             .into_data()
             .try_to_vec::<f32>()
             .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-        for (row, &i) in v.chunks(d).zip(chunk) {
+        for (row, t) in v.chunks(d).zip(truth) {
             let est = row_target(row, norm, xyztheta);
-            let (pe, ae) = target_errors(&data[i].1, &est);
+            let (pe, ae) = target_errors(t, &est);
             self.position += pe;
             self.angle += ae;
             self.predicted.push(est.position());
-            self.truth.push(data[i].1.position());
+            self.truth.push(t.position());
         }
         Ok(())
     }
@@ -255,14 +254,19 @@ pub fn train(
         let t0 = Instant::now();
         let lr = cfg.lr_at(epoch);
         let mut idx = train_idx.clone();
-        idx.shuffle(&mut rng);
+        if cfg.shuffle {
+            idx.shuffle(&mut rng);
+        }
         let (mut sum, mut sum_lp, mut sum_lo, mut batches) = (0.0, 0.0, 0.0, 0usize);
         let mut fit = Fit::default();
         for chunk in idx.chunks(bs) {
-            let augmented: Vec<Chw> = chunk
+            let (augmented, targets): (Vec<Chw>, Vec<Target>) = chunk
                 .iter()
-                .map(|&i| images::augment(&loaded[i], &cfg.augment, &mut rng))
-                .collect();
+                .map(|&i| {
+                    let (image, turned) = images::augment(&loaded[i], &cfg.augment, &mut rng);
+                    (image, data[i].1.turned_in_image(turned))
+                })
+                .unzip();
             let refs: Vec<&Chw> = augmented.iter().collect();
             let x = image_batch(&refs, &norm, &ad);
             let prior = cfg.use_prior.then(|| {
@@ -272,10 +276,10 @@ pub fn train(
                     .collect();
                 image_batch(&prev, &norm, &ad)
             });
-            let target_rows: Vec<Vec<f32>> = chunk.iter().map(|&i| rows[i].clone()).collect();
+            let target_rows: Vec<Vec<f32>> = targets.iter().map(|t| target_row(t, &norm)).collect();
             let y = target_batch(&target_rows, &ad);
             let out = model.forward(x, prior);
-            fit.add(&out, chunk, &data, &norm, cfg.is_xyztheta())?;
+            fit.add(&out, &targets, &norm, cfg.is_xyztheta())?;
             let parts = loss(
                 cfg.loss,
                 cfg.beta,

@@ -1,6 +1,7 @@
 //! Seed 002's object data: a red cuboid seen from a quadrotor camera. Sets NoRot (the
 //! object's yaw fixed at 0, 3002 images) and Rot (yaw uniform over the circle, 5236 images),
-//! and optionally a domain-randomized copy of Rot's distribution. Labels, the object's
+//! optionally a domain-randomized copy of Rot's distribution, and optionally flights in
+//! video order for the sequence test. Labels, the object's
 //! (x, y, z) in the camera frame and its yaw theta, go to `labels.csv` beside the manifest.
 
 use std::path::Path;
@@ -11,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::{PlannedFrame, item_rng, item_seed};
 use crate::data::Camera;
 use crate::render::Mode;
+use crate::scene::quadrotor::Cuboid;
 use crate::scene::{Scene, quadrotor};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,6 +26,16 @@ pub struct QuadrotorConfig {
     pub rot: usize,
     /// Images with domain randomization (contrast, hue, lighting), yaw as in Rot; 0 for none.
     pub randomized: usize,
+    /// How the cuboid is painted: `marked` (default, theta learnable over the circle) or
+    /// `plain` (seed 002's monochromatic object).
+    pub cuboid: Cuboid,
+    /// Flights in video order for seed 002's sequence test (`quadrotor::flight`): split
+    /// `flights` holds this many, `flights-test` another `test_flights`, each of
+    /// `flight_frames` frames. Whole flights are held out, so no test frame has a
+    /// neighbour in the training part. 0: none.
+    pub flights: usize,
+    pub test_flights: usize,
+    pub flight_frames: usize,
 }
 
 impl Default for QuadrotorConfig {
@@ -35,6 +47,10 @@ impl Default for QuadrotorConfig {
             norot: 3002,
             rot: 5236,
             randomized: 0,
+            cuboid: Cuboid::Marked,
+            flights: 0,
+            test_flights: 0,
+            flight_frames: 20,
         }
     }
 }
@@ -59,6 +75,8 @@ impl QuadrotorConfig {
             ("norot", self.norot),
             ("rot", self.rot),
             ("randomized", self.randomized),
+            ("flights", self.flights * self.flight_frames),
+            ("flights-test", self.test_flights * self.flight_frames),
         ]
         .into_iter()
         .filter(|(_, n)| *n > 0)
@@ -70,9 +88,20 @@ impl QuadrotorConfig {
     pub fn plan(&self, scene: &Scene, seed: u64) -> Vec<(PlannedFrame, LabelRow)> {
         let mut out = Vec::new();
         for (split, count) in self.splits() {
-            for index in 0..count {
-                let sample =
-                    quadrotor::sample(scene, split != "norot", &mut item_rng(seed, &split, index));
+            let flight = split.starts_with("flights");
+            let samples: Vec<quadrotor::Sample> = match flight {
+                false => (0..count)
+                    .map(|i| {
+                        quadrotor::sample(scene, split != "norot", &mut item_rng(seed, &split, i))
+                    })
+                    .collect(),
+                true => (0..count / self.flight_frames)
+                    .flat_map(|f| {
+                        quadrotor::flight(scene, self.flight_frames, &mut item_rng(seed, &split, f))
+                    })
+                    .collect(),
+            };
+            for (index, sample) in samples.into_iter().enumerate() {
                 let frame = PlannedFrame {
                     split: split.clone(),
                     index,
