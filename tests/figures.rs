@@ -432,3 +432,20 @@ fn the_same_input_gives_the_same_bytes() {
         assert!(read(a.path()) == read(b.path()), "{n} differs between runs");
     }
 }
+
+#[test]
+fn binned_means_average_each_equal_bin_and_skip_empty_ones() {
+    use locbench::report::figures::binned_means;
+    // Heights 0..3 in 3 bins of 1 m; the last point (x = 3) falls in the last bin; an
+    // infinite error is left out; nothing falls in [1, 2).
+    let pts = [
+        (0.0, 1.0),
+        (0.5, 3.0),
+        (2.2, 10.0),
+        (3.0, 20.0),
+        (2.5, f64::INFINITY),
+    ];
+    let b = binned_means(&pts, 3);
+    assert_eq!(b, vec![(0.5, 2.0, 2), (2.5, 15.0, 2)]);
+    assert!(binned_means(&[], 3).is_empty());
+}

@@ -256,20 +256,85 @@ fn the_same_results_render_to_identical_tables() {
 
 #[test]
 fn table_i_lists_the_test_loss_and_errors_per_backbone() {
-    let mut r = result("sq", Family::Learned, "Rotation", "test", 0.5, 12.0);
+    let mut r = result("sq", Family::Learned, "Rotation", "rot-test", 0.5, 12.0);
     r.test_loss = Some(51.75);
     r.validation_loss = Some(1.0);
+    // Off the diagonal: not shown.
+    let other = result("sq", Family::Learned, "Rotation", "norot-test", 9.0, 99.0);
+    let never = result("in-order", Family::Learned, "Flights", "rot-test", 1.0, 1.0);
     let t = table_i::build(
-        &[r],
-        &[("sq".into(), "squeezenet".into())],
-        &names(&["Rotation", "NoRotation"]),
-        &names(&["test"]),
+        &[other, r, never],
+        &[
+            ("sq".into(), "squeezenet".into()),
+            ("in-order".into(), "squeezenet".into()),
+        ],
+        &[
+            ("Rotation".into(), "rot-test".into()),
+            ("NoRotation".into(), "norot-test".into()),
+        ],
     );
     assert_eq!(t.header[1], "Rotation: test loss");
+    assert_eq!(t.header[4], "NoRotation: test loss");
+    // The regressor with no result in any column is left out.
+    assert_eq!(t.rows.len(), 1);
     let row: Vec<&str> = t.rows[0].iter().map(|c| c.text.as_str()).collect();
     assert_eq!(
         row,
         vec!["squeezenet (sq)", "51.7500", "0.50", "12.00", "–", "–", "–"]
+    );
+}
+
+#[test]
+fn the_sequence_test_pairs_in_order_with_shuffled_per_sequence() {
+    let r = vec![
+        result("sq", Family::Learned, "Flights", "flights-test", 0.6, 20.0),
+        result(
+            "sq-in-order",
+            Family::Learned,
+            "Flights",
+            "flights-test",
+            0.9,
+            35.0,
+        ),
+        result(
+            "sq-in-order",
+            Family::Learned,
+            "Flights",
+            "rot-test",
+            1.5,
+            60.0,
+        ),
+        result("sq", Family::Learned, "Rotation", "rot-test", 0.5, 12.0),
+    ];
+    let t = table_i::sequence_test(&r, &[("sq-in-order".into(), "sq".into())]);
+    let rows: Vec<Vec<&str>> = t
+        .rows
+        .iter()
+        .map(|row| row.iter().map(|c| c.text.as_str()).collect())
+        .collect();
+    // rot-test has no shuffled twin on Flights: no row.
+    assert_eq!(
+        rows,
+        vec![
+            vec![
+                "Flights",
+                "flights-test",
+                "in order",
+                "sq-in-order",
+                "–",
+                "0.90",
+                "35.00"
+            ],
+            vec![
+                "Flights",
+                "flights-test",
+                "shuffled",
+                "sq",
+                "–",
+                "0.60",
+                "20.00"
+            ],
+        ]
     );
 }
 

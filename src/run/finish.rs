@@ -2,6 +2,7 @@
 //! both families), `results.json` with its per-query CSVs, the classical per-query logs, the
 //! paper tables in `report.md` and `report.html`, the figures, and the Rerun recording.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
@@ -226,7 +227,8 @@ pub fn finish(
         .filter(|l| l.repeat == 0)
         .map(|l| LossCurve::from_log(&l.method, &l.training_set, &l.sequence, &l.log))
         .collect();
-    let figures = figures::write_all(out, &evaluated, &losses, &suite.sequences)?;
+    let mut figures = figures::write_all(out, &evaluated, &losses, &suite.sequences)?;
+    figures.extend(figure7(suite, data, &evaluated, out)?);
     let recording = match suite.recording.enabled {
         true => Some(write_recording(suite, data, &evaluated, &losses, out)?),
         false => None,
@@ -302,6 +304,89 @@ fn write_recording(
             blueprint: spec.blueprint,
         },
     )
+}
+
+/// Seed 002's Figure 7 for the suite's first 4-DoF regressor, on each data set's own test
+/// part: its errors against the camera's height (z of the camera pose).
+fn figure7(
+    suite: &Suite,
+    data: &PreparedData,
+    evaluated: &Evaluated,
+    out: &Path,
+) -> Result<Option<figures::Figure>> {
+    let Some(first) = suite.learned.iter().find(|l| l.is_xyztheta()) else {
+        return Ok(None);
+    };
+    let height: HashMap<String, f64> = data
+        .dataset
+        .frames
+        .iter()
+        .map(|f| (f.image.to_string_lossy().into_owned(), f.pose.position.z))
+        .collect();
+    let runs: Vec<(String, Vec<(f64, f64, f64)>)> = tested_on_own_part(suite)
+        .into_iter()
+        .filter_map(|(set, seq)| {
+            let (_, queries) = evaluated.iter().find(|(r, _)| {
+                r.method == first.name && r.training_set == set && r.sequence == seq
+            })?;
+            let points = queries
+                .iter()
+                .filter_map(|q| {
+                    let z = height.get(&q.query)?;
+                    Some((*z, q.position_error_m, q.rotation_error_deg))
+                })
+                .collect();
+            Some((format!("{set} ({seq})"), points))
+        })
+        .collect();
+    figures::figure7(out, &first.name, &runs)
+}
+
+/// (training set, sequence) where the set is the training part of a random split and the
+/// sequence its test part (seed 002 tests each data set on its own held-out fifth).
+fn tested_on_own_part(suite: &Suite) -> Vec<(String, String)> {
+    suite
+        .training_sets
+        .iter()
+        .filter_map(|t| {
+            let [train] = t.splits.as_slice() else {
+                return None;
+            };
+            suite
+                .random_splits
+                .iter()
+                .find(|r| &r.train == train && suite.sequences.contains(&r.test))
+                .map(|r| (t.name.clone(), r.test.clone()))
+        })
+        .collect()
+}
+
+/// (in order, shuffled): each regressor trained with `shuffle = false`, with the first
+/// shuffled regressor of the same backbone, head and input that trains on its sets.
+fn in_order_pairs(suite: &Suite) -> Vec<(String, String)> {
+    let trains_on = |l: &learned::LearnedConfig, set: &String| {
+        l.training_sets.is_empty() || l.training_sets.contains(set)
+    };
+    suite
+        .learned
+        .iter()
+        .filter(|a| !a.shuffle)
+        .filter_map(|a| {
+            let sets: Vec<&String> = match a.training_sets.is_empty() {
+                true => suite.training_sets.iter().map(|t| &t.name).collect(),
+                false => a.training_sets.iter().collect(),
+            };
+            suite
+                .learned
+                .iter()
+                .find(|b| {
+                    b.shuffle
+                        && (b.backbone, b.head, b.input) == (a.backbone, a.head, a.input)
+                        && sets.iter().all(|t| trains_on(b, t))
+                })
+                .map(|b| (a.name.clone(), b.name.clone()))
+        })
+        .collect()
 }
 
 /// `report.md`'s tables: Table 1, Table 2, Table 3 per classical training set, Table I when
@@ -410,11 +495,27 @@ pub fn build_report(
         })
         .collect();
     if !four_dof.is_empty() {
+        let diagonal = tested_on_own_part(suite);
+        let columns: Vec<(String, String)> = match diagonal.is_empty() {
+            true => sets
+                .iter()
+                .flat_map(|t| suite.sequences.iter().map(|s| (t.clone(), s.clone())))
+                .collect(),
+            false => diagonal,
+        };
         report.add(
             "Table I: loss on the test data for each data set",
             "tableI",
-            table_i::build(&results.methods, &four_dof, &sets, &suite.sequences),
+            table_i::build(&results.methods, &four_dof, &columns),
         );
+        let pairs = in_order_pairs(suite);
+        if !pairs.is_empty() {
+            report.add(
+                "Sequence test: training images in video order against shuffled",
+                "sequence-test",
+                table_i::sequence_test(&results.methods, &pairs),
+            );
+        }
     }
     if let Some(t) = references::build(&results.methods) {
         report.add("Learned against the reference predictors", "references", t);
