@@ -103,7 +103,9 @@ pub struct LearnedConfig {
     pub augment: Augment,
     /// Draw each epoch's batches in a new random order (default). `false` keeps the
     /// training images in data set order, as frames of a video come: seed 002's sequence
-    /// test trains both ways.
+    /// test trains both ways. Left out of hashes when on, so that suites from before the
+    /// switch keep theirs.
+    #[serde(skip_serializing_if = "is_on")]
     pub shuffle: bool,
     /// "flex" (default), "ndarray", "cuda" or "wgpu" (the last two need cargo features).
     pub backend: String,
@@ -133,6 +135,10 @@ pub struct LearnedConfig {
 
 fn is_one(n: &usize) -> bool {
     *n == 1
+}
+
+fn is_on(b: &bool) -> bool {
+    *b
 }
 
 impl Default for LearnedConfig {

@@ -27,15 +27,32 @@ pub struct QuadrotorConfig {
     /// Images with domain randomization (contrast, hue, lighting), yaw as in Rot; 0 for none.
     pub randomized: usize,
     /// How the cuboid is painted: `marked` (default, theta learnable over the circle) or
-    /// `plain` (seed 002's monochromatic object).
+    /// `plain` (seed 002's monochromatic object). This and the flights are left out of hashes
+    /// at their defaults, so that suites from before them keep theirs.
+    #[serde(skip_serializing_if = "is_marked")]
     pub cuboid: Cuboid,
     /// Flights in video order for seed 002's sequence test (`quadrotor::flight`): split
     /// `flights` holds this many, `flights-test` another `test_flights`, each of
     /// `flight_frames` frames. Whole flights are held out, so no test frame has a
     /// neighbour in the training part. 0: none.
+    #[serde(skip_serializing_if = "is_zero")]
     pub flights: usize,
+    #[serde(skip_serializing_if = "is_zero")]
     pub test_flights: usize,
+    #[serde(skip_serializing_if = "is_twenty")]
     pub flight_frames: usize,
+}
+
+fn is_marked(c: &Cuboid) -> bool {
+    *c == Cuboid::Marked
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+fn is_twenty(n: &usize) -> bool {
+    *n == 20
 }
 
 impl Default for QuadrotorConfig {
