@@ -2,7 +2,8 @@
 //!
 //! One module per stage of the flow in DESIGN.md: `data` (formats, importers, generation),
 //! `scene` and `render` (the synthetic data), `cache` (keyed, atomic outputs), `suite`
-//! (the suite file), `report` (tables), and the `bench` CLI on top.
+//! (the suite file), `report` (tables), and the `bench` CLI on top; `io` (whole-or-nothing
+//! files), `geometry` and `check` are the bottom layer every stage uses.
 
 pub mod cache;
 pub mod check;
@@ -10,6 +11,7 @@ pub mod classical;
 pub mod data;
 pub mod eval;
 pub mod geometry;
+pub mod io;
 pub mod learned;
 pub mod record;
 pub mod render;

@@ -12,7 +12,7 @@ use locbench::data::import::{Format, ImportOptions, import};
 use locbench::data::prepare::{PreparedData, STAGE, data_key, prepare};
 use locbench::data::{Dataset, manifest};
 use locbench::eval::compare::{self, Tolerances, Verdict};
-use locbench::eval::results::{self, Results};
+use locbench::eval::results::Results;
 use locbench::geometry::Pose;
 use locbench::report::table1;
 use locbench::run::plan::{Plan, Status};
@@ -440,7 +440,7 @@ fn accept_results(path: &Path, baselines: &Path) -> Result<PathBuf> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let r = Results::from_json(&text).with_context(|| format!("reading {}", path.display()))?;
     let to = baselines.join(format!("{}.json", r.suite));
-    results::write_atomic(&to, text.as_bytes())?;
+    locbench::io::write_atomic(&to, text.as_bytes())?;
     Ok(to)
 }
 
@@ -474,21 +474,15 @@ fn export_manifest(dataset: &Dataset, out: &Path) -> Result<()> {
             out.display()
         );
     }
-    let name = out
-        .file_name()
-        .context("the output needs a folder name")?
-        .to_string_lossy();
-    let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp)?;
-    let written = manifest::write(dataset, &tmp);
-    if let Err(e) = written {
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(e);
-    }
-    if out.exists() {
-        std::fs::remove_dir(out)?;
-    }
-    std::fs::rename(&tmp, out).with_context(|| format!("moving the export into {}", out.display()))
+    // An empty folder the user made stays theirs until the export is whole.
+    locbench::io::write_atomic_with(out, |tmp| {
+        std::fs::create_dir_all(tmp)?;
+        manifest::write(dataset, tmp)?;
+        if out.exists() {
+            std::fs::remove_dir(out)?;
+        }
+        Ok(())
+    })
 }
 
 /// Images per split, position bounds, camera, and coverage of each split by `train`.

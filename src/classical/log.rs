@@ -9,10 +9,14 @@ use anyhow::{Context, Result};
 use super::pipeline::ClassicalRun;
 use crate::geometry::{position_error, rotation_error_deg};
 
+/// Writes the log of `run` at `path`, whole or not at all.
 pub fn write_csv(run: &ClassicalRun, path: &Path) -> Result<()> {
-    let tmp = path.with_extension("csv.tmp");
+    crate::io::write_atomic_with(path, |tmp| write_rows(run, tmp))
+}
+
+fn write_rows(run: &ClassicalRun, tmp: &Path) -> Result<()> {
     let mut w =
-        csv::Writer::from_path(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        csv::Writer::from_path(tmp).with_context(|| format!("creating {}", tmp.display()))?;
     w.write_record([
         "query",
         "method",
@@ -85,7 +89,7 @@ pub fn write_csv(run: &ClassicalRun, path: &Path) -> Result<()> {
             w.write_record(&row)?;
         }
     }
-    w.flush()?;
-    drop(w);
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+    w.flush()
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    Ok(())
 }

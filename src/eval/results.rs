@@ -57,6 +57,7 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::{MethodResult, QueryResult};
+use crate::io::{file_part, write_atomic};
 use crate::learned::Target;
 use crate::suite::Suite;
 
@@ -243,21 +244,6 @@ impl Results {
     }
 }
 
-/// Writes `bytes` to a temporary sibling of `path`, then renames it over `path`, so that a
-/// reader never sees half a file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let name = path
-        .file_name()
-        .context("a file name is needed")?
-        .to_string_lossy();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("moving into {}", path.display()))
-}
-
 /// The file name of a method's per-query CSV: `queries-<method>-<set>-<sequence>.csv`, with
 /// the method lowercased and `/` as `-`.
 pub fn per_query_name(r: &MethodResult) -> String {
@@ -267,16 +253,6 @@ pub fn per_query_name(r: &MethodResult) -> String {
         file_part(&r.training_set),
         file_part(&r.sequence)
     )
-}
-
-/// A name usable in a file name: letters, digits, `-`, `_` and `.` kept, others `-`.
-pub fn file_part(s: &str) -> String {
-    s.chars()
-        .map(|c| match c {
-            'a'..='z' | 'A'..='Z' | '0'..='9' | '-' | '_' | '.' => c,
-            _ => '-',
-        })
-        .collect()
 }
 
 fn cells(t: Option<&Target>) -> [String; 8] {

@@ -302,24 +302,7 @@ fn image_size(cam: &Camera, width: Option<u32>) -> (u32, u32) {
 /// reader never sees half a file) and says what went in.
 pub fn write(path: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
     let start = Instant::now();
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(dir) = dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} has no file name", path.display()))?
-        .to_string_lossy();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let mut summary = match write_to(&tmp, rec) {
-        Ok(s) => s,
-        Err(e) => {
-            std::fs::remove_file(&tmp).ok();
-            return Err(e);
-        }
-    };
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    let mut summary = crate::io::write_atomic_with(path, |tmp| write_to(tmp, rec))?;
     summary.path = path.to_path_buf();
     summary.bytes = std::fs::metadata(path)?.len();
     summary.seconds = start.elapsed().as_secs_f64();

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use crate::eval::results::write_atomic;
+use crate::io::write_atomic;
 use crate::report::figures::Figure;
 use crate::report::html;
 use crate::report::table::Table;

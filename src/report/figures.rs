@@ -17,8 +17,8 @@ use plotters::prelude::*;
 use plotters::style::register_font;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::eval::results::{file_part, write_atomic};
 use crate::eval::{Family, MethodResult, QueryResult};
+use crate::io::{file_part, write_atomic};
 use crate::learned::{EpochRecord, TrainingLog};
 
 /// A figure written as `<file>.svg` and `<file>.png`.

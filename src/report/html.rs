@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use crate::eval::results::write_atomic;
+use crate::io::write_atomic;
 use crate::report::document::Report;
 use crate::report::figures::Figure;
 use crate::report::table::Table;

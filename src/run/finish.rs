@@ -472,7 +472,7 @@ pub fn build_report(
     for (set, table) in table3s {
         let file = match single {
             true => "table3".to_string(),
-            false => format!("table3-{}", results::file_part(&set)),
+            false => format!("table3-{}", crate::io::file_part(&set)),
         };
         report.add(
             format!(

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail, ensure};
 use serde::{Deserialize, Serialize};
 
 use super::Outcome;
-use crate::eval::results::write_atomic;
+use crate::io::write_atomic;
 use crate::suite::Suite;
 
 /// The format of shard files; merge refuses others.
