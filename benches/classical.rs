@@ -9,7 +9,7 @@ use std::time::Instant;
 use locbench::cache::Cache;
 use locbench::classical::pipeline::{self, ClassicalConfig};
 use locbench::data::prepare::prepare;
-use locbench::eval::median;
+use locbench::stats::median;
 use locbench::suite::Suite;
 
 const SUITE: &str = r#"

@@ -3,7 +3,7 @@
 //! One module per stage of the flow in DESIGN.md: `data` (formats, importers, generation),
 //! `scene` and `render` (the synthetic data), `cache` (keyed, atomic outputs), `suite`
 //! (the suite file), `report` (tables), and the `bench` CLI on top; `io` (whole-or-nothing
-//! files), `geometry` and `check` are the bottom layer every stage uses.
+//! files), `stats`, `geometry` and `check` are the bottom layer every stage uses.
 
 pub mod cache;
 pub mod check;
@@ -18,4 +18,5 @@ pub mod render;
 pub mod report;
 pub mod run;
 pub mod scene;
+pub mod stats;
 pub mod suite;

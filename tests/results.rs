@@ -8,11 +8,11 @@ use std::process::Command;
 use locbench::eval::compare::{Tolerances, error_regressed, fraction_regressed};
 use locbench::eval::results::{FORMAT, Machine, Results};
 use locbench::eval::{
-    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, mean, median, percentile,
-    summarize,
+    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, summarize,
 };
 use locbench::geometry::Pose;
 use locbench::learned::Target;
+use locbench::stats::{mean, median, percentile};
 use locbench::suite::Suite;
 use nalgebra::{UnitQuaternion, Vector3};
 

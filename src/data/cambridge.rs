@@ -114,7 +114,7 @@ fn focal_length(
         });
     }
     let nvm = read_nvm(&nvm_path)?;
-    let median = median(&nvm.focals);
+    let median = crate::stats::median(&nvm.focals).unwrap_or(f64::NAN);
     let (half_w, half_h) = (0.5 * width as f64, 0.5 * height as f64);
     let larger = nvm.extent.filter(|(x, y)| {
         *x > half_w * (1.0 + NVM_EXTENT_SLACK) || *y > half_h * (1.0 + NVM_EXTENT_SLACK)
@@ -131,17 +131,6 @@ fn focal_length(
                  images on disk (`focal` in the suite, --focal on the command line)"
             ),
         )),
-    }
-}
-
-fn median(values: &[f64]) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let mid = sorted.len() / 2;
-    if sorted.len() % 2 == 1 {
-        sorted[mid]
-    } else {
-        0.5 * (sorted[mid - 1] + sorted[mid])
     }
 }
 

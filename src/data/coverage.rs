@@ -6,8 +6,8 @@ use std::num::NonZero;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::Serialize;
 
-use crate::eval::percentile;
 use crate::geometry::{Pose, rotation_error_deg};
+use crate::stats::percentile;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Coverage {

@@ -29,7 +29,8 @@ use super::significance::{
     TwoSample, holm, mcnemar_fewer, paired_bootstrap_interval, pooled_t_greater,
     signed_rank_greater,
 };
-use super::{Family, MethodResult, RepeatFigures, median};
+use super::{Family, MethodResult, RepeatFigures};
+use crate::stats::median;
 
 /// How large a change must be to count as a regression, and at what confidence. A median
 /// error regresses only when `new > base + max(relative * base, floor)`; the tracked share

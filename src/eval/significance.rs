@@ -316,7 +316,7 @@ mod tests {
     fn paired_bootstrap_covers_a_constant_shift() {
         let base: Vec<f64> = (0..50).map(|i| i as f64).collect();
         let new: Vec<f64> = base.iter().map(|v| v + 2.0).collect();
-        let median = |v: &[f64]| crate::eval::median(v).unwrap();
+        let median = |v: &[f64]| crate::stats::median(v).unwrap();
         let (lo, hi) = paired_bootstrap_interval(&base, &new, median, 0.95);
         assert!(lo <= 2.0 + 1e-9 && hi >= 2.0 - 1e-9, "{lo} {hi}");
     }

@@ -491,7 +491,7 @@ pub fn cumulative_curves(
             .filter(|e| e.is_finite())
             .collect();
         finite.sort_by(f64::total_cmp);
-        let x_max = match crate::eval::percentile(&finite, 95.0) {
+        let x_max = match crate::stats::percentile(&finite, 95.0) {
             Some(p) if p > 0.0 => p * 1.1,
             _ => 1.0,
         };
