@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use locbench::cache::Cache;
 use locbench::classical::pipeline::{self, ClassicalConfig};
-use locbench::data::prepare::prepare;
+use locbench::run::prepare::prepare;
 use locbench::stats::median;
 use locbench::suite::Suite;
 

@@ -9,13 +9,12 @@ use clap::{Parser, Subcommand, ValueEnum};
 use locbench::cache::{Cache, Origin};
 use locbench::data::coverage::coverage;
 use locbench::data::import::{Format, ImportOptions, import};
-use locbench::data::prepare::{PreparedData, STAGE, data_key, prepare};
 use locbench::data::{Dataset, manifest};
 use locbench::eval::compare::{self, Tolerances, Verdict};
 use locbench::eval::results::Results;
 use locbench::geometry::Pose;
-use locbench::report::table1;
 use locbench::run::plan::{Plan, Status};
+use locbench::run::prepare::{PreparedData, STAGE, data_key, prepare};
 use locbench::run::{Outcome, finish, run_jobs, shard};
 use locbench::suite::Suite;
 
@@ -358,7 +357,10 @@ fn print_table1(suite: &Suite, data: &PreparedData) {
         suite.name,
         data.dataset.frames.len()
     );
-    println!("{}", table1::build(suite, data).to_markdown());
+    println!(
+        "{}",
+        locbench::run::finish::table1(suite, data).to_markdown()
+    );
 }
 
 /// The report of a run's outcome, its headline tables on the console, and the comparison

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use locbench::cache::Cache;
 use locbench::classical::pipeline::{self, ClassicalConfig, ClassicalRun, FeatureKind, PoseMethod};
-use locbench::data::prepare::prepare;
 use locbench::geometry::{position_error, rotation_error_deg};
+use locbench::run::prepare::prepare;
 use locbench::suite::Suite;
 
 const SUITE: &str = r#"

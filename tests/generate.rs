@@ -6,10 +6,9 @@ use std::path::{Path, PathBuf};
 use locbench::cache::{Cache, Origin};
 use locbench::data::generate::atrium::AtriumConfig;
 use locbench::data::generate::quadrotor::{QuadrotorConfig, read_labels};
-use locbench::data::prepare::{PreparedData, prepare};
 use locbench::data::{Dataset, Frame, manifest};
 use locbench::render::Mode;
-use locbench::report::table1;
+use locbench::run::prepare::{PreparedData, prepare};
 use locbench::scene;
 use locbench::suite::Suite;
 
@@ -55,7 +54,7 @@ fn atrium_table_1_has_the_papers_counts_and_medium_is_better_covered_than_low() 
         panic!("atrium suite")
     };
     let data = planned_atrium(config, suite.seed);
-    let table = table1::build(&suite, &data);
+    let table = locbench::run::finish::table1(&suite, &data);
     let counts: Vec<(String, Vec<(usize, usize, usize)>)> = table
         .rows
         .iter()

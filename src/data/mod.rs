@@ -8,7 +8,6 @@ pub mod generate;
 pub mod import;
 pub mod kitti;
 pub mod manifest;
-pub mod prepare;
 pub mod sevenscenes;
 
 use std::collections::BTreeMap;

@@ -59,7 +59,6 @@ use serde::{Deserialize, Serialize};
 use super::{MethodResult, QueryResult};
 use crate::io::{file_part, write_atomic};
 use crate::learned::Target;
-use crate::suite::Suite;
 
 pub const FORMAT: u32 = 1;
 
@@ -196,14 +195,23 @@ pub fn git_revision() -> (Option<String>, Option<bool>) {
     (Some(rev), dirty)
 }
 
+/// The suite a run belongs to, as results record it (`Suite::id`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SuiteId {
+    pub name: String,
+    /// Only runs with equal hashes compare.
+    pub hash: String,
+    pub seed: u64,
+}
+
 impl Results {
     /// The results of a run of `suite` on this machine, now.
-    pub fn new(suite: &Suite, methods: Vec<MethodResult>) -> Self {
+    pub fn new(suite: &SuiteId, methods: Vec<MethodResult>) -> Self {
         let (git_revision, git_dirty) = git_revision();
         Results {
             format: FORMAT,
             suite: suite.name.clone(),
-            suite_hash: suite.hash(),
+            suite_hash: suite.hash.clone(),
             locbench_version: env!("CARGO_PKG_VERSION").to_string(),
             git_revision,
             git_dirty,
@@ -321,7 +329,7 @@ pub fn per_query_csv(queries: &[QueryResult]) -> Result<Vec<u8>> {
 /// `results.json` comes last, so that it only ever names CSVs that are complete.
 pub fn write_run(
     dir: &Path,
-    suite: &Suite,
+    suite: &SuiteId,
     methods: Vec<(MethodResult, Vec<QueryResult>)>,
 ) -> Result<(PathBuf, Results)> {
     let mut list = Vec::new();

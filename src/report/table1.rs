@@ -4,11 +4,12 @@
 
 use serde::Serialize;
 
+use std::collections::BTreeSet;
+
+use crate::data::Dataset;
 use crate::data::coverage::{Coverage, coverage};
-use crate::data::prepare::PreparedData;
 use crate::geometry::Pose;
 use crate::report::table::{self, Table};
-use crate::suite::Suite;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Table1 {
@@ -36,23 +37,36 @@ impl Cell {
     }
 }
 
-pub fn build(suite: &Suite, data: &PreparedData) -> Table1 {
-    let poses_of =
-        |split: &str| -> Vec<Pose> { data.dataset.split(split).map(|f| f.pose).collect() };
-    let rows = suite
-        .training_sets
+/// A training set as Table 1 counts it: its name and, for each sequence in order, the splits
+/// it holds when evaluated on that sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetSplits {
+    pub name: String,
+    pub per_sequence: Vec<Vec<String>>,
+}
+
+/// Table 1 of `sets` against `sequences` of `dataset`; splits in `rendered` count as
+/// rendered images, the others as real ones.
+pub fn build(
+    sequences: &[String],
+    sets: &[SetSplits],
+    dataset: &Dataset,
+    rendered: &BTreeSet<String>,
+) -> Table1 {
+    let poses_of = |split: &str| -> Vec<Pose> { dataset.split(split).map(|f| f.pose).collect() };
+    let rows = sets
         .iter()
         .map(|set| Row {
             training_set: set.name.clone(),
-            cells: suite
-                .sequences
+            cells: sequences
                 .iter()
-                .map(|seq| {
-                    let (mut real, mut rendered, mut train) = (0, 0, Vec::new());
-                    for split in set.splits_for(seq) {
-                        let poses = poses_of(&split);
-                        if data.rendered_splits.contains(&split) {
-                            rendered += poses.len();
+                .zip(&set.per_sequence)
+                .map(|(seq, splits)| {
+                    let (mut real, mut rendered_count, mut train) = (0, 0, Vec::new());
+                    for split in splits {
+                        let poses = poses_of(split);
+                        if rendered.contains(split) {
+                            rendered_count += poses.len();
                         } else {
                             real += poses.len();
                         }
@@ -60,7 +74,7 @@ pub fn build(suite: &Suite, data: &PreparedData) -> Table1 {
                     }
                     Cell {
                         real,
-                        rendered,
+                        rendered: rendered_count,
                         coverage: coverage(&train, &poses_of(seq)),
                     }
                 })
@@ -68,7 +82,7 @@ pub fn build(suite: &Suite, data: &PreparedData) -> Table1 {
         })
         .collect();
     Table1 {
-        sequences: suite.sequences.clone(),
+        sequences: sequences.to_vec(),
         rows,
     }
 }

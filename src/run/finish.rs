@@ -10,7 +10,6 @@ use anyhow::Result;
 use super::Outcome;
 use crate::classical::{self, pipeline::ClassicalRun};
 use crate::data::Frame;
-use crate::data::prepare::PreparedData;
 use crate::eval::results::{self, Results};
 use crate::eval::{
     DEFAULT_THRESHOLDS, Family, MeanPoseRatio, MethodResult, QueryResult, RepeatFigures,
@@ -23,6 +22,7 @@ use crate::report::document::Report;
 use crate::report::figures::{self, LossCurve};
 use crate::report::table::Table;
 use crate::report::{accuracy, references, setting, summary, table_i, table1, table2, table3};
+use crate::run::prepare::PreparedData;
 use crate::suite::{DataSpec, Suite};
 
 /// Per-method results with their per-query results.
@@ -233,7 +233,7 @@ pub fn finish(
         true => Some(write_recording(suite, data, &evaluated, &losses, out)?),
         false => None,
     };
-    let (results_path, results) = results::write_run(out, suite, evaluated)?;
+    let (results_path, results) = results::write_run(out, &suite.id(), evaluated)?;
     let mut report = build_report(suite, data, &results, tables3(suite, &outcome.classical));
     report.figures = figures;
     if let Some(r) = &recording {
@@ -303,6 +303,24 @@ fn write_recording(
             z_up: !matches!(suite.data, DataSpec::Import(_)),
             blueprint: spec.blueprint,
         },
+    )
+}
+
+/// Table 1 of the suite's training sets and sequences on its data.
+pub fn table1(suite: &Suite, data: &PreparedData) -> table1::Table1 {
+    let sets: Vec<table1::SetSplits> = suite
+        .training_sets
+        .iter()
+        .map(|t| table1::SetSplits {
+            name: t.name.clone(),
+            per_sequence: suite.sequences.iter().map(|s| t.splits_for(s)).collect(),
+        })
+        .collect();
+    table1::build(
+        &suite.sequences,
+        &sets,
+        &data.dataset,
+        &data.rendered_splits,
     )
 }
 
@@ -424,7 +442,7 @@ pub fn build_report(
             data.dataset.frames.len()
         ),
         "table1",
-        table1::build(suite, data).to_table(),
+        table1(suite, data).to_table(),
     );
     let sets: Vec<String> = suite.training_sets.iter().map(|t| t.name.clone()).collect();
     if !suite.learned.is_empty() {

@@ -6,6 +6,7 @@
 
 pub mod finish;
 pub mod plan;
+pub mod prepare;
 pub mod shard;
 
 use std::collections::HashMap;
@@ -20,9 +21,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::cache::Cache;
 use crate::classical::pipeline::{self, ClassicalRun};
-use crate::data::prepare::PreparedData;
 use crate::eval::QueryResult;
 use crate::learned::{self, TrainedModel, TrainingLog};
+use crate::run::prepare::PreparedData;
 use crate::suite::Suite;
 use plan::{JobKind, Keys, Plan, Status, labels, learned_pairs};
 

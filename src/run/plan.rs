@@ -11,8 +11,8 @@ use anyhow::{Context, Result};
 use crate::cache::{Cache, key_of};
 use crate::classical::pipeline::{self, FeatureKind};
 use crate::data::Dataset;
-use crate::data::prepare::{self, PreparedData};
 use crate::learned::{self, LearnedConfig, Target};
+use crate::run::prepare::{self, PreparedData};
 use crate::suite::Suite;
 
 #[derive(Debug, Clone, PartialEq)]

@@ -177,6 +177,15 @@ impl Suite {
             .collect()
     }
 
+    /// What results record of the suite.
+    pub fn id(&self) -> crate::eval::results::SuiteId {
+        crate::eval::results::SuiteId {
+            name: self.name.clone(),
+            hash: self.hash(),
+            seed: self.seed,
+        }
+    }
+
     /// The hash of everything in the suite: results carry it so that only runs of the same
     /// suite are compared. The comparison's tolerances and the number of repeats are left
     /// out: they say how a suite is measured, not what it measures.

@@ -5,10 +5,10 @@ use std::collections::BTreeSet;
 
 use anyhow::{Context, Result};
 
-use super::generate::{quadrotor, render_frames};
-use super::import::{ImportOptions, import};
-use super::{Dataset, manifest};
 use crate::cache::{Cache, Origin, key_of};
+use crate::data::generate::{quadrotor, render_frames};
+use crate::data::import::{ImportOptions, import};
+use crate::data::{Dataset, manifest};
 use crate::render::Mode;
 use crate::scene;
 use crate::suite::{DataSpec, Suite};
@@ -24,31 +24,39 @@ pub struct PreparedData {
 /// Cache stage name of generated data sets.
 pub const STAGE: &str = "data";
 
-/// The generator's own source: part of every data key, so that a change to the scenes, the
-/// renderer or the trajectories renders the data again instead of reusing stale images.
-const GENERATOR_SOURCE: [&str; 12] = [
-    include_str!("../scene/mod.rs"),
-    include_str!("../scene/atrium.rs"),
-    include_str!("../scene/quadrotor.rs"),
-    include_str!("../scene/texture.rs"),
-    include_str!("../render/mod.rs"),
-    include_str!("../render/post.rs"),
-    include_str!("../render/shadow.rs"),
-    include_str!("../render/texture.rs"),
-    include_str!("generate/mod.rs"),
-    include_str!("generate/atrium.rs"),
-    include_str!("generate/quadrotor.rs"),
-    include_str!("manifest.rs"),
+/// The generators' own source: part of every data key, so that a change to the scenes, the
+/// renderer or the trajectories renders the data again instead of reusing stale images. The
+/// quadrotor scene builds on the atrium's scene code, so its key holds every file; the
+/// atrium's leaves out the two quadrotor-only ones, so that work on seed 002's data does
+/// not render the atrium again.
+const GENERATOR_SOURCE: [(&str, bool); 12] = [
+    (include_str!("../scene/mod.rs"), true),
+    (include_str!("../scene/atrium.rs"), true),
+    (include_str!("../scene/quadrotor.rs"), false),
+    (include_str!("../scene/texture.rs"), true),
+    (include_str!("../render/mod.rs"), true),
+    (include_str!("../render/post.rs"), true),
+    (include_str!("../render/shadow.rs"), true),
+    (include_str!("../render/texture.rs"), true),
+    (include_str!("../data/generate/mod.rs"), true),
+    (include_str!("../data/generate/atrium.rs"), true),
+    (include_str!("../data/generate/quadrotor.rs"), false),
+    (include_str!("../data/manifest.rs"), true),
 ];
 
 /// The cache key of a suite's generated data (None for imported data).
 pub fn data_key(suite: &Suite) -> Option<String> {
-    let source = blake3::hash(GENERATOR_SOURCE.concat().as_bytes())
-        .to_hex()
-        .to_string();
+    let source = |atrium: bool| {
+        let files: String = GENERATOR_SOURCE
+            .iter()
+            .filter(|(_, for_atrium)| *for_atrium || !atrium)
+            .map(|(text, _)| *text)
+            .collect();
+        blake3::hash(files.as_bytes()).to_hex().to_string()
+    };
     match &suite.data {
-        DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed, source))),
-        DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed, source))),
+        DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed, source(true)))),
+        DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed, source(false)))),
         DataSpec::Import(_) => None,
     }
 }
@@ -127,7 +135,7 @@ fn apply_random_splits(suite: &Suite, dataset: &mut Dataset) -> Result<()> {
             "random_splits: the data has no split {:?}",
             r.from
         );
-        members.shuffle(&mut super::generate::item_rng(suite.seed, &r.from, 0));
+        members.shuffle(&mut crate::data::generate::item_rng(suite.seed, &r.from, 0));
         let n_train = ((members.len() as f64) * r.train_fraction).round() as usize;
         for (k, &i) in members.iter().enumerate() {
             dataset.frames[i].split = match k < n_train {
