@@ -1,21 +1,19 @@
 //! `bench`: the locbench command line.
 
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 
-use locbench::cache::{Cache, Origin};
-use locbench::data::coverage::coverage;
+use locbench::cache::Cache;
+use locbench::data::export::export_manifest;
 use locbench::data::import::{Format, ImportOptions, import};
-use locbench::data::{Dataset, manifest};
-use locbench::eval::compare::{self, Tolerances, Verdict};
-use locbench::eval::results::Results;
-use locbench::geometry::Pose;
-use locbench::run::plan::{Plan, Status};
-use locbench::run::prepare::{PreparedData, STAGE, data_key, prepare};
-use locbench::run::{Outcome, finish, run_jobs, shard};
+use locbench::eval::compare::Tolerances;
+use locbench::run::command::{
+    After, accept, compare_files, prepare_reporting, print_plan, print_table1, report_and_compare,
+    run_suite,
+};
+use locbench::run::shard;
 use locbench::suite::Suite;
 
 #[derive(Parser)]
@@ -186,6 +184,18 @@ enum ExportFormat {
     Manifest,
 }
 
+impl AfterRun {
+    /// The comparison and acceptance this run asks for, the suite's tolerances under the
+    /// flags'.
+    fn resolve(&self, suite: &Suite) -> After {
+        After {
+            baseline: self.baseline.clone(),
+            accept_into: self.accept.then(|| self.baselines.clone()),
+            tolerances: self.tolerances.apply(suite.compare),
+        }
+    }
+}
+
 fn main() {
     let cli = Cli::parse();
     match run(cli) {
@@ -215,46 +225,16 @@ fn run(cli: Cli) -> Result<i32> {
             after,
         } => {
             let mut suite = Suite::load(&suite)?;
-            let stale = cache.remove_stale()?;
-            if stale > 0 {
-                eprintln!("removed {stale} temporary folders that killed runs left in the cache");
-            }
             if let Some(n) = repeats {
                 anyhow::ensure!(n > 0, "--repeats must be at least 1");
                 for l in &mut suite.learned {
                     l.repeats = n;
                 }
             }
-            let data = prepare_reporting(&suite, &cache, cli.quiet)?;
-            print_table1(&suite, &data);
-            let plan = Plan::new(&suite);
             let workers =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let out = reports.join(&suite.name);
-            let start = Instant::now();
-            if let Some((index, count)) = shard {
-                let chosen = plan.shard(index, count);
-                let outcome = run_jobs(
-                    &suite,
-                    &data,
-                    &plan,
-                    Some(&chosen),
-                    &cache,
-                    workers,
-                    cli.quiet,
-                )?;
-                let path = shard::write(&out, &suite, index, count, &outcome)?;
-                println!(
-                    "shard {index}/{count}: {} jobs in {:.1} s, outputs in {}; run `bench merge` when every shard is done",
-                    chosen.len(),
-                    start.elapsed().as_secs_f64(),
-                    path.display()
-                );
-                return Ok(0);
-            }
-            let outcome = run_jobs(&suite, &data, &plan, None, &cache, workers, cli.quiet)?;
-            eprintln!("jobs done in {:.1} s", start.elapsed().as_secs_f64());
-            return report_and_compare(&suite, &data, &outcome, &out, &after);
+            let after = after.resolve(&suite);
+            return run_suite(&suite, &cache, &reports, shard, workers, cli.quiet, &after);
         }
         Command::Merge {
             suite,
@@ -265,30 +245,9 @@ fn run(cli: Cli) -> Result<i32> {
             let out = reports.join(&suite.name);
             let outcome = shard::merge(&out, &suite)?;
             let data = prepare_reporting(&suite, &cache, cli.quiet)?;
-            return report_and_compare(&suite, &data, &outcome, &out, &after);
+            return report_and_compare(&suite, &data, &outcome, &out, &after.resolve(&suite));
         }
-        Command::Plan { suite } => {
-            let suite = Suite::load(&suite)?;
-            let plan = Plan::new(&suite);
-            // Imported data is read (cheap); generated data only when it is cached.
-            let data = match data_key(&suite) {
-                Some(key) if !cache.contains(STAGE, &key) => None,
-                _ => Some(prepare(&suite, &cache, true)?),
-            };
-            let status = plan.status(&suite, data.as_ref(), &cache)?;
-            println!("plan of {} ({} jobs):", suite.name, plan.jobs.len());
-            for (i, (job, s)) in plan.jobs.iter().zip(&status).enumerate() {
-                let deps: Vec<String> = job.deps.iter().map(|d| d.to_string()).collect();
-                let after = match deps.len() {
-                    0 => "-".to_string(),
-                    n if n == i && n > 2 => "every job before".to_string(),
-                    _ => deps.join(","),
-                };
-                println!("{i:>4}  {:<48} {:<24} after {after}", job.name, s.label());
-            }
-            let cached = status.iter().filter(|s| **s == Status::Cached).count();
-            println!("{cached} of {} jobs cached", plan.jobs.len());
-        }
+        Command::Plan { suite } => print_plan(&Suite::load(&suite)?, &cache)?,
         Command::Compare {
             baseline,
             new,
@@ -301,20 +260,10 @@ fn run(cli: Cli) -> Result<i32> {
                 None => None,
             };
             let tol = tolerances.apply(suite_tol);
-            tol.check()?;
-            let (base, new) = match (read_comparable(&baseline)?, read_comparable(&new)?) {
-                (Ok(b), Ok(n)) => (b, n),
-                (Err(message), _) | (_, Err(message)) => {
-                    println!("{message}");
-                    return Ok(Verdict::NotComparable.exit_code());
-                }
-            };
-            let c = compare::compare(&base, &new, &tol, across_suites);
-            print!("{}", c.text);
-            return Ok(c.verdict.exit_code());
+            return compare_files(&baseline, &new, &tol, across_suites);
         }
         Command::Accept { results, baselines } => {
-            let to = accept_results(&results, &baselines)?;
+            let to = accept(&results, &baselines)?;
             println!(
                 "accepted {} as the baseline {}",
                 results.display(),
@@ -327,7 +276,7 @@ fn run(cli: Cli) -> Result<i32> {
             focal,
         }) => {
             let dataset = import(format, &path, &ImportOptions { focal })?;
-            print!("{}", summary(&dataset));
+            print!("{}", dataset.summary());
         }
         Command::Data(DataCommand::Export {
             source,
@@ -349,175 +298,4 @@ fn run(cli: Cli) -> Result<i32> {
         }
     }
     Ok(0)
-}
-
-fn print_table1(suite: &Suite, data: &PreparedData) {
-    println!(
-        "\nTable 1: {} ({} images)\n",
-        suite.name,
-        data.dataset.frames.len()
-    );
-    println!(
-        "{}",
-        locbench::run::finish::table1(suite, data).to_markdown()
-    );
-}
-
-/// The report of a run's outcome, its headline tables on the console, and the comparison
-/// with a baseline and acceptance that `after` asks for; returns the exit status.
-fn report_and_compare(
-    suite: &Suite,
-    data: &PreparedData,
-    outcome: &Outcome,
-    out: &Path,
-    after: &AfterRun,
-) -> Result<i32> {
-    let done = finish::finish(suite, data, outcome, out)?;
-    print!("{}", done.console);
-    for sec in done.report.sections.iter().skip(1) {
-        if ["table2", "tableI", "references", "summary"].contains(&sec.file.as_str()) {
-            println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
-        }
-    }
-    for w in locbench::report::references::warnings(&done.results.methods) {
-        println!("{w}");
-    }
-    println!(
-        "\nresults of {} methods: {}\nreport: {} (and report.html)",
-        done.results.methods.len(),
-        done.results_path.display(),
-        done.report_path.display()
-    );
-    if let Some(r) = &done.recording {
-        println!(
-            "recording: {} ({:.1} MB, written in {:.1} s; open with `rerun {}`)",
-            r.path.display(),
-            r.bytes as f64 / 1e6,
-            r.seconds,
-            r.path.display()
-        );
-    }
-    let mut code = 0;
-    if let Some(baseline) = &after.baseline {
-        println!("\nCompared with {}\n", baseline.display());
-        code = match read_comparable(baseline)? {
-            Err(message) => {
-                println!("{message}");
-                Verdict::NotComparable.exit_code()
-            }
-            Ok(base) => {
-                let c = compare::compare(
-                    &base,
-                    &done.results,
-                    &after.tolerances.apply(suite.compare),
-                    false,
-                );
-                print!("{}", c.text);
-                c.verdict.exit_code()
-            }
-        };
-    }
-    if after.accept {
-        let to = accept_results(&done.results_path, &after.baselines)?;
-        println!("accepted as the baseline {}", to.display());
-    }
-    Ok(code)
-}
-
-/// A results file, Ok(Err(message)) when it has another format version (not comparable),
-/// and an error when it cannot be read or is not a results file at all.
-fn read_comparable(path: &Path) -> Result<std::result::Result<Results, String>> {
-    match Results::read(path) {
-        Ok(r) => Ok(Ok(r)),
-        Err(e) if format!("{e:#}").contains("not comparable") => {
-            Ok(Err(format!("NOT COMPARABLE: {e:#}")))
-        }
-        Err(e) => Err(e),
-    }
-}
-
-/// Copies a results.json (checked to be one) to `<baselines>/<suite>.json`, atomically.
-fn accept_results(path: &Path, baselines: &Path) -> Result<PathBuf> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let r = Results::from_json(&text).with_context(|| format!("reading {}", path.display()))?;
-    let to = baselines.join(format!("{}.json", r.suite));
-    locbench::io::write_atomic(&to, text.as_bytes())?;
-    Ok(to)
-}
-
-fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData> {
-    let start = Instant::now();
-    let data = prepare(suite, cache, quiet)?;
-    let took = start.elapsed().as_secs_f64();
-    match data.origin {
-        Some(Origin::Built) => eprintln!(
-            "generated {} images in {took:.1} s ({:.1} images/s) into {}",
-            data.dataset.frames.len(),
-            data.dataset.frames.len() as f64 / took,
-            data.dataset.root.display()
-        ),
-        Some(Origin::Cached) => eprintln!("data cached at {}", data.dataset.root.display()),
-        None => eprintln!(
-            "imported {} images from {}",
-            data.dataset.frames.len(),
-            data.dataset.root.display()
-        ),
-    }
-    Ok(data)
-}
-
-/// Writes into a temporary sibling first, so that an interrupted export leaves no folder
-/// that looks like a complete data set.
-fn export_manifest(dataset: &Dataset, out: &Path) -> Result<()> {
-    if out.exists() && std::fs::read_dir(out)?.next().is_some() {
-        bail!(
-            "{} exists and is not empty: choose a new folder",
-            out.display()
-        );
-    }
-    // An empty folder the user made stays theirs until the export is whole.
-    locbench::io::write_atomic_with(out, |tmp| {
-        std::fs::create_dir_all(tmp)?;
-        manifest::write(dataset, tmp)?;
-        if out.exists() {
-            std::fs::remove_dir(out)?;
-        }
-        Ok(())
-    })
-}
-
-/// Images per split, position bounds, camera, and coverage of each split by `train`.
-fn summary(dataset: &Dataset) -> String {
-    let mut s = format!("data set {} at {}\n", dataset.name, dataset.root.display());
-    let c = &dataset.camera;
-    s += &format!(
-        "camera: {} x {} px, fx {:.1}, fy {:.1}, cx {:.1}, cy {:.1}, k1 {}, k2 {}, p1 {}, p2 {}\n",
-        c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2
-    );
-    let poses = |split: &str| -> Vec<Pose> { dataset.split(split).map(|f| f.pose).collect() };
-    let train = poses("train");
-    for (split, count) in dataset.split_counts() {
-        let p = poses(split);
-        let lo = p.iter().fold([f64::INFINITY; 3], |m, q| {
-            std::array::from_fn(|i| m[i].min(q.position[i]))
-        });
-        let hi = p.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
-            std::array::from_fn(|i| m[i].max(q.position[i]))
-        });
-        s += &format!(
-            "split {split}: {count} images, x [{:.2}, {:.2}], y [{:.2}, {:.2}], z [{:.2}, {:.2}] m",
-            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
-        );
-        if split != "train" && !train.is_empty() {
-            if let Some(cov) = coverage(&train, &p) {
-                s += &format!(
-                    "; nearest train camera {:.2} m median ({:.2} m p90), rotation {:.1}° median ({:.1}° p90)",
-                    cov.median_m, cov.p90_m, cov.median_deg, cov.p90_deg
-                );
-            }
-        }
-        s.push('\n');
-    }
-    s
 }

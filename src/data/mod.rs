@@ -4,6 +4,7 @@
 pub mod cambridge;
 pub mod coverage;
 pub mod error;
+pub mod export;
 pub mod generate;
 pub mod import;
 pub mod kitti;
@@ -103,6 +104,42 @@ pub struct Dataset {
 }
 
 impl Dataset {
+    /// Images per split, position bounds, camera, and coverage of each split by `train`
+    /// (what `bench data import` prints).
+    pub fn summary(&self) -> String {
+        let mut s = format!("data set {} at {}\n", self.name, self.root.display());
+        let c = &self.camera;
+        s += &format!(
+            "camera: {} x {} px, fx {:.1}, fy {:.1}, cx {:.1}, cy {:.1}, k1 {}, k2 {}, p1 {}, p2 {}\n",
+            c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2
+        );
+        let poses = |split: &str| -> Vec<Pose> { self.split(split).map(|f| f.pose).collect() };
+        let train = poses("train");
+        for (split, count) in self.split_counts() {
+            let p = poses(split);
+            let lo = p.iter().fold([f64::INFINITY; 3], |m, q| {
+                std::array::from_fn(|i| m[i].min(q.position[i]))
+            });
+            let hi = p.iter().fold([f64::NEG_INFINITY; 3], |m, q| {
+                std::array::from_fn(|i| m[i].max(q.position[i]))
+            });
+            s += &format!(
+                "split {split}: {count} images, x [{:.2}, {:.2}], y [{:.2}, {:.2}], z [{:.2}, {:.2}] m",
+                lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]
+            );
+            if split != "train" && !train.is_empty() {
+                if let Some(cov) = coverage::coverage(&train, &p) {
+                    s += &format!(
+                        "; nearest train camera {:.2} m median ({:.2} m p90), rotation {:.1}° median ({:.1}° p90)",
+                        cov.median_m, cov.p90_m, cov.median_deg, cov.p90_deg
+                    );
+                }
+            }
+            s.push('\n');
+        }
+        s
+    }
+
     pub fn split(&self, name: &str) -> impl Iterator<Item = &Frame> {
         self.frames.iter().filter(move |f| f.split == name)
     }

@@ -195,6 +195,18 @@ pub fn git_revision() -> (Option<String>, Option<bool>) {
     (Some(rev), dirty)
 }
 
+/// A results file that this locbench can read but not compare (another format version).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NotComparable(pub String);
+
+impl std::fmt::Display for NotComparable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: not comparable", self.0)
+    }
+}
+
+impl std::error::Error for NotComparable {}
+
 /// The suite a run belongs to, as results record it (`Suite::id`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SuiteId {
@@ -231,7 +243,10 @@ impl Results {
         match value.get("format").and_then(|f| f.as_u64()) {
             Some(f) if f == FORMAT as u64 => {}
             Some(f) => {
-                bail!("results format {f}, this locbench reads format {FORMAT}: not comparable")
+                return Err(NotComparable(format!(
+                    "results format {f}, this locbench reads format {FORMAT}"
+                ))
+                .into());
             }
             None => bail!("no \"format\" field: not a locbench results.json"),
         }

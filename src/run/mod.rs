@@ -4,6 +4,7 @@
 //! the report and the recording ([`finish`]). A shard runs a share of the jobs and writes
 //! their outputs to a shard file, which `bench merge` gathers.
 
+pub mod command;
 pub mod finish;
 pub mod plan;
 pub mod prepare;

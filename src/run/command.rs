@@ -1,0 +1,216 @@
+//! What the `bench` commands do once their arguments are parsed: prepare the data with a
+//! line saying where it came from, report a run and compare it with a baseline, compare two
+//! results files, accept a baseline, print a plan. `main.rs` only parses and dispatches.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Result;
+
+use super::finish;
+use super::plan::{Plan, Status};
+use super::prepare::{PreparedData, STAGE, data_key, prepare};
+use super::{Outcome, run_jobs};
+use crate::cache::{Cache, Origin};
+use crate::eval::compare::{self, Tolerances, Verdict};
+use crate::eval::results::{NotComparable, Results};
+use crate::suite::Suite;
+
+/// What happens after a run's report.
+#[derive(Debug, Clone, Default)]
+pub struct After {
+    /// Compare the results against this baseline.
+    pub baseline: Option<PathBuf>,
+    /// Copy the results into this folder of baselines as `<suite>.json`.
+    pub accept_into: Option<PathBuf>,
+    pub tolerances: Tolerances,
+}
+
+/// The suite's data, with a line on stderr saying whether it was generated (and how fast),
+/// found in the cache, or imported.
+pub fn prepare_reporting(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData> {
+    let start = Instant::now();
+    let data = prepare(suite, cache, quiet)?;
+    let took = start.elapsed().as_secs_f64();
+    let n = data.dataset.frames.len();
+    let root = data.dataset.root.display();
+    match data.origin {
+        Some(Origin::Built) => eprintln!(
+            "generated {n} images in {took:.1} s ({:.1} images/s) into {root}",
+            n as f64 / took
+        ),
+        Some(Origin::Cached) => eprintln!("data cached at {root}"),
+        None => eprintln!("imported {n} images from {root}"),
+    }
+    Ok(data)
+}
+
+pub fn print_table1(suite: &Suite, data: &PreparedData) {
+    println!(
+        "\nTable 1: {} ({} images)\n",
+        suite.name,
+        data.dataset.frames.len()
+    );
+    println!("{}", finish::table1(suite, data).to_markdown());
+}
+
+/// `bench plan`: every job with what is already cached. Generated data is only read when it
+/// is cached (imported data always: it is cheap).
+pub fn print_plan(suite: &Suite, cache: &Cache) -> Result<()> {
+    let plan = Plan::new(suite);
+    let data = match data_key(suite) {
+        Some(key) if !cache.contains(STAGE, &key) => None,
+        _ => Some(prepare(suite, cache, true)?),
+    };
+    let status = plan.status(suite, data.as_ref(), cache)?;
+    println!("plan of {} ({} jobs):", suite.name, plan.jobs.len());
+    for (i, (job, s)) in plan.jobs.iter().zip(&status).enumerate() {
+        let deps: Vec<String> = job.deps.iter().map(|d| d.to_string()).collect();
+        let after = match deps.len() {
+            0 => "-".to_string(),
+            n if n == i && n > 2 => "every job before".to_string(),
+            _ => deps.join(","),
+        };
+        println!("{i:>4}  {:<48} {:<24} after {after}", job.name, s.label());
+    }
+    let cached = status.iter().filter(|s| **s == Status::Cached).count();
+    println!("{cached} of {} jobs cached", plan.jobs.len());
+    Ok(())
+}
+
+/// `bench run`: the suite's data and Table 1, its jobs (`workers` at a time; only shard
+/// `(index, count)`'s when given, written for `bench merge`), then the report and what
+/// `after` asks for. Returns the exit status.
+pub fn run_suite(
+    suite: &Suite,
+    cache: &Cache,
+    reports: &Path,
+    shard: Option<(usize, usize)>,
+    workers: usize,
+    quiet: bool,
+    after: &After,
+) -> Result<i32> {
+    let stale = cache.remove_stale()?;
+    if stale > 0 {
+        eprintln!("removed {stale} temporary folders that killed runs left in the cache");
+    }
+    let data = prepare_reporting(suite, cache, quiet)?;
+    print_table1(suite, &data);
+    let plan = Plan::new(suite);
+    let out = reports.join(&suite.name);
+    let start = Instant::now();
+    if let Some((index, count)) = shard {
+        let chosen = plan.shard(index, count);
+        let outcome = run_jobs(suite, &data, &plan, Some(&chosen), cache, workers, quiet)?;
+        let path = super::shard::write(&out, suite, index, count, &outcome)?;
+        println!(
+            "shard {index}/{count}: {} jobs in {:.1} s, outputs in {}; run `bench merge` when every shard is done",
+            chosen.len(),
+            start.elapsed().as_secs_f64(),
+            path.display()
+        );
+        return Ok(0);
+    }
+    let outcome = run_jobs(suite, &data, &plan, None, cache, workers, quiet)?;
+    eprintln!("jobs done in {:.1} s", start.elapsed().as_secs_f64());
+    report_and_compare(suite, &data, &outcome, &out, after)
+}
+
+/// The report of a run's outcome, its headline tables on the console, and the comparison
+/// with a baseline and acceptance that `after` asks for; returns the exit status.
+pub fn report_and_compare(
+    suite: &Suite,
+    data: &PreparedData,
+    outcome: &Outcome,
+    out: &Path,
+    after: &After,
+) -> Result<i32> {
+    let done = finish::finish(suite, data, outcome, out)?;
+    print!("{}", done.console);
+    for sec in done.report.sections.iter().skip(1) {
+        if ["table2", "tableI", "references", "summary"].contains(&sec.file.as_str()) {
+            println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
+        }
+    }
+    for w in crate::report::references::warnings(&done.results.methods) {
+        println!("{w}");
+    }
+    println!(
+        "\nresults of {} methods: {}\nreport: {} (and report.html)",
+        done.results.methods.len(),
+        done.results_path.display(),
+        done.report_path.display()
+    );
+    if let Some(r) = &done.recording {
+        println!(
+            "recording: {} ({:.1} MB, written in {:.1} s; open with `rerun {}`)",
+            r.path.display(),
+            r.bytes as f64 / 1e6,
+            r.seconds,
+            r.path.display()
+        );
+    }
+    let mut code = 0;
+    if let Some(baseline) = &after.baseline {
+        println!("\nCompared with {}\n", baseline.display());
+        code = match read_comparable(baseline)? {
+            Err(not) => {
+                println!("NOT COMPARABLE: reading {}: {not}", baseline.display());
+                Verdict::NotComparable.exit_code()
+            }
+            Ok(base) => {
+                let c = compare::compare(&base, &done.results, &after.tolerances, false);
+                print!("{}", c.text);
+                c.verdict.exit_code()
+            }
+        };
+    }
+    if let Some(dir) = &after.accept_into {
+        let to = accept(&done.results_path, dir)?;
+        println!("accepted as the baseline {}", to.display());
+    }
+    Ok(code)
+}
+
+/// `bench compare`: prints the comparison and returns its exit status.
+pub fn compare_files(
+    baseline: &Path,
+    new: &Path,
+    tolerances: &Tolerances,
+    across_suites: bool,
+) -> Result<i32> {
+    tolerances.check()?;
+    let (base, new) = match (read_comparable(baseline)?, read_comparable(new)?) {
+        (Ok(b), Ok(n)) => (b, n),
+        (Err(not), _) | (_, Err(not)) => {
+            println!("NOT COMPARABLE: {not}");
+            return Ok(Verdict::NotComparable.exit_code());
+        }
+    };
+    let c = compare::compare(&base, &new, tolerances, across_suites);
+    print!("{}", c.text);
+    Ok(c.verdict.exit_code())
+}
+
+/// A results file; Ok(Err) when it has another format version (readable, not comparable),
+/// and an error when it cannot be read or is not a results file at all.
+pub fn read_comparable(path: &Path) -> Result<std::result::Result<Results, NotComparable>> {
+    match Results::read(path) {
+        Ok(r) => Ok(Ok(r)),
+        Err(e) => match e.downcast_ref::<NotComparable>() {
+            Some(not) => Ok(Err(NotComparable(format!("{}: {}", path.display(), not.0)))),
+            None => Err(e),
+        },
+    }
+}
+
+/// Copies a results.json (checked to be one) to `<baselines>/<suite>.json`, atomically.
+pub fn accept(path: &Path, baselines: &Path) -> Result<PathBuf> {
+    use anyhow::Context;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let r = Results::from_json(&text).with_context(|| format!("reading {}", path.display()))?;
+    let to = baselines.join(format!("{}.json", r.suite));
+    crate::io::write_atomic(&to, text.as_bytes())?;
+    Ok(to)
+}
