@@ -7,9 +7,10 @@ use std::path::Path;
 use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
 use locbench::geometry::Pose;
 use locbench::learned::EpochRecord;
+use locbench::learned::LossCurve;
 use locbench::learned::Target;
 use locbench::report::document::Report;
-use locbench::report::figures::{self, LossCurve, cdf_steps, share_within, top_view_axes};
+use locbench::report::figures::{self, cdf_steps, share_within, top_view_axes};
 use locbench::report::table::{Cell, Table};
 use nalgebra::{UnitQuaternion, Vector3};
 

@@ -9,10 +9,10 @@ use std::time::Instant;
 use locbench::data::{Camera, Dataset, Frame};
 use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
 use locbench::geometry::Pose;
-use locbench::learned::{EpochRecord, Target};
+use locbench::learned::{EpochRecord, LossCurve, Target};
 use locbench::record::{
-    self, BlueprintMode, FRAME, LossCurve, RunRecording, camera_path, error_lines_path, gt_path,
-    image_path, method_path, path_part, position_error_path, rotation_error_path,
+    self, BlueprintMode, FRAME, RunRecording, camera_path, error_lines_path, gt_path, image_path,
+    method_path, path_part, position_error_path, rotation_error_path,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 

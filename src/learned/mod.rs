@@ -9,6 +9,7 @@
 
 pub mod backbone;
 pub mod config;
+pub mod curve;
 pub mod images;
 pub mod layers;
 pub mod model;
@@ -25,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 pub use backbone::BackboneKind;
 pub use config::{Augment, HeadKind, LearnedConfig, LossKind};
+pub use curve::LossCurve;
 pub use model::Regressor;
 pub use train::{EpochRecord, TrainOptions, TrainingLog, train};
 

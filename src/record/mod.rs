@@ -53,7 +53,7 @@ pub use scene::{MAP_COLOR, ScenePoints, scene_from_depth, scene_from_points};
 use crate::data::{Camera, Dataset};
 use crate::eval::{Family, MethodResult, QueryResult};
 use crate::geometry::Pose;
-use crate::learned::Target;
+use crate::learned::{LossCurve, Target};
 
 /// The application id every recording carries (the viewer groups recordings by it and
 /// keeps one default blueprint per id).
@@ -89,9 +89,6 @@ pub const REFERENCE_PALETTE: [[u8; 3]; 2] = [[128, 128, 128], [190, 190, 190]];
 pub const ERROR_GOOD_M: f64 = 0.1;
 /// ... red at or above this many, yellow at their geometric mean (1 m), on a log scale.
 pub const ERROR_BAD_M: f64 = 10.0;
-
-/// The loss curves are the figures' (one per regressor, training set and sequence).
-pub use crate::report::figures::LossCurve;
 
 /// How the recording's layout meets the viewer's own.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

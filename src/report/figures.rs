@@ -19,7 +19,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::eval::{Family, MethodResult, QueryResult};
 use crate::io::{file_part, write_atomic};
-use crate::learned::{EpochRecord, TrainingLog};
+use crate::learned::{EpochRecord, LossCurve};
 
 /// A figure written as `<file>.svg` and `<file>.png`.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -28,27 +28,6 @@ pub struct Figure {
     /// File stem: `fig5` gives `fig5.svg` and `fig5.png`.
     pub file: String,
     pub caption: String,
-}
-
-/// The per-epoch losses of one learned method trained on one training set (evaluated on
-/// `sequence`, which may be empty when training does not depend on it).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LossCurve {
-    pub method: String,
-    pub training_set: String,
-    pub sequence: String,
-    pub epochs: Vec<EpochRecord>,
-}
-
-impl LossCurve {
-    pub fn from_log(method: &str, training_set: &str, sequence: &str, log: &TrainingLog) -> Self {
-        LossCurve {
-            method: method.into(),
-            training_set: training_set.into(),
-            sequence: sequence.into(),
-            epochs: log.epochs.clone(),
-        }
-    }
 }
 
 /// Environment variable naming a `.ttf`/`.otf` file to use instead of DejaVu Sans.

@@ -17,9 +17,10 @@ use crate::eval::{
 };
 use crate::geometry::Pose;
 use crate::learned;
+use crate::learned::LossCurve;
 use crate::record::{self, RecordingSummary, RunRecording};
 use crate::report::document::Report;
-use crate::report::figures::{self, LossCurve};
+use crate::report::figures;
 use crate::report::table::Table;
 use crate::report::{accuracy, references, setting, summary, table_i, table1, table2, table3};
 use crate::run::prepare::PreparedData;
