@@ -12,7 +12,7 @@ pub mod shard;
 
 use std::collections::HashMap;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -323,16 +323,17 @@ fn run_job(
             )?;
             Ok(Output::Classical(Box::new(run)))
         }
-        JobKind::Train { splits, .. } => {
-            let config = keys.train_configs[index].clone().context("train config")?;
-            if let (JobInputs::Init(dir), Some(from)) = (&inputs, &config.init_from) {
-                anyhow::ensure!(
-                    Path::new(from) == dir,
-                    "the initial weights moved: {} against {}",
-                    from,
-                    dir.display()
-                );
-            }
+        JobKind::Train {
+            learned: li,
+            splits,
+            repeat,
+            ..
+        } => {
+            let init = match &inputs {
+                JobInputs::Init(dir) => Some(dir.as_path()),
+                _ => None,
+            };
+            let config = plan::train_config(suite, *li, *repeat, init);
             let pairs = learned_pairs(&config, dataset, labels, splits)?;
             let (_, log, _, dir) = learned::train_cached(cache, &config, &pairs, quiet)?;
             Ok(Output::Train { dir, log })

@@ -4,7 +4,7 @@
 //! order of the list is a valid order to run them in.
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
@@ -254,12 +254,28 @@ pub fn learned_pairs(
     Ok(out)
 }
 
-/// A job's cache stage and key, and the config a training job runs with (its `init_from`
-/// pointing at the checkpoint of the job it starts from).
+/// Each job's cache stage and key.
 #[derive(Debug, Clone)]
 pub struct Keys {
     pub stage_key: Vec<Option<(&'static str, String)>>,
-    pub train_configs: Vec<Option<LearnedConfig>>,
+}
+
+/// The config a training runs with: the suite's regressor `learned` for `repeat`, and when it
+/// starts from another training's checkpoint `init`, fine-tuned from there.
+pub fn train_config(
+    suite: &Suite,
+    learned: usize,
+    repeat: usize,
+    init: Option<&Path>,
+) -> LearnedConfig {
+    let config = suite.learned[learned].repeat(repeat);
+    match init {
+        None => config,
+        Some(dir) => LearnedConfig {
+            init_from: Some(dir.to_string_lossy().into_owned()),
+            ..config.fine_tuned()
+        },
+    }
 }
 
 /// Cache stage of predictions.
@@ -271,10 +287,9 @@ impl Plan {
         let labels = labels(suite, dataset)?;
         let mut stage_key: Vec<Option<(&'static str, String)>> =
             Vec::with_capacity(self.jobs.len());
-        let mut train_configs: Vec<Option<LearnedConfig>> = Vec::with_capacity(self.jobs.len());
         for job in &self.jobs {
-            let (sk, config) = match &job.kind {
-                JobKind::Data => (prepare::data_key(suite).map(|k| (prepare::STAGE, k)), None),
+            let sk = match &job.kind {
+                JobKind::Data => prepare::data_key(suite).map(|k| (prepare::STAGE, k)),
                 JobKind::Classical {
                     feature,
                     set,
@@ -284,7 +299,7 @@ impl Plan {
                     let config = suite.classical.as_ref().expect("classical job");
                     let key =
                         pipeline::run_key(dataset, *feature, &splits, sequence, config, suite.seed);
-                    (Some((pipeline::RUN_STAGE, key)), None)
+                    Some((pipeline::RUN_STAGE, key))
                 }
                 JobKind::Train {
                     learned: li,
@@ -293,16 +308,13 @@ impl Plan {
                     repeat,
                     ..
                 } => {
-                    let mut config = suite.learned[*li].repeat(*repeat);
-                    if let Some(init) = init {
-                        let (stage, key) = stage_key[*init].clone().expect("train key");
-                        config = config.fine_tuned();
-                        config.init_from =
-                            Some(cache.entry_path(stage, &key).to_string_lossy().into_owned());
-                    }
+                    let init_dir = init.map(|i| {
+                        let (stage, key) = stage_key[i].clone().expect("train key");
+                        cache.entry_path(stage, &key)
+                    });
+                    let config = train_config(suite, *li, *repeat, init_dir.as_deref());
                     let pairs = learned_pairs(&config, dataset, &labels, splits)?;
-                    let key = learned::train_key(&config, &pairs);
-                    (Some((learned::TRAIN_STAGE, key)), Some(config))
+                    Some((learned::TRAIN_STAGE, learned::train_key(&config, &pairs)))
                 }
                 JobKind::Predict {
                     learned: li,
@@ -314,17 +326,13 @@ impl Plan {
                     let (_, train_key) = stage_key[*train].clone().expect("train key");
                     let pairs = learned_pairs(l, dataset, &labels, std::slice::from_ref(sequence))?;
                     let key = key_of(&(train_key, pairs, l.batch_size, predict_source_hash()));
-                    (Some((PREDICT_STAGE, key)), None)
+                    Some((PREDICT_STAGE, key))
                 }
-                JobKind::Report => (None, None),
+                JobKind::Report => None,
             };
             stage_key.push(sk);
-            train_configs.push(config);
         }
-        Ok(Keys {
-            stage_key,
-            train_configs,
-        })
+        Ok(Keys { stage_key })
     }
 
     /// What is cached already. Without the data (generated and not yet there), only the data
