@@ -546,3 +546,48 @@ pub fn build_report(
     );
     report
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quadrotor() -> Suite {
+        Suite::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/quadrotor.toml"))
+            .expect("suites/quadrotor.toml loads")
+    }
+
+    #[test]
+    fn table_i_tests_each_data_set_on_its_own_held_out_part() {
+        let columns = tested_on_own_part(&quadrotor());
+        let named: Vec<(&str, &str)> = columns
+            .iter()
+            .map(|(t, s)| (t.as_str(), s.as_str()))
+            .collect();
+        // Flights is tested on flights-test, which is no random split's test part: it has
+        // its own table.
+        assert_eq!(
+            named,
+            [
+                ("No Rotation", "norot-test"),
+                ("Rotation", "rot-test"),
+                ("Domain Randomization", "randomized-test"),
+            ]
+        );
+    }
+
+    #[test]
+    fn the_sequence_test_pairs_the_in_order_regressor_with_its_shuffled_twin() {
+        let mut suite = quadrotor();
+        assert_eq!(
+            in_order_pairs(&suite),
+            [("squeezenet-in-order".to_string(), "squeezenet".to_string())]
+        );
+        // A twin of another input size is no twin.
+        for l in &mut suite.learned {
+            if l.name == "squeezenet" {
+                l.input = [64, 36];
+            }
+        }
+        assert!(in_order_pairs(&suite).is_empty());
+    }
+}
