@@ -94,6 +94,14 @@ pub struct SurfConfig {
     pub upright: bool,
     /// Keep the strongest N keypoints by |response| (default 1000); 0 = no cap.
     pub max_features: usize,
+    /// Step 4, the relocalization (default on). Left out of hashes when on, so that suites
+    /// from before the switch keep theirs.
+    #[serde(skip_serializing_if = "is_on")]
+    pub relocalize: bool,
+}
+
+fn is_on(b: &bool) -> bool {
+    *b
 }
 
 impl Default for SurfConfig {
@@ -104,8 +112,21 @@ impl Default for SurfConfig {
             layers: 4,
             upright: false,
             max_features: 1000,
+            relocalize: true,
         }
     }
+}
+
+/// OpenCV contrib's SURF response (`KeyPoint::response`, and so its `hessianThreshold`) over
+/// locbench's for the same keypoint: OpenCV works on 8-bit intensities (255^2) and divides
+/// each filter lobe by its own area rather than the whole filter by `L^2`. The median ratio
+/// over keypoints both find within 1.5 px and 20% in size (`cargo bench --bench
+/// surf_agreement` prints it per image).
+pub const OPENCV_RESPONSE_SCALE: f64 = 23.6 * 65025.0;
+
+/// OpenCV's `hessianThreshold` in locbench's units (OpenCV's common 100 is about 6.5e-5).
+pub fn from_opencv_threshold(opencv: f64) -> f64 {
+    opencv / OPENCV_RESPONSE_SCALE
 }
 
 /// A SURF keypoint with the sign of the Laplacian, which [`Keypoint`] has no field for.
@@ -134,7 +155,9 @@ pub fn detect_and_describe_with_laplacian(
 ) -> (Vec<SurfKeypoint>, Descriptors) {
     let integral = Integral::new(image);
     let mut kps = detect_on(&integral, config);
-    relocalize_all(image, &mut kps);
+    if config.relocalize {
+        relocalize_all(image, &mut kps);
+    }
     let data: Vec<f32> = kps
         .par_iter_mut()
         .flat_map_iter(|k| {
@@ -168,7 +191,9 @@ pub fn detect_and_describe_with_laplacian(
 /// `max_features`; the angle of every keypoint is -1 (no orientation computed).
 pub fn detect(image: &image::GrayImage, config: &SurfConfig) -> Vec<SurfKeypoint> {
     let mut kps = detect_on(&Integral::new(image), config);
-    relocalize_all(image, &mut kps);
+    if config.relocalize {
+        relocalize_all(image, &mut kps);
+    }
     kps
 }
 
