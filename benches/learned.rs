@@ -3,7 +3,8 @@
 //! 2 per multiply-add; training counted as 3x the forward pass), so GFLOP/s shows. Then one
 //! small network on flex and ndarray side by side.
 //!
-//! `cargo bench --bench learned` (env: LEARNED_BENCH_WIDTH, LEARNED_BENCH_INPUT, LEARNED_BENCH_N).
+//! `cargo bench --bench learned` (env: LEARNED_BENCH_WIDTH, LEARNED_BENCH_INPUT, LEARNED_BENCH_N,
+//! LEARNED_BENCH_ONLY).
 
 use std::path::{Path, PathBuf};
 
@@ -86,7 +87,12 @@ fn main() {
         "{:<16} {:>10} {:>10} {:>10} {:>12} {:>12}",
         "backbone", "MFLOP/img", "train/s", "infer/s", "train GF/s", "infer GF/s"
     );
-    for kind in BackboneKind::ALL {
+    // LEARNED_BENCH_ONLY=vgg16 (a backbone name) times that one alone, e.g. under a profiler.
+    let only = std::env::var("LEARNED_BENCH_ONLY").ok();
+    for kind in BackboneKind::ALL
+        .into_iter()
+        .filter(|k| only.as_deref().is_none_or(|o| o == k.name()))
+    {
         let cfg = LearnedConfig {
             backbone: kind,
             name: kind.name().into(),
