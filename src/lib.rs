@@ -3,7 +3,7 @@
 //! One module per stage of the flow in DESIGN.md: `data` (formats, importers, generation),
 //! `scene` and `render` (the synthetic data), `cache` (keyed, atomic outputs), `suite`
 //! (the suite file), `report` (tables), and the `bench` CLI on top; `io` (whole-or-nothing
-//! files), `stats`, `geometry` and `check` are the bottom layer every stage uses.
+//! files), `progress`, `stats`, `geometry` and `check` are the bottom layer every stage uses.
 
 pub mod cache;
 pub mod check;
@@ -13,6 +13,7 @@ pub mod eval;
 pub mod geometry;
 pub mod io;
 pub mod learned;
+pub mod progress;
 pub mod record;
 pub mod render;
 pub mod report;

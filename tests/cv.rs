@@ -8,7 +8,7 @@ use locbench::classical::cv::{
     recover_pose, triangulate, two_view,
 };
 use locbench::classical::features::{Descriptors, Features, Keypoint};
-use locbench::data::Camera;
+use locbench::geometry::Camera;
 use locbench::geometry::{Pose, position_error, rotation_error_deg};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rand::rngs::StdRng;

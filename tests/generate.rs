@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use locbench::cache::{Cache, Origin};
 use locbench::data::generate::atrium::AtriumConfig;
-use locbench::data::generate::quadrotor::{QuadrotorConfig, read_labels};
+use locbench::data::generate::quadrotor::QuadrotorConfig;
+use locbench::data::labels::read_labels;
 use locbench::data::{Dataset, Frame, manifest};
 use locbench::render::Mode;
 use locbench::run::prepare::{PreparedData, prepare};

@@ -1,7 +1,7 @@
 //! Renderer tests on small scenes built here: geometry (projection, depth, back-projection),
 //! determinism, the capture/model gap, and the depth PNG encoding.
 
-use locbench::data::Camera;
+use locbench::geometry::Camera;
 use locbench::geometry::Pose;
 use locbench::render::{Mode, Rendered, Renderer, randomize_domain};
 use locbench::scene::{Scene, Surface, Texture};

@@ -633,7 +633,7 @@ fn dump_textures() {
         locbench::scene::texture::write_png(t, &dir.join(format!("ped_{i}.png")), true).unwrap();
     }
     // Rendered views of the atrium (capture and model mode) and of quadrotor samples.
-    use locbench::data::Camera;
+    use locbench::geometry::Camera;
     use locbench::render::{Mode, Renderer};
     let camera = Camera::from_hfov(640, 480, 60.0);
     let views: [([f64; 3], [f64; 3]); 11] = [

@@ -25,7 +25,7 @@ use opencv::{calib3d, features2d};
 use serde::{Deserialize, Serialize};
 
 use crate::classical::features::{Descriptors, Features, Keypoint};
-use crate::data::Camera;
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 
 // ---------------------------------------------------------------------------------------------

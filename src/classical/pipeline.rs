@@ -18,9 +18,9 @@ use super::pose::{average_rotation, intersect_rays, weighted_mean};
 use super::surf::{self, SurfConfig};
 use super::vocabulary::{Vocabulary, top_k};
 use crate::cache::{Cache, key_of};
-use crate::data::generate::progress_bar;
 use crate::data::{Dataset, Frame};
 use crate::geometry::{Pose, position_error, rotation_error_deg};
+use crate::progress::progress_bar;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -746,7 +746,7 @@ fn essential_pose(
     retrieved: &[(usize, f64)],
     matches: &[Vec<cv::Match>],
     essential: &[Option<cv::TwoView>],
-    camera: &crate::data::Camera,
+    camera: &crate::geometry::Camera,
     config: &ClassicalConfig,
 ) -> Result<(Option<Pose>, usize)> {
     let mut rays = Vec::new();
@@ -793,7 +793,7 @@ fn pnp_pose(
     features: &Features,
     retrieved: &[(usize, f64)],
     matches: &[Vec<cv::Match>],
-    camera: &crate::data::Camera,
+    camera: &crate::geometry::Camera,
     config: &ClassicalConfig,
 ) -> Result<(Option<Pose>, usize)> {
     // One correspondence per query keypoint: the closest descriptor match.

@@ -9,7 +9,8 @@ use super::import::{
     UniqueImages, check_column_count, dataset_name, image_size, parse_number, parse_numbers,
     read_text, relative_path, split_fields, unit_quaternion,
 };
-use super::{Camera, DataError, Dataset, Frame, check_files_exist};
+use super::{DataError, Dataset, Frame, check_files_exist};
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 
 pub const TRAIN_FILE: &str = "dataset_train.txt";

@@ -9,7 +9,8 @@ use nalgebra::Matrix3;
 use super::import::{
     check_rotation, dataset_name, image_size, parse_numbers, read_text, split_fields,
 };
-use super::{Camera, DataError, Dataset, Frame, check_files_exist};
+use super::{DataError, Dataset, Frame, check_files_exist};
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 
 const POSE_NAMES: [&str; 12] = [

@@ -15,7 +15,8 @@ use super::import::{
     UniqueImages, check_column_count, dataset_name, parse_number, read_text, relative_path,
     unit_quaternion,
 };
-use super::{Camera, DataError, Dataset, Frame, check_files_exist};
+use super::{DataError, Dataset, Frame, check_files_exist};
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 
 pub const POSES_FILE: &str = "poses.csv";

@@ -1,4 +1,4 @@
-//! Data sets: the plain types every stage reads (`Camera`, `Frame`, `Dataset`), the
+//! Data sets: the plain types every stage reads (`Frame`, `Dataset`; `Camera` is in `geometry`), the
 //! importers for users' data, and the locbench manifest v1 that generated sets are stored in.
 
 pub mod cambridge;
@@ -8,79 +8,16 @@ pub mod export;
 pub mod generate;
 pub mod import;
 pub mod kitti;
+pub mod labels;
 pub mod manifest;
 pub mod sevenscenes;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
-
-use crate::geometry::Pose;
+use crate::geometry::{Camera, Pose};
 
 pub use error::DataError;
-
-/// Pinhole intrinsics in pixels, with optional OpenCV radial/tangential distortion.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Camera {
-    pub width: u32,
-    pub height: u32,
-    pub fx: f64,
-    pub fy: f64,
-    pub cx: f64,
-    pub cy: f64,
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub k1: f64,
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub k2: f64,
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub p1: f64,
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub p2: f64,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
-}
-
-impl Camera {
-    /// An ideal pinhole with the principal point at the image centre and square pixels,
-    /// focal length from the horizontal field of view.
-    pub fn from_hfov(width: u32, height: u32, hfov_deg: f64) -> Self {
-        let f = 0.5 * width as f64 / (0.5 * hfov_deg.to_radians()).tan();
-        Camera::pinhole(width, height, f)
-    }
-
-    pub fn pinhole(width: u32, height: u32, focal: f64) -> Self {
-        Camera {
-            width,
-            height,
-            fx: focal,
-            fy: focal,
-            cx: 0.5 * width as f64,
-            cy: 0.5 * height as f64,
-            k1: 0.0,
-            k2: 0.0,
-            p1: 0.0,
-            p2: 0.0,
-        }
-    }
-
-    /// Pixel coordinates of a camera-frame point (no distortion), None behind the camera.
-    pub fn project(&self, p: &nalgebra::Vector3<f64>) -> Option<(f64, f64)> {
-        (p.z > 0.0).then(|| (self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
-    }
-
-    /// The camera-frame point at pixel (u, v) with z-depth `depth`.
-    pub fn back_project(&self, u: f64, v: f64, depth: f64) -> nalgebra::Vector3<f64> {
-        nalgebra::Vector3::new(
-            (u - self.cx) / self.fx * depth,
-            (v - self.cy) / self.fy * depth,
-            depth,
-        )
-    }
-}
 
 /// One image of a data set.
 #[derive(Debug, Clone, PartialEq)]

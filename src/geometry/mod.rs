@@ -1,6 +1,10 @@
 //! Camera poses and the conventions of DESIGN.md: camera-to-world, OpenCV camera axes
 //! (x right, y down, z forward), unit quaternions (w, x, y, z) stored with w >= 0.
 
+mod camera;
+
+pub use camera::Camera;
+
 use nalgebra::{Matrix3, Matrix4, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 /// A camera pose: `position` is the camera centre in world coordinates (metres),

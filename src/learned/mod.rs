@@ -80,7 +80,7 @@ impl Target {
 
 /// Seed 002's labels (`labels.csv` beside a quadrotor data set) as targets, by image name.
 pub fn quadrotor_targets(root: &Path) -> Result<Vec<(PathBuf, Target)>> {
-    Ok(crate::data::generate::quadrotor::read_labels(root)?
+    Ok(crate::data::labels::read_labels(root)?
         .into_iter()
         .map(|l| {
             (

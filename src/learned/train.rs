@@ -242,11 +242,8 @@ pub fn train(
         Tensor::<1>::from_floats([pos_std[0] as f32, pos_std[1] as f32, pos_std[2] as f32], d)
     };
 
-    let bar = crate::data::generate::progress_bar(
-        (cfg.epochs * train_idx.len()) as u64,
-        &cfg.name,
-        opts.quiet,
-    );
+    let bar =
+        crate::progress::progress_bar((cfg.epochs * train_idx.len()) as u64, &cfg.name, opts.quiet);
     let mut records = Vec::new();
     let mut best: Option<(f64, usize, Regressor)> = None;
     let bs = cfg.batch_size;

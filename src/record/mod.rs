@@ -50,8 +50,9 @@ use serde::{Deserialize, Serialize};
 
 pub use scene::{MAP_COLOR, ScenePoints, scene_from_depth, scene_from_points};
 
-use crate::data::{Camera, Dataset};
+use crate::data::Dataset;
 use crate::eval::{Family, MethodResult, QueryResult};
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 use crate::learned::{LossCurve, Target};
 

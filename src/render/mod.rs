@@ -37,7 +37,7 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::data::Camera;
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 use crate::scene::{Scene, Surface};
 

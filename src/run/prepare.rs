@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use anyhow::{Context, Result};
 
 use crate::cache::{Cache, Origin, key_of};
-use crate::data::generate::{quadrotor, render_frames};
+use crate::data::generate::render_frames;
 use crate::data::import::{ImportOptions, import};
 use crate::data::{Dataset, manifest};
 use crate::render::Mode;
@@ -29,7 +29,7 @@ pub const STAGE: &str = "data";
 /// quadrotor scene builds on the atrium's scene code, so its key holds every file; the
 /// atrium's leaves out the two quadrotor-only ones, so that work on seed 002's data does
 /// not render the atrium again.
-const GENERATOR_SOURCE: [(&str, bool); 12] = [
+const GENERATOR_SOURCE: [(&str, bool); 14] = [
     (include_str!("../scene/mod.rs"), true),
     (include_str!("../scene/atrium.rs"), true),
     (include_str!("../scene/quadrotor.rs"), false),
@@ -42,6 +42,8 @@ const GENERATOR_SOURCE: [(&str, bool); 12] = [
     (include_str!("../data/generate/atrium.rs"), true),
     (include_str!("../data/generate/quadrotor.rs"), false),
     (include_str!("../data/manifest.rs"), true),
+    (include_str!("../data/labels.rs"), false),
+    (include_str!("../geometry/camera.rs"), true),
 ];
 
 /// The cache key of a suite's generated data (None for imported data).
@@ -105,7 +107,7 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
                 let (frames, labels): (Vec<_>, Vec<_>) =
                     config.plan(&scene, seed).into_iter().unzip();
                 let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
-                quadrotor::write_labels(out, &labels)?;
+                crate::data::labels::write_labels(out, &labels)?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
             })?;

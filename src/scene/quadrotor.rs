@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::atrium::{BoxTextures, Builder, FacadeSpec, Material, facade, yawed_box};
 use super::texture::{self as tx, Canvas, Glyphs, Rgb, pick, scale, srgb, vary};
 use super::{Scene, Surface, Texture};
-use crate::data::Camera;
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 
 /// How the cuboid is painted.

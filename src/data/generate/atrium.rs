@@ -11,7 +11,7 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use super::{PlannedFrame, item_rng, item_seed};
-use crate::data::Camera;
+use crate::geometry::Camera;
 use crate::geometry::{Pose, interpolate};
 use crate::render::Mode;
 use crate::scene::{Scene, atrium};

@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use image::ImageEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-use indicatif::{ProgressBar, ProgressStyle};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 
-use crate::data::{Camera, Dataset, Frame};
+use crate::data::{Dataset, Frame};
+use crate::geometry::Camera;
 use crate::geometry::Pose;
 use crate::render::{Mode, Renderer};
 use crate::scene::{Scene, Surface};
@@ -75,7 +75,8 @@ pub fn render_frames(
             std::fs::create_dir_all(out.join(path.parent().unwrap()))?;
         }
     }
-    let progress = progress_bar(frames.len() as u64, &format!("rendering {name}"), quiet);
+    let progress =
+        crate::progress::progress_bar(frames.len() as u64, &format!("rendering {name}"), quiet);
     frames.par_iter().try_for_each(|f| -> Result<()> {
         let renderer = match f.mode {
             Mode::Capture => capture.as_ref(),
@@ -107,19 +108,6 @@ pub fn render_frames(
             })
             .collect(),
     })
-}
-
-pub fn progress_bar(len: u64, message: &str, quiet: bool) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len).with_message(message.to_string());
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>20} [{bar:30}] {pos}/{len} {per_sec} ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar
 }
 
 fn png_encoder(path: &Path) -> Result<PngEncoder<std::io::BufWriter<std::fs::File>>> {

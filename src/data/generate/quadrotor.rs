@@ -4,13 +4,11 @@
 //! video order for the sequence test. Labels, the object's
 //! (x, y, z) in the camera frame and its yaw theta, go to `labels.csv` beside the manifest.
 
-use std::path::Path;
-
-use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::{PlannedFrame, item_rng, item_seed};
-use crate::data::Camera;
+use crate::data::labels::LabelRow;
+use crate::geometry::Camera;
 use crate::render::Mode;
 use crate::scene::quadrotor::Cuboid;
 use crate::scene::{Scene, quadrotor};
@@ -70,16 +68,6 @@ impl Default for QuadrotorConfig {
             flight_frames: 20,
         }
     }
-}
-
-/// The label of one image.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct LabelRow {
-    pub image: String,
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
-    pub theta_deg: f64,
 }
 
 impl QuadrotorConfig {
@@ -144,27 +132,4 @@ impl QuadrotorConfig {
         }
         out
     }
-}
-
-pub const LABELS_FILE: &str = "labels.csv";
-
-pub fn write_labels(out: &Path, labels: &[LabelRow]) -> Result<()> {
-    let path = out.join(LABELS_FILE);
-    let mut w =
-        csv::Writer::from_path(&path).with_context(|| format!("creating {}", path.display()))?;
-    for l in labels {
-        w.serialize(l)?;
-    }
-    w.flush()?;
-    Ok(())
-}
-
-pub fn read_labels(root: &Path) -> Result<Vec<LabelRow>> {
-    let path = root.join(LABELS_FILE);
-    let mut r =
-        csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
-    r.deserialize()
-        .enumerate()
-        .map(|(i, row)| row.with_context(|| format!("{}:{}", path.display(), i + 2)))
-        .collect()
 }
