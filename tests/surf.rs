@@ -1,10 +1,13 @@
-//! SURF tests on a rendered atrium view and on synthetic images: matching and repeatability
-//! under a known homography (rotation + scale + brightness), U-SURF under translation and
-//! scale, descriptor norms, determinism, blank images, sub-pixel accuracy, and timing.
-//! Run with `cargo test --release --test surf -- --nocapture` to see the figures.
+//! SURF tests: agreement with the reference SURF's keypoints on photos, matching and
+//! repeatability on a rendered atrium view under a known homography (rotation + scale +
+//! brightness), U-SURF under translation and scale, descriptor norms, determinism, blank
+//! images and sub-pixel accuracy on synthetic ones. Run with `cargo test --release --test
+//! surf -- --nocapture` to see the figures; `cargo bench --bench surf_agreement` times it.
+
+#[path = "common/surf_reference.rs"]
+mod surf_reference;
 
 use std::sync::OnceLock;
-use std::time::Instant;
 
 use image::GrayImage;
 use locbench::classical::features::{Descriptors, Features};
@@ -185,15 +188,80 @@ fn print(label: &str, f: &Figures) {
     );
 }
 
+/// Issue 17's targets, on the four photos of `tests/data/surf/` at the reference's threshold
+/// 100 without a cap: at least 80% of the reference's keypoints have one of ours within
+/// 1.5 px and 20% in size and the reverse, and the counts are within 10%. Measured: 100%
+/// both ways, equal counts and equal responses on every photo (the detector computes what
+/// the reference does); the bounds below are tighter than the targets so that a drift shows. Descriptors:
+/// 84 to 88% of the pairs are mutual nearest neighbours, the median angle difference is 1.4
+/// to 2.1 degrees (the orientation grid is finer than the reference's, see `surf`).
+#[test]
+fn agrees_with_the_reference_surf() {
+    let config = SurfConfig {
+        max_features: 0,
+        ..SurfConfig::default()
+    };
+    assert_eq!(config.hessian_threshold, 100.0, "the CSVs were made at 100");
+    for png in surf_reference::photos() {
+        let reference = surf_reference::read_reference(&png.with_extension("csv"));
+        let grey = image::open(&png).unwrap().to_luma8();
+        let a = surf_reference::agreement(&reference, &detect_and_describe(&grey, &config));
+        let name = png.file_stem().unwrap().to_string_lossy().to_string();
+        println!(
+            "{name}: reference {} keypoints, ours {}; matched {:.1}% / {:.1}%; angle median {:.1} deg; mutual NN {:.1}%",
+            a.reference,
+            a.ours,
+            100.0 * a.forward,
+            100.0 * a.backward,
+            a.angle_median_deg,
+            100.0 * a.mutual
+        );
+        let count_ratio = a.ours as f64 / a.reference as f64;
+        assert!(
+            (0.98..=1.02).contains(&count_ratio),
+            "{name}: counts {} against {}",
+            a.ours,
+            a.reference
+        );
+        assert!(
+            a.forward >= 0.95,
+            "{name}: {:.3} of the reference's keypoints matched",
+            a.forward
+        );
+        assert!(
+            a.backward >= 0.95,
+            "{name}: {:.3} of ours matched",
+            a.backward
+        );
+        assert!(
+            a.mutual >= 0.75,
+            "{name}: mutual nearest descriptors {:.3}",
+            a.mutual
+        );
+        assert!(
+            a.angle_median_deg <= 3.0,
+            "{name}: angle median {:.2}",
+            a.angle_median_deg
+        );
+        // The responses, and so `hessian_threshold`, are in the reference's units.
+        assert!(
+            (a.response_ratio - 1.0).abs() < 0.01,
+            "{name}: reference response / ours = {:.4}",
+            a.response_ratio
+        );
+    }
+}
+
 /// Rotation by 30 degrees about the centre, scale 1.5, brightness 0.8 x + 20.
 ///
 /// Precision is measured over the ratio-test matches of the image-1 keypoints that the
 /// homography maps inside image 2 (the others cannot be matched correctly); the figure over
-/// all matches is printed too. Measured here: 88% of the matches in the common region within
-/// 2.5 px (93% within 5 px), repeatability 66% (scale only: 91%, 71%; rotation only: 88%,
-/// 53%). Without the Gaussian relocalization (box-filter peaks only) it was 73% and 52%:
-/// the box-filter determinant is not rotation covariant, and its peaks move by a few pixels
-/// under the rotation for keypoints of size 20 and up.
+/// all matches is printed too. The bounds come from what the reference SURF itself reaches
+/// on these pairs (OpenCV contrib 4.10's SURF at threshold 100, its 1000 strongest
+/// keypoints, the same matching and figures; made once outside the project): 74.3% of the
+/// matches within 2.5 px and 52.1% repeatability on this pair, 90.1% on the scale-only pair.
+/// locbench measured 73.2% and 52.1% (91.4% on scale only). With `relocalize` on, 87.0% and
+/// 64.2% (see `SurfConfig::relocalize`).
 #[test]
 fn homography_rotation_scale_brightness() {
     let img = atrium_view();
@@ -227,9 +295,9 @@ fn homography_rotation_scale_brightness() {
         100.0 * f.repeatability
     );
     assert!(f.matches >= 100, "too few matches: {}", f.matches);
-    assert!(f.precision >= 0.80, "match precision {:.3}", f.precision);
+    assert!(f.precision >= 0.70, "match precision {:.3}", f.precision);
     assert!(
-        f.repeatability > 0.55,
+        f.repeatability >= 0.48,
         "repeatability {:.3}",
         f.repeatability
     );
@@ -245,7 +313,7 @@ fn homography_rotation_scale_brightness() {
         2.5,
     );
     print("scale 1.5 + brightness, no rotation", &f0);
-    assert!(f0.precision >= 0.80, "match precision {:.3}", f0.precision);
+    assert!(f0.precision >= 0.85, "match precision {:.3}", f0.precision);
     let rot30 = similarity(w, h, 30.0, 1.0, (0.0, 0.0));
     let warped30 = warp(img, &rot30, 0.8, 20.0);
     print(
@@ -423,35 +491,4 @@ fn blob_position_is_sub_pixel_accurate() {
             "scale {s} for sigma {sigma}"
         );
     }
-}
-
-#[test]
-fn timing() {
-    let img = atrium_view();
-    let config = SurfConfig::default();
-    let median = |f: &dyn Fn() -> usize| {
-        let mut times = Vec::new();
-        let mut n = 0;
-        for _ in 0..7 {
-            let t = Instant::now();
-            n = f();
-            times.push(t.elapsed().as_secs_f64() * 1000.0);
-        }
-        times.sort_by(f64::total_cmp);
-        (times[times.len() / 2], n)
-    };
-    let (ms, n) = median(&|| detect_and_describe(img, &config).keypoints.len());
-    println!("640x480 extraction, default rayon pool: median {ms:.1} ms ({n} keypoints)");
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let (ms1, _) = median(&|| pool.install(|| detect_and_describe(img, &config).keypoints.len()));
-    println!("640x480 extraction, one thread: median {ms1:.1} ms");
-    let upright = SurfConfig {
-        upright: true,
-        ..config.clone()
-    };
-    let (msu, _) = median(&|| pool.install(|| detect_and_describe(img, &upright).keypoints.len()));
-    println!("640x480 U-SURF extraction, one thread: median {msu:.1} ms");
 }

@@ -8,5 +8,6 @@ pub mod log;
 pub mod map;
 pub mod pipeline;
 pub mod pose;
+mod query_pose;
 pub mod surf;
 pub mod vocabulary;

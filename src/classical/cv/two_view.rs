@@ -1,0 +1,187 @@
+//! Two-view geometry: fundamental and essential matrices with RANSAC, and relative pose.
+
+use anyhow::{Context, Result, ensure};
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use opencv::calib3d;
+use opencv::core::Mat;
+use opencv::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::convert::{
+    camera_matrix, mask_to_flags, mat_from_matrix3, mat_from_rows, matrix3_from_mat, undistorted,
+    vector3_from_mat,
+};
+use super::refine::refine;
+use crate::geometry::Camera;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Geometry {
+    /// Uncalibrated: x2^T F x1 = 0 in pixels (cv::findFundamentalMat, FM_RANSAC).
+    Fundamental,
+    /// Calibrated: cv::findEssentialMat with the camera matrix (5-point, RANSAC).
+    Essential,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RansacConfig {
+    /// Inlier threshold in pixels (distance to the epipolar line / Sampson distance).
+    pub threshold_px: f64,
+    pub confidence: f64,
+    pub max_iterations: i32,
+}
+
+impl Default for RansacConfig {
+    fn default() -> Self {
+        RansacConfig {
+            threshold_px: 1.0,
+            confidence: 0.999,
+            max_iterations: 2000,
+        }
+    }
+}
+
+/// A fundamental matrix (x2^T F x1 = 0, pixels) or an essential matrix (x2^T E x1 = 0,
+/// normalized camera coordinates), with one inlier flag per correspondence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwoView {
+    pub matrix: Matrix3<f64>,
+    pub inliers: Vec<bool>,
+}
+
+/// The epipolar geometry of matched pixels `p1[i]` <-> `p2[i]`: OpenCV's RANSAC
+/// (findFundamentalMat FM_RANSAC / findEssentialMat RANSAC with the camera matrix), then the
+/// model refined on its inliers and the inliers re-classified (`refine`); the matrix has unit
+/// Frobenius norm when refined. None when fewer than 8 (fundamental) / 5 (essential) points or
+/// OpenCV finds no model.
+pub fn two_view(
+    p1: &[[f64; 2]],
+    p2: &[[f64; 2]],
+    geometry: Geometry,
+    camera: &Camera,
+    config: &RansacConfig,
+) -> Result<Option<TwoView>> {
+    ensure!(
+        p1.len() == p2.len(),
+        "two_view: {} points vs {}",
+        p1.len(),
+        p2.len()
+    );
+    let min = match geometry {
+        Geometry::Fundamental => 8,
+        Geometry::Essential => 5,
+    };
+    if p1.len() < min {
+        return Ok(None);
+    }
+    let a = undistorted(p1, camera)?;
+    let b = undistorted(p2, camera)?;
+    let mut mask = Mat::default();
+    let m = match geometry {
+        Geometry::Fundamental => calib3d::find_fundamental_mat(
+            &a,
+            &b,
+            calib3d::FM_RANSAC,
+            config.threshold_px,
+            config.confidence,
+            config.max_iterations,
+            &mut mask,
+        )
+        .context("findFundamentalMat")?,
+        Geometry::Essential => calib3d::find_essential_mat(
+            &a,
+            &b,
+            &camera_matrix(camera)?,
+            calib3d::RANSAC,
+            config.confidence,
+            config.threshold_px,
+            config.max_iterations,
+            &mut mask,
+        )
+        .context("findEssentialMat")?,
+    };
+    // No model: an empty matrix. Several solutions (possible with exactly 5 / 7 points) come
+    // stacked as 3k x 3: the first is RANSAC's best.
+    if m.empty() || m.rows() < 3 || m.cols() != 3 {
+        return Ok(None);
+    }
+    let matrix = matrix3_from_mat(&m)?;
+    if !matrix.iter().all(|v| v.is_finite()) {
+        return Ok(None);
+    }
+    let inliers = mask_to_flags(&mask, p1.len())?;
+    if !inliers.iter().any(|&f| f) {
+        return Ok(None);
+    }
+    let a: Vec<[f64; 2]> = a.iter().map(|p| [p.x, p.y]).collect();
+    let b: Vec<[f64; 2]> = b.iter().map(|p| [p.x, p.y]).collect();
+    let (matrix, inliers) = refine(
+        geometry,
+        &a,
+        &b,
+        camera,
+        config.threshold_px,
+        matrix,
+        inliers,
+    );
+    Ok(Some(TwoView { matrix, inliers }))
+}
+
+/// Relative pose from an essential matrix (cv::recoverPose with the camera matrix): R and unit
+/// t with x2 = R x1 + t (camera-1 frame to camera-2 frame), and the number of points flagged in
+/// `inliers` that passed the cheirality check. None with fewer than 5 flagged points, or when
+/// none passes.
+pub fn recover_pose(
+    essential: &Matrix3<f64>,
+    p1: &[[f64; 2]],
+    p2: &[[f64; 2]],
+    inliers: &[bool],
+    camera: &Camera,
+) -> Result<Option<(Rotation3<f64>, Vector3<f64>, usize)>> {
+    ensure!(
+        p1.len() == p2.len(),
+        "recover_pose: {} points vs {}",
+        p1.len(),
+        p2.len()
+    );
+    ensure!(
+        inliers.len() == p1.len(),
+        "recover_pose: {} inlier flags for {} points",
+        inliers.len(),
+        p1.len()
+    );
+    if inliers.iter().filter(|&&f| f).count() < 5 {
+        return Ok(None);
+    }
+    let a = undistorted(p1, camera)?;
+    let b = undistorted(p2, camera)?;
+    let e = mat_from_matrix3(essential)?;
+    let flags: Vec<u8> = inliers.iter().map(|&f| if f { 255 } else { 0 }).collect();
+    let mut mask = mat_from_rows(flags.len(), 1, &flags)?;
+    let mut r = Mat::default();
+    let mut t = Mat::default();
+    let good = calib3d::recover_pose_estimated(
+        &e,
+        &a,
+        &b,
+        &camera_matrix(camera)?,
+        &mut r,
+        &mut t,
+        &mut mask,
+    )
+    .context("recoverPose")?;
+    if good <= 0 || r.empty() || t.empty() {
+        return Ok(None);
+    }
+    let r = matrix3_from_mat(&r)?;
+    let t = vector3_from_mat(&t)?;
+    if !r.iter().chain(t.iter()).all(|v| v.is_finite()) || t.norm() == 0.0 {
+        return Ok(None);
+    }
+    Ok(Some((
+        Rotation3::from_matrix(&r),
+        t.normalize(),
+        good as usize,
+    )))
+}
