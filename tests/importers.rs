@@ -6,24 +6,17 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use locbench::data::import::{Format, ImportOptions, import};
-use locbench::data::{Camera, DataError, Dataset, Frame, manifest};
+use locbench::data::{DataError, Dataset, Frame, manifest};
+use locbench::geometry::Camera;
 use locbench::geometry::Pose;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use tempfile::TempDir;
 
+mod common;
+
+use common::{png, write};
+
 const H: f64 = std::f64::consts::FRAC_1_SQRT_2;
-
-fn write(path: &Path, text: &str) {
-    fs::create_dir_all(path.parent().unwrap()).unwrap();
-    fs::write(path, text).unwrap();
-}
-
-fn png(path: &Path, width: u32, height: u32) {
-    fs::create_dir_all(path.parent().unwrap()).unwrap();
-    let img =
-        image::GrayImage::from_fn(width, height, |x, y| image::Luma([(x * 7 + y * 13) as u8]));
-    img.save(path).unwrap();
-}
 
 fn png16(path: &Path, width: u32, height: u32) {
     fs::create_dir_all(path.parent().unwrap()).unwrap();

@@ -13,6 +13,7 @@ pub mod curve;
 pub mod images;
 pub mod layers;
 pub mod model;
+mod predict;
 mod train;
 
 use std::path::{Path, PathBuf};
@@ -28,6 +29,7 @@ pub use backbone::BackboneKind;
 pub use config::{Augment, HeadKind, LearnedConfig, LossKind};
 pub use curve::LossCurve;
 pub use model::Regressor;
+pub use predict::{PREDICT_STAGE, Predicted, Predictions, pairs, predict_cached, predict_key};
 pub use train::{EpochRecord, TrainOptions, TrainingLog, train};
 
 use crate::cache::{Cache, Origin};

@@ -151,7 +151,7 @@ fn references(suite: &Suite, data: &PreparedData) -> Result<Evaluated> {
     for set in sets {
         for sequence in &suite.sequences {
             let targets =
-                |splits: &[String]| super::plan::learned_pairs(&kind, dataset, &labels, splits);
+                |splits: &[String]| crate::learned::pairs(&kind, dataset, &labels, splits);
             let train: Vec<_> = targets(&set.splits_for(sequence))?
                 .into_iter()
                 .map(|(_, t)| t)

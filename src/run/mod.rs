@@ -23,10 +23,10 @@ use serde::{Deserialize, Serialize};
 use crate::cache::Cache;
 use crate::classical::pipeline::{self, ClassicalRun};
 use crate::eval::QueryResult;
-use crate::learned::{self, TrainedModel, TrainingLog};
+use crate::learned::{self, TrainingLog};
 use crate::run::prepare::PreparedData;
 use crate::suite::Suite;
-use plan::{JobKind, Keys, Plan, Status, labels, learned_pairs};
+use plan::{JobKind, Keys, Plan, Status, labels};
 
 /// One regressor on one training set, evaluated on one sequence.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -88,13 +88,6 @@ enum Output {
     Classical(Box<ClassicalRun>),
     Train { dir: PathBuf, log: TrainingLog },
     Predict(Box<LearnedRun>),
-}
-
-/// A prediction as cached: the evaluated queries and the time per image.
-#[derive(Serialize, Deserialize)]
-struct Predicted {
-    queries: Vec<QueryResult>,
-    ms_per_image: f64,
 }
 
 /// Runs the jobs in `selected` (the whole plan but the report when None) of a suite whose
@@ -202,9 +195,8 @@ pub fn run_jobs(
                     line.set_message(format!("{} [{}]", job.name, status[next].label()));
                     line.enable_steady_tick(Duration::from_millis(200));
                     let start = Instant::now();
-                    let result =
-                        run_job(suite, data, &keys, &labels, cache, next, &job.kind, inputs)
-                            .with_context(|| format!("job {:?}", job.name));
+                    let result = run_job(suite, data, &keys, &labels, cache, &job.kind, inputs)
+                        .with_context(|| format!("job {:?}", job.name));
                     line.finish_and_clear();
                     multi.remove(&line);
 
@@ -292,15 +284,13 @@ impl JobInputs {
     }
 }
 
-/// Runs job `index` (of kind `kind`) through the cache.
-#[allow(clippy::too_many_arguments)]
+/// Runs a job of kind `kind` through the cache.
 fn run_job(
     suite: &Suite,
     data: &PreparedData,
     keys: &Keys,
     labels: &HashMap<PathBuf, learned::Target>,
     cache: &Cache,
-    index: usize,
     kind: &JobKind,
     inputs: JobInputs,
 ) -> Result<Output> {
@@ -334,7 +324,7 @@ fn run_job(
                 _ => None,
             };
             let config = plan::train_config(suite, *li, *repeat, init);
-            let pairs = learned_pairs(&config, dataset, labels, splits)?;
+            let pairs = learned::pairs(&config, dataset, labels, splits)?;
             let (_, log, _, dir) = learned::train_cached(cache, &config, &pairs, quiet)?;
             Ok(Output::Train { dir, log })
         }
@@ -342,48 +332,33 @@ fn run_job(
             learned: li,
             set,
             sequence,
+            train,
             repeat,
-            ..
         } => {
             let JobInputs::Model(dir, log) = inputs else {
                 return Err(anyhow!("the training job gave no model"));
             };
             let l = &suite.learned[*li];
-            let (stage, key) = keys.stage_key[index].clone().context("predict key")?;
-            let test = learned_pairs(l, dataset, labels, std::slice::from_ref(sequence))?;
-            let (path, _) = cache.get_or_build(stage, &key, |out| {
-                let model = TrainedModel::load(&dir, None)?;
-                let images: Vec<PathBuf> = test.iter().map(|(p, _)| p.clone()).collect();
-                let prediction = model.predict(&images, l.batch_size)?;
-                let queries = test
-                    .iter()
-                    .zip(&prediction.targets)
-                    .map(|((path, gt), est)| {
-                        let name = path.strip_prefix(&dataset.root).unwrap_or(path);
-                        QueryResult::new(
-                            name.to_string_lossy().into_owned(),
-                            *gt,
-                            Some(*est),
-                            false,
-                        )
-                    })
-                    .collect();
-                let p = Predicted {
-                    queries,
-                    ms_per_image: 1e3
-                        * (prediction.seconds_per_image + prediction.load_seconds_per_image),
-                };
-                std::fs::write(out.join("prediction.json"), serde_json::to_vec(&p)?)?;
-                Ok(())
-            })?;
-            let p: Predicted =
-                serde_json::from_slice(&std::fs::read(path.join("prediction.json"))?)
-                    .context("reading a cached prediction")?;
+            let (_, train_key) = keys.stage_key[*train].clone().context("train key")?;
+            let test = learned::pairs(l, dataset, labels, std::slice::from_ref(sequence))?;
+            let p = learned::predict_cached(
+                cache,
+                &train_key,
+                &dir,
+                &test,
+                &dataset.root,
+                l.batch_size,
+            )?;
+            let queries = p
+                .queries
+                .into_iter()
+                .map(|q| QueryResult::new(q.image, q.truth, Some(q.estimate), false))
+                .collect();
             Ok(Output::Predict(Box::new(LearnedRun {
                 method: l.name.clone(),
                 training_set: set.clone(),
                 sequence: sequence.clone(),
-                queries: p.queries,
+                queries,
                 log,
                 ms_per_image: p.ms_per_image,
                 repeat: *repeat,

@@ -6,9 +6,9 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use crate::cache::{Cache, key_of};
+use crate::cache::Cache;
 use crate::classical::pipeline::{self, FeatureKind};
 use crate::data::Dataset;
 use crate::learned::{self, LearnedConfig, Target};
@@ -229,31 +229,6 @@ pub fn labels(
     })
 }
 
-/// `(image, target)` pairs of `splits` for a regressor: 6-DoF poses, or the labels file's
-/// 4-DoF targets.
-pub fn learned_pairs(
-    l: &LearnedConfig,
-    dataset: &Dataset,
-    labels: &std::collections::HashMap<PathBuf, Target>,
-    splits: &[String],
-) -> Result<Vec<(PathBuf, Target)>> {
-    let mut out = Vec::new();
-    for split in splits {
-        for f in dataset.split(split) {
-            let path = dataset.image_path(f);
-            let target = match l.is_xyztheta() {
-                true => labels
-                    .get(&path)
-                    .cloned()
-                    .with_context(|| format!("no label for {}", path.display()))?,
-                false => Target::Pose(f.pose),
-            };
-            out.push((path, target));
-        }
-    }
-    Ok(out)
-}
-
 /// Each job's cache stage and key.
 #[derive(Debug, Clone)]
 pub struct Keys {
@@ -277,9 +252,6 @@ pub fn train_config(
         },
     }
 }
-
-/// Cache stage of predictions.
-pub const PREDICT_STAGE: &str = "prediction";
 
 impl Plan {
     /// Every job's key, from the prepared data.
@@ -313,7 +285,7 @@ impl Plan {
                         cache.entry_path(stage, &key)
                     });
                     let config = train_config(suite, *li, *repeat, init_dir.as_deref());
-                    let pairs = learned_pairs(&config, dataset, &labels, splits)?;
+                    let pairs = learned::pairs(&config, dataset, &labels, splits)?;
                     Some((learned::TRAIN_STAGE, learned::train_key(&config, &pairs)))
                 }
                 JobKind::Predict {
@@ -324,9 +296,9 @@ impl Plan {
                 } => {
                     let l = &suite.learned[*li];
                     let (_, train_key) = stage_key[*train].clone().expect("train key");
-                    let pairs = learned_pairs(l, dataset, &labels, std::slice::from_ref(sequence))?;
-                    let key = key_of(&(train_key, pairs, l.batch_size, predict_source_hash()));
-                    Some((PREDICT_STAGE, key))
+                    let test = learned::pairs(l, dataset, &labels, std::slice::from_ref(sequence))?;
+                    let key = learned::predict_key(&train_key, &test, l.batch_size);
+                    Some((learned::PREDICT_STAGE, key))
                 }
                 JobKind::Report => None,
             };
@@ -365,18 +337,4 @@ impl Keys {
             })
             .collect()
     }
-}
-
-/// The source the predictions come from (the evaluation and the loading of models).
-fn predict_source_hash() -> String {
-    blake3::hash(
-        [
-            include_str!("../learned/mod.rs"),
-            include_str!("../eval/mod.rs"),
-        ]
-        .concat()
-        .as_bytes(),
-    )
-    .to_hex()
-    .to_string()
 }

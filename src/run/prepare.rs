@@ -27,13 +27,30 @@ pub const STAGE: &str = "data";
 /// The generators' own source: part of every data key, so that a change to the scenes, the
 /// renderer or the trajectories renders the data again instead of reusing stale images. The
 /// quadrotor scene builds on the atrium's scene code, so its key holds every file; the
-/// atrium's leaves out the two quadrotor-only ones, so that work on seed 002's data does
-/// not render the atrium again.
-const GENERATOR_SOURCE: [(&str, bool); 14] = [
+/// atrium's leaves out the quadrotor-only ones (flag false), so that work on seed 002's data
+/// does not render the atrium again.
+const GENERATOR_SOURCE: [(&str, bool); 31] = [
     (include_str!("../scene/mod.rs"), true),
-    (include_str!("../scene/atrium.rs"), true),
-    (include_str!("../scene/quadrotor.rs"), false),
-    (include_str!("../scene/texture.rs"), true),
+    (include_str!("../scene/atrium/mod.rs"), true),
+    (include_str!("../scene/atrium/build.rs"), true),
+    (include_str!("../scene/atrium/facades/mod.rs"), true),
+    (include_str!("../scene/atrium/facades/openings.rs"), true),
+    (include_str!("../scene/atrium/facades/painter.rs"), true),
+    (include_str!("../scene/atrium/facades/style.rs"), true),
+    (include_str!("../scene/atrium/furniture.rs"), true),
+    (include_str!("../scene/atrium/ground.rs"), true),
+    (include_str!("../scene/atrium/layout.rs"), true),
+    (include_str!("../scene/atrium/people.rs"), true),
+    (include_str!("../scene/quadrotor/mod.rs"), false),
+    (include_str!("../scene/quadrotor/textures.rs"), false),
+    (include_str!("../scene/quadrotor/views.rs"), false),
+    (include_str!("../scene/texture/mod.rs"), true),
+    (include_str!("../scene/texture/canvas.rs"), true),
+    (include_str!("../scene/texture/colour.rs"), true),
+    (include_str!("../scene/texture/decor.rs"), true),
+    (include_str!("../scene/texture/glyphs.rs"), true),
+    (include_str!("../scene/texture/materials.rs"), true),
+    (include_str!("../scene/texture/noise.rs"), true),
     (include_str!("../render/mod.rs"), true),
     (include_str!("../render/post.rs"), true),
     (include_str!("../render/shadow.rs"), true),
