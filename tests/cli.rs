@@ -2,20 +2,10 @@
 //! errors that name the file and line.
 
 use std::path::Path;
-use std::process::Command;
 
-fn bench(args: &[&str], cache: &Path) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args(args)
-        .env("LOCBENCH_CACHE", cache)
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+
+use common::bench;
 
 /// A tiny Cambridge Landmarks scene: 4 training and 2 test images of 32 x 24 pixels.
 fn cambridge_fixture(root: &Path) {

@@ -5,21 +5,15 @@
 use std::path::Path;
 
 use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
-use locbench::geometry::Pose;
-use locbench::learned::EpochRecord;
 use locbench::learned::LossCurve;
 use locbench::learned::Target;
 use locbench::report::document::Report;
 use locbench::report::figures::{self, cdf_steps, share_within, top_view_axes};
 use locbench::report::table::{Cell, Table};
-use nalgebra::{UnitQuaternion, Vector3};
 
-fn pose(x: f64, y: f64, z: f64, yaw_deg: f64) -> Pose {
-    Pose::new(
-        Vector3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_deg.to_radians()),
-    )
-}
+mod common;
+
+use common::{epoch, pose};
 
 /// A method on one training set and sequence: ground truth on a 4 x 3 grid at 1.5 m height
 /// (z up), each estimate shifted by `shift` (x, y) and 5° of yaw; queries whose index is in
@@ -50,28 +44,6 @@ fn run(
         &DEFAULT_THRESHOLDS,
     );
     (r, queries)
-}
-
-fn epoch(epoch: usize, train: f64, val: Option<f64>) -> EpochRecord {
-    EpochRecord {
-        epoch,
-        lr: 1e-3,
-        train_loss: train,
-        train_lp: train,
-        train_lo: 0.0,
-        val_loss: val,
-        val_lp: val,
-        val_lo: val.map(|_| 0.0),
-        val_position_m: val,
-        val_angle_deg: val,
-        train_position_m: 1.0,
-        train_angle_deg: 1.0,
-        prediction_spread: 1.0,
-        s_p: None,
-        s_o: None,
-        seconds: 1.0,
-        images_per_second: 10.0,
-    }
 }
 
 fn losses() -> Vec<LossCurve> {

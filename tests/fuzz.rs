@@ -17,6 +17,10 @@ use locbench::suite::Suite;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+mod common;
+
+use common::{png, write};
+
 fn cases() -> usize {
     std::env::var("LOCBENCH_FUZZ_CASES")
         .ok()
@@ -107,18 +111,6 @@ fn mutate(text: &str, rng: &mut Xoshiro256PlusPlus) -> String {
         }
     }
     t.into_iter().collect()
-}
-
-fn png(path: &Path, width: u32, height: u32) {
-    fs::create_dir_all(path.parent().unwrap()).unwrap();
-    image::GrayImage::from_fn(width, height, |x, y| image::Luma([(x * 7 + y * 13) as u8]))
-        .save(path)
-        .unwrap();
-}
-
-fn write(path: &Path, text: &str) {
-    fs::create_dir_all(path.parent().unwrap()).unwrap();
-    fs::write(path, text).unwrap();
 }
 
 /// Fuzzes the files `targets` (relative to `root`, each with its valid text) of a data set

@@ -2,42 +2,25 @@
 //! SDK's own decoder, and its entity paths, pose counts and positions are those given.
 //! `atrium_sized_recording_time` prints the time `write` takes on an atrium-sized run
 //! (`cargo test --release --test record -- --nocapture`).
+//! The same timing on a real data set: `examples/record_dataset.rs`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use locbench::data::{Camera, Dataset, Frame};
+use locbench::data::{Dataset, Frame};
 use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
+use locbench::geometry::Camera;
 use locbench::geometry::Pose;
-use locbench::learned::{EpochRecord, LossCurve, Target};
+use locbench::learned::{LossCurve, Target};
 use locbench::record::{
     self, BlueprintMode, FRAME, RunRecording, camera_path, error_lines_path, gt_path, image_path,
     method_path, path_part, position_error_path, rotation_error_path,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// An epoch of a loss curve with only its losses set.
-fn epoch(epoch: usize, train: f64, val: Option<f64>) -> EpochRecord {
-    EpochRecord {
-        epoch,
-        lr: 1e-3,
-        train_loss: train,
-        train_lp: train,
-        train_lo: 0.0,
-        val_loss: val,
-        val_lp: val,
-        val_lo: val.map(|_| 0.0),
-        val_position_m: None,
-        val_angle_deg: None,
-        train_position_m: 1.0,
-        train_angle_deg: 1.0,
-        prediction_spread: 1.0,
-        s_p: None,
-        s_o: None,
-        seconds: 1.0,
-        images_per_second: 10.0,
-    }
-}
+mod common;
+
+use common::epoch;
 
 fn write_rgb(path: &Path, w: u32, h: u32, seed: u32) {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
@@ -575,86 +558,6 @@ fn atrium_sized_recording_time() {
         );
         assert_eq!(dec.points("world/pnp-SURF/Real/low").len(), 198 - 2);
         assert_eq!(s.images, if width.is_some() { 343 } else { 0 });
-    }
-}
-
-/// The same on a real data set when `LOCBENCH_RECORD_DATA` names its root (a locbench
-/// manifest, e.g. a generated atrium under `cache/data/`): scene from 40 training depth
-/// images, 10 fake methods on the `medium` and `low` splits, images at 160 px or none.
-/// With `LOCBENCH_RECORD_OUT` set, the recordings are kept in that folder to open.
-#[test]
-fn dataset_recording_time() {
-    let Some(root) = std::env::var_os("LOCBENCH_RECORD_DATA") else {
-        println!("LOCBENCH_RECORD_DATA not set: skipped");
-        return;
-    };
-    let ds = locbench::data::manifest::read(Path::new(&root)).unwrap();
-    let train_split = ["real", "train"]
-        .into_iter()
-        .find(|s| ds.split(s).next().is_some())
-        .unwrap();
-    let train: Vec<&Frame> = ds.split(train_split).collect();
-    let training: Vec<Pose> = train.iter().map(|f| f.pose).collect();
-    let sequences: Vec<String> = ["medium", "low"]
-        .iter()
-        .map(|s| s.to_string())
-        .filter(|s| ds.split(s).next().is_some())
-        .collect();
-    let t = Instant::now();
-    let every = (train.len() / 40).max(1);
-    let some: Vec<&Frame> = train.iter().step_by(every).copied().collect();
-    let scene = record::scene_from_depth(&ds, &some, 20_000, 1).unwrap();
-    let scene_s = t.elapsed().as_secs_f64();
-    let mut methods = Vec::new();
-    for seq in &sequences {
-        for k in 0..5 {
-            let name = format!("{}/SURF", ["a", "b", "c", "d", "e"][k]);
-            methods.push(result(
-                &name,
-                Family::Classical,
-                "Real",
-                seq,
-                six_dof(&ds, seq, 0.3 * k as f64, &[k, 7]),
-            ));
-            methods.push(result(
-                &format!("net{k}"),
-                Family::Learned,
-                "Real",
-                seq,
-                six_dof(&ds, seq, 2.0, &[]),
-            ));
-        }
-    }
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = std::env::var_os("LOCBENCH_RECORD_OUT")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| tmp.path().to_path_buf());
-    for width in [None, Some(160)] {
-        let out = dir.join(format!("{}-{}.rrd", ds.name, width.unwrap_or(0)));
-        let s = record::write(
-            &out,
-            &RunRecording {
-                suite: "data",
-                dataset: &ds,
-                training: &training,
-                sequences: &sequences,
-                methods: &methods,
-                losses: &[],
-                scene: scene.as_ref(),
-                image_width: width,
-                z_up: true,
-                blueprint: BlueprintMode::Active,
-            },
-        )
-        .unwrap();
-        println!(
-            "{}: images {width:?}: write {:.3} s, {:.2} MB, {} images; scene from depth {:.3} s",
-            ds.name,
-            s.seconds,
-            s.bytes as f64 / 1e6,
-            s.images,
-            scene_s
-        );
     }
 }
 

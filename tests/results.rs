@@ -10,11 +10,13 @@ use locbench::eval::results::{FORMAT, Machine, Results};
 use locbench::eval::{
     DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, summarize,
 };
-use locbench::geometry::Pose;
 use locbench::learned::Target;
 use locbench::stats::{mean, median, percentile};
 use locbench::suite::Suite;
-use nalgebra::{UnitQuaternion, Vector3};
+
+mod common;
+
+use common::pose;
 
 const INF: f64 = f64::INFINITY;
 
@@ -103,31 +105,29 @@ fn no_queries_give_undefined_statistics() {
     assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0, 5.0], 90.0), Some(4.6));
 }
 
-fn pose(x: f64, yaw_deg: f64) -> Pose {
-    Pose::new(
-        Vector3::new(x, 0.0, 0.0),
-        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_deg.to_radians()),
-    )
-}
-
 #[test]
 fn query_results_measure_errors_and_failures() {
     let q = QueryResult::new(
         "a.png".into(),
-        Target::Pose(pose(0.0, 0.0)),
-        Some(Target::Pose(pose(3.0, 10.0))),
+        Target::Pose(pose(0.0, 0.0, 0.0, 0.0)),
+        Some(Target::Pose(pose(3.0, 0.0, 0.0, 10.0))),
         false,
     );
     assert!(close(q.position_error_m, 3.0));
     assert!((q.rotation_error_deg - 10.0).abs() < 1e-9);
     assert!(q.localized && !q.fallback);
-    let f = QueryResult::new("b.png".into(), Target::Pose(pose(0.0, 0.0)), None, false);
+    let f = QueryResult::new(
+        "b.png".into(),
+        Target::Pose(pose(0.0, 0.0, 0.0, 0.0)),
+        None,
+        false,
+    );
     assert_eq!((f.position_error_m, f.rotation_error_deg), (INF, INF));
     assert!(!f.localized);
     let fb = QueryResult::new(
         "c.png".into(),
-        Target::Pose(pose(0.0, 0.0)),
-        Some(Target::Pose(pose(1.0, 0.0))),
+        Target::Pose(pose(0.0, 0.0, 0.0, 0.0)),
+        Some(Target::Pose(pose(1.0, 0.0, 0.0, 0.0))),
         true,
     );
     assert!(!fb.localized && fb.fallback && close(fb.position_error_m, 1.0));
@@ -167,8 +167,8 @@ fn row(method: &str, family: Family, seq: &str, errors: &[Option<(f64, f64)>]) -
         .map(|(i, e)| {
             QueryResult::new(
                 format!("q{i}.png"),
-                Target::Pose(pose(0.0, 0.0)),
-                e.map(|(p, r)| Target::Pose(pose(p, r))),
+                Target::Pose(pose(0.0, 0.0, 0.0, 0.0)),
+                e.map(|(p, r)| Target::Pose(pose(p, 0.0, 0.0, r))),
                 false,
             )
         })

@@ -9,19 +9,9 @@ use std::process::Command;
 use locbench::run::plan::{JobKind, Plan};
 use locbench::suite::Suite;
 
-fn bench(args: &[&str], cache: &Path) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args(args)
-        .env("LOCBENCH_CACHE", cache)
-        .env_remove("LOCBENCH_KINGS_COLLEGE")
-        .output()
-        .unwrap();
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+
+use common::bench;
 
 fn suite_file(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
