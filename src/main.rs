@@ -6,12 +6,9 @@ use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use locbench::cache::Cache;
-use locbench::data::export::export_manifest;
 use locbench::data::import::{Format, ImportOptions, import};
-use locbench::eval::compare::Tolerances;
 use locbench::run::command::{
-    After, accept, compare_files, prepare_reporting, print_plan, print_table1, report_and_compare,
-    run_suite,
+    AfterRun, ToleranceFlags, accept, compare_files, export, generate, merge, print_plan, run_suite,
 };
 use locbench::run::shard;
 use locbench::suite::Suite;
@@ -38,7 +35,7 @@ enum Command {
         suite: PathBuf,
         /// Run share I of N of the jobs (`--shard 2/4`) and write their outputs to
         /// `<reports>/<suite>/shards/`; `bench merge` makes the report from all shards.
-        #[arg(long, value_parser = parse_shard)]
+        #[arg(long, value_parser = shard::parse)]
         shard: Option<(usize, usize)>,
         /// Jobs run side by side (default: the number of cores).
         #[arg(long)]
@@ -118,93 +115,16 @@ enum DataCommand {
     },
 }
 
-/// What happens after a run's report: a comparison against a baseline, acceptance.
-#[derive(clap::Args, Clone)]
-struct AfterRun {
-    /// Compare the results against this baseline afterwards (exit 2 on a regression,
-    /// 3 when not comparable).
-    #[arg(long)]
-    baseline: Option<PathBuf>,
-    /// Copy the results to `<baselines>/<suite>.json` afterwards.
-    #[arg(long)]
-    accept: bool,
-    /// Where `--accept` writes baselines.
-    #[arg(long, default_value = "baselines")]
-    baselines: PathBuf,
-    #[command(flatten)]
-    tolerances: ToleranceFlags,
-}
-
-fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {
-    let (i, n) = text
-        .split_once('/')
-        .ok_or_else(|| format!("expected I/N such as 1/4, got {text:?}"))?;
-    let parse = |s: &str| s.trim().parse::<usize>().map_err(|e| format!("{s:?}: {e}"));
-    let (i, n) = (parse(i)?, parse(n)?);
-    if n == 0 || i == 0 || i > n {
-        return Err(format!("shard {i}/{n}: I must be in 1..=N"));
-    }
-    Ok((i, n))
-}
-
-/// Overrides of the suite's (or the default) comparison tolerances.
-#[derive(clap::Args, Clone, Copy, Default)]
-struct ToleranceFlags {
-    /// Relative tolerance on median errors (default 0.05 = 5%).
-    #[arg(long)]
-    tol_relative: Option<f64>,
-    /// Absolute floor on the median position error tolerance, metres (default 0.01).
-    #[arg(long)]
-    tol_position_m: Option<f64>,
-    /// Absolute floor on the median rotation error tolerance, degrees (default 0.1).
-    #[arg(long)]
-    tol_rotation_deg: Option<f64>,
-    /// Tolerance on the within-(0.5 m, 5°) share, percentage points (default 1).
-    #[arg(long)]
-    tol_fraction_pp: Option<f64>,
-    /// Family-wise confidence of the tests (default 0.95).
-    #[arg(long)]
-    confidence: Option<f64>,
-}
-
-impl ToleranceFlags {
-    fn apply(self, base: Option<Tolerances>) -> Tolerances {
-        let mut t = base.unwrap_or_default();
-        t.relative = self.tol_relative.unwrap_or(t.relative);
-        t.position_m = self.tol_position_m.unwrap_or(t.position_m);
-        t.rotation_deg = self.tol_rotation_deg.unwrap_or(t.rotation_deg);
-        t.fraction_pp = self.tol_fraction_pp.unwrap_or(t.fraction_pp);
-        t.confidence = self.confidence.unwrap_or(t.confidence);
-        t
-    }
-}
-
 #[derive(Clone, Copy, ValueEnum)]
 enum ExportFormat {
     Manifest,
 }
 
-impl AfterRun {
-    /// The comparison and acceptance this run asks for, the suite's tolerances under the
-    /// flags'.
-    fn resolve(&self, suite: &Suite) -> After {
-        After {
-            baseline: self.baseline.clone(),
-            accept_into: self.accept.then(|| self.baselines.clone()),
-            tolerances: self.tolerances.apply(suite.compare),
-        }
-    }
-}
-
 fn main() {
-    let cli = Cli::parse();
-    match run(cli) {
-        Ok(code) => std::process::exit(code),
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::exit(1);
-        }
-    }
+    std::process::exit(run(Cli::parse()).unwrap_or_else(|e| {
+        eprintln!("error: {e:#}");
+        1
+    }));
 }
 
 /// The exit status: 0, or a comparison's (see `Verdict::exit_code`).
@@ -212,9 +132,7 @@ fn run(cli: Cli) -> Result<i32> {
     let cache = Cache::from_env();
     match cli.command {
         Command::Data(DataCommand::Generate { suite }) => {
-            let suite = Suite::load(&suite)?;
-            let data = prepare_reporting(&suite, &cache, cli.quiet)?;
-            print_table1(&suite, &data);
+            generate(&Suite::load(&suite)?, &cache, cli.quiet)?
         }
         Command::Run {
             suite,
@@ -225,16 +143,9 @@ fn run(cli: Cli) -> Result<i32> {
             after,
         } => {
             let mut suite = Suite::load(&suite)?;
-            if let Some(n) = repeats {
-                anyhow::ensure!(n > 0, "--repeats must be at least 1");
-                for l in &mut suite.learned {
-                    l.repeats = n;
-                }
-            }
-            let workers =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            suite.set_repeats(repeats)?;
             let after = after.resolve(&suite);
-            return run_suite(&suite, &cache, &reports, shard, workers, cli.quiet, &after);
+            return run_suite(&suite, &cache, &reports, shard, jobs, cli.quiet, &after);
         }
         Command::Merge {
             suite,
@@ -242,10 +153,7 @@ fn run(cli: Cli) -> Result<i32> {
             after,
         } => {
             let suite = Suite::load(&suite)?;
-            let out = reports.join(&suite.name);
-            let outcome = shard::merge(&out, &suite)?;
-            let data = prepare_reporting(&suite, &cache, cli.quiet)?;
-            return report_and_compare(&suite, &data, &outcome, &out, &after.resolve(&suite));
+            return merge(&suite, &reports, &cache, cli.quiet, &after.resolve(&suite));
         }
         Command::Plan { suite } => print_plan(&Suite::load(&suite)?, &cache)?,
         Command::Compare {
@@ -255,12 +163,11 @@ fn run(cli: Cli) -> Result<i32> {
             across_suites,
             tolerances,
         } => {
-            let suite_tol = match suite {
-                Some(s) => Suite::load(&s)?.compare,
-                None => None,
-            };
-            let tol = tolerances.apply(suite_tol);
-            return compare_files(&baseline, &new, &tol, across_suites);
+            let suite_tol = suite
+                .map(|s| Suite::load(&s))
+                .transpose()?
+                .and_then(|s| s.compare);
+            return compare_files(&baseline, &new, &tolerances.apply(suite_tol), across_suites);
         }
         Command::Accept { results, baselines } => {
             let to = accept(&results, &baselines)?;
@@ -274,28 +181,23 @@ fn run(cli: Cli) -> Result<i32> {
             format,
             path,
             focal,
-        }) => {
-            let dataset = import(format, &path, &ImportOptions { focal })?;
-            print!("{}", dataset.summary());
-        }
+        }) => print!(
+            "{}",
+            import(format, &path, &ImportOptions { focal })?.summary()
+        ),
         Command::Data(DataCommand::Export {
             source,
             to: ExportFormat::Manifest,
             out,
             format,
             focal,
-        }) => {
-            let dataset = match format {
-                Some(format) => import(format, &source, &ImportOptions { focal })?,
-                None => prepare_reporting(&Suite::load(&source)?, &cache, cli.quiet)?.dataset,
-            };
-            export_manifest(&dataset, &out)?;
-            println!(
-                "wrote {} images as manifest v1 to {}",
-                dataset.frames.len(),
-                out.display()
-            );
-        }
+        }) => export(
+            &source,
+            format.map(|f| (f, ImportOptions { focal })),
+            &out,
+            &cache,
+            cli.quiet,
+        )?,
     }
     Ok(0)
 }

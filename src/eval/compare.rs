@@ -66,6 +66,19 @@ impl Default for Tolerances {
 }
 
 impl Tolerances {
+    /// These tolerances with those of `[relative, position_m, rotation_deg, fraction_pp]` and
+    /// the confidence that are given replaced (the command line's overrides).
+    pub fn overridden(self, flags: [Option<f64>; 4], confidence: Option<f64>) -> Self {
+        let [relative, position_m, rotation_deg, fraction_pp] = flags;
+        Tolerances {
+            relative: relative.unwrap_or(self.relative),
+            position_m: position_m.unwrap_or(self.position_m),
+            rotation_deg: rotation_deg.unwrap_or(self.rotation_deg),
+            fraction_pp: fraction_pp.unwrap_or(self.fraction_pp),
+            confidence: confidence.unwrap_or(self.confidence),
+        }
+    }
+
     /// Refuses values that cannot be meant, naming the field.
     pub fn check(&self) -> anyhow::Result<()> {
         anyhow::ensure!(

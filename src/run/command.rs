@@ -12,6 +12,7 @@ use super::plan::{Plan, Status};
 use super::prepare::{PreparedData, STAGE, data_key, prepare};
 use super::{Outcome, run_jobs};
 use crate::cache::{Cache, Origin};
+use crate::data::import::{Format, ImportOptions};
 use crate::eval::compare::{self, Tolerances, Verdict};
 use crate::eval::results::{NotComparable, Results};
 use crate::suite::Suite;
@@ -86,10 +87,12 @@ pub fn run_suite(
     cache: &Cache,
     reports: &Path,
     shard: Option<(usize, usize)>,
-    workers: usize,
+    jobs: Option<usize>,
     quiet: bool,
     after: &After,
 ) -> Result<i32> {
+    let workers =
+        jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let stale = cache.remove_stale()?;
     if stale > 0 {
         eprintln!("removed {stale} temporary folders that killed runs left in the cache");
@@ -213,4 +216,112 @@ pub fn accept(path: &Path, baselines: &Path) -> Result<PathBuf> {
     let to = baselines.join(format!("{}.json", r.suite));
     crate::io::write_atomic(&to, text.as_bytes())?;
     Ok(to)
+}
+
+/// `bench data export`: the data set of a suite (`source` a suite file) or of a user's
+/// folder (`import` its format and options) written as manifest v1 to `out`.
+pub fn export(
+    source: &Path,
+    import: Option<(Format, ImportOptions)>,
+    out: &Path,
+    cache: &Cache,
+    quiet: bool,
+) -> Result<()> {
+    let dataset = match import {
+        Some((format, options)) => crate::data::import::import(format, source, &options)?,
+        None => prepare_reporting(&Suite::load(source)?, cache, quiet)?.dataset,
+    };
+    crate::data::export::export_manifest(&dataset, out)?;
+    println!(
+        "wrote {} images as manifest v1 to {}",
+        dataset.frames.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `bench data generate`: the suite's data, then Table 1.
+pub fn generate(suite: &Suite, cache: &Cache, quiet: bool) -> Result<()> {
+    let data = prepare_reporting(suite, cache, quiet)?;
+    print_table1(suite, &data);
+    Ok(())
+}
+
+/// `bench merge`: the outcomes of a sharded run's shard files, reported and compared.
+pub fn merge(
+    suite: &Suite,
+    reports: &Path,
+    cache: &Cache,
+    quiet: bool,
+    after: &After,
+) -> Result<i32> {
+    let out = reports.join(&suite.name);
+    let outcome = super::shard::merge(&out, suite)?;
+    let data = prepare_reporting(suite, cache, quiet)?;
+    report_and_compare(suite, &data, &outcome, &out, after)
+}
+
+// The options of `bench run`, `merge` and `compare` that this module resolves: clap derives
+// them here so that main stays definitions and dispatch.
+
+/// What happens after a run's report: a comparison against a baseline, acceptance.
+#[derive(clap::Args, Clone)]
+pub struct AfterRun {
+    /// Compare the results against this baseline afterwards (exit 2 on a regression,
+    /// 3 when not comparable).
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
+    /// Copy the results to `<baselines>/<suite>.json` afterwards.
+    #[arg(long)]
+    pub accept: bool,
+    /// Where `--accept` writes baselines.
+    #[arg(long, default_value = "baselines")]
+    pub baselines: PathBuf,
+    #[command(flatten)]
+    pub tolerances: ToleranceFlags,
+}
+
+/// Overrides of the suite's (or the default) comparison tolerances.
+#[derive(clap::Args, Clone, Copy, Default)]
+pub struct ToleranceFlags {
+    /// Relative tolerance on median errors (default 0.05 = 5%).
+    #[arg(long)]
+    pub tol_relative: Option<f64>,
+    /// Absolute floor on the median position error tolerance, metres (default 0.01).
+    #[arg(long)]
+    pub tol_position_m: Option<f64>,
+    /// Absolute floor on the median rotation error tolerance, degrees (default 0.1).
+    #[arg(long)]
+    pub tol_rotation_deg: Option<f64>,
+    /// Tolerance on the within-(0.5 m, 5°) share, percentage points (default 1).
+    #[arg(long)]
+    pub tol_fraction_pp: Option<f64>,
+    /// Family-wise confidence of the tests (default 0.95).
+    #[arg(long)]
+    pub confidence: Option<f64>,
+}
+
+impl ToleranceFlags {
+    pub fn apply(self, base: Option<Tolerances>) -> Tolerances {
+        let s = self;
+        let flags = [
+            s.tol_relative,
+            s.tol_position_m,
+            s.tol_rotation_deg,
+            s.tol_fraction_pp,
+        ];
+        base.unwrap_or_default().overridden(flags, s.confidence)
+    }
+}
+
+impl AfterRun {
+    /// The comparison and acceptance this run asks for, the suite's tolerances under the
+    /// flags'.
+    pub fn resolve(&self, suite: &Suite) -> After {
+        After {
+            baseline: self.baseline.clone(),
+            accept_into: self.accept.then(|| self.baselines.clone()),
+            tolerances: self.tolerances.apply(suite.compare),
+        }
+    }
 }

@@ -28,6 +28,19 @@ fn dir(out: &Path) -> PathBuf {
     out.join("shards")
 }
 
+/// A `--shard I/N` argument: share I (from 1) of N.
+pub fn parse(text: &str) -> std::result::Result<(usize, usize), String> {
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("expected I/N such as 1/4, got {text:?}"))?;
+    let parse = |s: &str| s.trim().parse::<usize>().map_err(|e| format!("{s:?}: {e}"));
+    let (i, n) = (parse(i)?, parse(n)?);
+    if n == 0 || i == 0 || i > n {
+        return Err(format!("shard {i}/{n}: I must be in 1..=N"));
+    }
+    Ok((i, n))
+}
+
 /// Writes `<out>/shards/shard-I-of-N.json` atomically; returns its path.
 pub fn write(
     out: &Path,

@@ -128,6 +128,16 @@ impl TrainingSet {
 }
 
 impl Suite {
+    /// Trains every learned regressor `n` times when given (`bench run --repeats`).
+    pub fn set_repeats(&mut self, n: Option<usize>) -> anyhow::Result<()> {
+        let Some(n) = n else { return Ok(()) };
+        anyhow::ensure!(n > 0, "--repeats must be at least 1");
+        for l in &mut self.learned {
+            l.repeats = n;
+        }
+        Ok(())
+    }
+
     pub fn load(path: &Path) -> Result<Suite> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading suite {}", path.display()))?;
