@@ -6,9 +6,10 @@ use std::path::Path;
 use std::process::Command;
 
 use locbench::eval::compare::{Tolerances, error_regressed, fraction_regressed};
+use locbench::eval::compare::{Verdict, compare};
 use locbench::eval::results::{FORMAT, Machine, Results};
 use locbench::eval::{
-    DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult, RepeatFigures, summarize,
+    DEFAULT_THRESHOLDS, Family, MatchingCounts, MethodResult, QueryResult, RepeatFigures, summarize,
 };
 use locbench::learned::Target;
 use locbench::stats::{mean, median, percentile};
@@ -267,6 +268,67 @@ fn results_round_trip_through_json_with_infinite_values() {
     let other = r.to_json().replace("\"format\": 1", "\"format\": 2");
     let e = Results::from_json(&other).unwrap_err();
     assert!(format!("{e:#}").contains("not comparable"), "{e:#}");
+}
+
+/// Table 3's figures travel in results.json, and `bench compare` catches fewer inliers (beyond
+/// 5%, at least half an inlier) as a regression and shows moved matches as a change; the
+/// figures of two pose methods of one feature type count once.
+#[test]
+fn compare_tracks_table3_matches_and_inliers() {
+    let with = |matches_avg: f64, inliers_avg: f64| {
+        let counts = MatchingCounts {
+            matches_max: 200,
+            matches_avg,
+            inliers_max: 90,
+            inliers_avg,
+        };
+        let mut a = classical(1.0, 1.0);
+        a.matching = Some(counts);
+        let mut b = classical(1.0, 1.0);
+        b.method = "retrieval/SIFT".into();
+        b.matching = Some(counts);
+        results("h", vec![a, b])
+    };
+    let base = with(150.0, 40.0);
+    let json = base.to_json();
+    assert!(json.contains("\"inliers_avg\": 40.0"), "{json}");
+    assert_eq!(Results::from_json(&json).unwrap(), base);
+    let tol = Tolerances::default();
+    let same = compare(&base, &with(150.0, 40.0), &tol, false);
+    assert_eq!(same.verdict, Verdict::Pass, "{}", same.text);
+    assert_eq!(
+        same.text.matches("| SIFT | Real | medium |").count(),
+        1,
+        "{}",
+        same.text
+    );
+    // 40 -> 38.5 is 3.75% fewer: within the 5% tolerance.
+    let close = compare(&base, &with(150.0, 38.5), &tol, false);
+    assert_eq!(close.verdict, Verdict::Pass, "{}", close.text);
+    let fewer = compare(&base, &with(150.0, 37.0), &tol, false);
+    assert_eq!(fewer.verdict, Verdict::Regressed, "{}", fewer.text);
+    assert!(
+        fewer
+            .text
+            .contains("40.0 → 37.0 | REGRESSED (fewer inliers)"),
+        "{}",
+        fewer.text
+    );
+    // More inliers is no regression; matches that moved are shown as a change.
+    let moved = compare(&base, &with(120.0, 45.0), &tol, false);
+    assert_eq!(moved.verdict, Verdict::Pass, "{}", moved.text);
+    assert!(
+        moved
+            .text
+            .contains("150.0 → 120.0 | 40.0 → 45.0 | ok (matches changed)"),
+        "{}",
+        moved.text
+    );
+    // A baseline from before the figures compares as before.
+    let mut old = base.clone();
+    old.methods.iter_mut().for_each(|m| m.matching = None);
+    let r = compare(&old, &with(150.0, 10.0), &tol, false);
+    assert_eq!(r.verdict, Verdict::Pass, "{}", r.text);
 }
 
 #[test]

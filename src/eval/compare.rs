@@ -29,7 +29,7 @@ use super::significance::{
     TwoSample, holm, mcnemar_fewer, paired_bootstrap_interval, pooled_t_greater,
     signed_rank_greater,
 };
-use super::{Family, MethodResult, RepeatFigures};
+use super::{Family, MatchingCounts, MethodResult, RepeatFigures};
 use crate::stats::median;
 
 /// How large a change must be to count as a regression, and at what confidence. A median
@@ -653,6 +653,9 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
         )
         .unwrap();
     }
+    let (matching, fewer_inliers) = compare_matching(base, new, tol);
+    text += &matching;
+    regressed |= fewer_inliers;
     for n in &notes {
         writeln!(text, "note: {n}").unwrap();
     }
@@ -670,4 +673,52 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
         Verdict::Pass
     };
     Comparison { verdict, text }
+}
+
+/// Seed 001's Table 3 figures of the classical runs on both sides, one line per feature
+/// type, training set and sequence (its pose methods share them): fewer average inliers
+/// than the baseline beyond the tolerance (relative, at least half an inlier) is a
+/// regression; average matches that moved beyond it either way are shown as a change.
+/// Returns the table (empty when neither side has the figures) and whether inliers fell.
+fn compare_matching(base: &Results, new: &Results, tol: &Tolerances) -> (String, bool) {
+    let of = |r: &Results| {
+        let mut rows: Vec<((String, String, String), MatchingCounts)> = Vec::new();
+        for m in &r.methods {
+            let feature = m.method.rsplit('/').next().unwrap_or(&m.method).to_string();
+            let key = (feature, m.training_set.clone(), m.sequence.clone());
+            if let Some(c) = m.matching
+                && !rows.iter().any(|(k, _)| *k == key)
+            {
+                rows.push((key, c));
+            }
+        }
+        rows
+    };
+    let (b, n) = (of(base), of(new));
+    let mut text = String::new();
+    let mut fewer = false;
+    let beyond = |base: f64, new: f64| (new - base).abs() > (tol.relative * base).max(0.5);
+    for (key, cb) in &b {
+        let Some((_, cn)) = n.iter().find(|(k, _)| k == key) else {
+            continue;
+        };
+        if text.is_empty() {
+            text += "\nmatching (Table 3, averages over query and retrieved image pairs):\n\n| features | training set | sequence | matches avg (base → new) | inliers avg | status |\n|---|---|---|---|---|---|\n";
+        }
+        let lost = cn.inliers_avg < cb.inliers_avg && beyond(cb.inliers_avg, cn.inliers_avg);
+        let moved = beyond(cb.matches_avg, cn.matches_avg);
+        fewer |= lost;
+        let status = match (lost, moved) {
+            (true, _) => "REGRESSED (fewer inliers)",
+            (false, true) => "ok (matches changed)",
+            (false, false) => "ok",
+        };
+        writeln!(
+            text,
+            "| {} | {} | {} | {:.1} → {:.1} | {:.1} → {:.1} | {status} |",
+            key.0, key.1, key.2, cb.matches_avg, cn.matches_avg, cb.inliers_avg, cn.inliers_avg
+        )
+        .unwrap();
+    }
+    (text, fewer)
 }

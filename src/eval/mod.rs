@@ -227,6 +227,44 @@ pub struct MethodResult {
     /// Learned: the median errors over `mean-pose`'s on the same set and sequence.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean_pose_ratio: Option<MeanPoseRatio>,
+    /// Classical: seed 001's Table 3 figures of the run the pose came from (shared by the
+    /// pose methods of one feature type, training set and sequence).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matching: Option<MatchingCounts>,
+}
+
+/// Ratio-test matches and RANSAC inliers between each query and its retrieved training
+/// images (seed 001's Table 3): the largest and the average over all (query, retrieved
+/// image) pairs of a classical run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MatchingCounts {
+    pub matches_max: usize,
+    pub matches_avg: f64,
+    pub inliers_max: usize,
+    pub inliers_avg: f64,
+}
+
+impl MatchingCounts {
+    pub fn of(run: &ClassicalRun) -> Self {
+        let matches: Vec<usize> = run
+            .queries
+            .iter()
+            .flat_map(|q| q.matches.iter().copied())
+            .collect();
+        let inliers: Vec<usize> = run
+            .queries
+            .iter()
+            .flat_map(|q| q.inliers.iter().copied())
+            .collect();
+        let avg = |v: &[usize]| v.iter().sum::<usize>() as f64 / v.len().max(1) as f64;
+        MatchingCounts {
+            matches_max: matches.iter().copied().max().unwrap_or(0),
+            matches_avg: avg(&matches),
+            inliers_max: inliers.iter().copied().max().unwrap_or(0),
+            inliers_avg: avg(&inliers),
+        }
+    }
 }
 
 /// A learned row against predicting the mean pose: its median errors over mean-pose's (1:
@@ -388,6 +426,7 @@ impl MethodResult {
             repeats: Vec::new(),
             repeat_spread: None,
             mean_pose_ratio: None,
+            matching: None,
         }
     }
 

@@ -34,14 +34,16 @@
 //!       "repeats": [ { "seed": 0, "median_position_m": 7.4, "median_rotation_deg": 13.4,
 //!                      "mean_position_m": 8.1, "mean_rotation_deg": 20.2, "within": 0.0 }, … ],
 //!       "repeat_spread": { "repeats": 3, "median_position_m": { "mean": 8.4, "sd": 1.0 }, … },
-//!       "mean_pose_ratio": { "position": 0.55, "rotation": 0.15, "not_learned": false }
+//!       "mean_pose_ratio": { "position": 0.55, "rotation": 0.15, "not_learned": false },
+//!       // classical rows: seed 001's Table 3 figures of the run (see eval::MatchingCounts)
+//!       "matching": { "matches_max": 412, "matches_avg": 150.2, "inliers_max": 96, "inliers_avg": 40.1 }
 //!     }
 //!   ]
 //! }
 //! ```
 //!
 //! Fields added since the first format-1 files (`errors`, `repeats`, `repeat_spread`,
-//! `mean_pose_ratio`, `simd`, `threads`) are optional, so older files still read.
+//! `mean_pose_ratio`, `matching`, `simd`, `threads`) are optional, so older files still read.
 //!
 //! Errors are metres and degrees. JSON has no infinity: an infinite statistic (a failed query
 //! counts as an infinite error, so a mean over all queries with one failure is infinite) is

@@ -1,39 +1,9 @@
 //! Seed 001's Table 3: ratio-test matches and RANSAC inliers (max, avg) between each query
 //! and its retrieved training images, per sequence and feature type.
 
-use serde::Serialize;
-
 use crate::classical::pipeline::ClassicalRun;
+use crate::eval::MatchingCounts;
 use crate::report::table::{Cell, Table};
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Counts {
-    pub matches_max: usize,
-    pub matches_avg: f64,
-    pub inliers_max: usize,
-    pub inliers_avg: f64,
-}
-
-/// Over all (query, retrieved image) pairs of a run.
-pub fn counts(run: &ClassicalRun) -> Counts {
-    let matches: Vec<usize> = run
-        .queries
-        .iter()
-        .flat_map(|q| q.matches.iter().copied())
-        .collect();
-    let inliers: Vec<usize> = run
-        .queries
-        .iter()
-        .flat_map(|q| q.inliers.iter().copied())
-        .collect();
-    let avg = |v: &[usize]| v.iter().sum::<usize>() as f64 / v.len().max(1) as f64;
-    Counts {
-        matches_max: matches.iter().copied().max().unwrap_or(0),
-        matches_avg: avg(&matches),
-        inliers_max: inliers.iter().copied().max().unwrap_or(0),
-        inliers_avg: avg(&inliers),
-    }
-}
 
 /// Rows: feature types; columns: per sequence, matches and inliers (max, avg). `runs` are
 /// those of one training set.
@@ -62,7 +32,7 @@ pub fn build(runs: &[&ClassicalRun], sequences: &[String]) -> Table {
                 .find(|r| r.feature == feature && &r.sequence == seq)
             {
                 Some(run) => {
-                    let c = counts(run);
+                    let c = MatchingCounts::of(run);
                     cells.extend([
                         Cell::new(c.matches_max.to_string()),
                         Cell::new(format!("{:.1}", c.matches_avg)),

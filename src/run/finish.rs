@@ -12,8 +12,8 @@ use crate::classical::{self, pipeline::ClassicalRun};
 use crate::data::Frame;
 use crate::eval::results::{self, Results};
 use crate::eval::{
-    DEFAULT_THRESHOLDS, Family, MeanPoseRatio, MethodResult, QueryResult, RepeatFigures,
-    classical_queries, reference,
+    DEFAULT_THRESHOLDS, Family, MatchingCounts, MeanPoseRatio, MethodResult, QueryResult,
+    RepeatFigures, classical_queries, reference,
 };
 use crate::geometry::Pose;
 use crate::learned;
@@ -73,6 +73,7 @@ pub fn evaluate(suite: &Suite, data: &PreparedData, outcome: &Outcome) -> Result
                 &DEFAULT_THRESHOLDS,
             );
             r.inference_ms_per_image = (!run.queries.is_empty()).then_some(ms);
+            r.matching = Some(MatchingCounts::of(run));
             evaluated.push((r, queries));
         }
     }
