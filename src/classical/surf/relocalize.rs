@@ -25,9 +25,11 @@ pub(super) fn relocalize_all(image: &image::GrayImage, kps: &mut [SurfKeypoint])
 /// offset. None when the smoothing window leaves the image or the climb leaves a window of
 /// `max(3, ceil(sigma) + 2)` pixels around the start.
 ///
-/// Why: the box filters' determinant is not rotation covariant, so its peaks move under an
-/// in-plane rotation by up to several pixels for large keypoints (see the module doc); the
-/// Gaussian determinant is.
+/// Why: the box filters' determinant is not rotation covariant. Climbed at corresponding
+/// filter sizes from exactly corresponding points of an image and its rotation by 30 degrees,
+/// its two peaks lay a median 0.75 px apart at sizes below 20, 2.0 px at 20-30 and 3.7 px at
+/// 30-45 (0.01 px under a rotation by 90 degrees; measured with Bay et al.'s normalization,
+/// before the detector followed the reference). The Gaussian determinant is covariant.
 fn relocalize(image: &image::GrayImage, x: f64, y: f64, size: f64) -> Option<(f64, f64)> {
     let sigma = 1.2 * size / 9.0;
     let radius = (3.0 * sigma).ceil() as isize;
