@@ -11,53 +11,15 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use locbench::data::{Dataset, Frame};
-use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
+use locbench::data::Frame;
+use locbench::eval::Family;
 use locbench::geometry::Pose;
-use locbench::learned::Target;
 use locbench::record::{self, BlueprintMode, RunRecording};
-use nalgebra::Vector3;
 
-/// Per-query results of a 6-DoF method on `seq`: estimate = truth moved by `shift` metres,
-/// none for the queries in `missing` (as in `tests/record.rs`).
-fn six_dof(ds: &Dataset, seq: &str, shift: f64, missing: &[usize]) -> Vec<QueryResult> {
-    ds.split(seq)
-        .enumerate()
-        .map(|(i, f)| {
-            let est = (!missing.contains(&i)).then(|| {
-                let mut p = f.pose;
-                p.position += Vector3::new(shift, -0.5 * shift, 0.1 * i as f64);
-                Target::Pose(p)
-            });
-            QueryResult::new(
-                f.image.to_string_lossy().into_owned(),
-                Target::Pose(f.pose),
-                est,
-                false,
-            )
-        })
-        .collect()
-}
+#[path = "../tests/common/fake_results.rs"]
+mod fake_results;
 
-fn result(
-    m: &str,
-    family: Family,
-    t: &str,
-    s: &str,
-    q: Vec<QueryResult>,
-) -> (MethodResult, Vec<QueryResult>) {
-    (
-        MethodResult::new(
-            m.into(),
-            family,
-            t.into(),
-            s.into(),
-            &q,
-            &DEFAULT_THRESHOLDS,
-        ),
-        q,
-    )
-}
+use fake_results::{result, six_dof};
 
 fn main() {
     let mut args = std::env::args_os().skip(1);

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use locbench::data::{Dataset, Frame};
-use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
+use locbench::eval::{Family, QueryResult};
 use locbench::geometry::Camera;
 use locbench::geometry::Pose;
 use locbench::learned::{LossCurve, Target};
@@ -19,8 +19,11 @@ use locbench::record::{
 use nalgebra::{UnitQuaternion, Vector3};
 
 mod common;
+#[path = "common/fake_results.rs"]
+mod fake_results;
 
 use common::epoch;
+use fake_results::{result, six_dof};
 
 fn write_rgb(path: &Path, w: u32, h: u32, seed: u32) {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
@@ -79,25 +82,10 @@ fn dataset(root: &Path, counts: &[(&str, usize)], w: u32, h: u32, depth: bool) -
     }
 }
 
-/// Per-query results of a 6-DoF method on `seq`: estimate = truth moved by `shift` metres,
-/// none for the queries in `missing`.
-fn six_dof(ds: &Dataset, seq: &str, shift: f64, missing: &[usize]) -> Vec<QueryResult> {
-    ds.split(seq)
-        .enumerate()
-        .map(|(i, f)| {
-            let est = (!missing.contains(&i)).then(|| {
-                let mut p = f.pose;
-                p.position += Vector3::new(shift, -0.5 * shift, 0.1 * i as f64);
-                Target::Pose(p)
-            });
-            QueryResult::new(
-                f.image.to_string_lossy().into_owned(),
-                Target::Pose(f.pose),
-                est,
-                false,
-            )
-        })
-        .collect()
+fn close3(a: [f32; 3], b: [f64; 3]) -> bool {
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| (*x as f64 - y).abs() <= 1e-6 * (1.0 + y.abs()))
 }
 
 /// Per-query results of a 4-DoF (x, y, z, theta) method on `seq`.
@@ -120,32 +108,6 @@ fn four_dof(ds: &Dataset, seq: &str) -> Vec<QueryResult> {
             )
         })
         .collect()
-}
-
-fn result(
-    m: &str,
-    family: Family,
-    t: &str,
-    s: &str,
-    q: Vec<QueryResult>,
-) -> (MethodResult, Vec<QueryResult>) {
-    (
-        MethodResult::new(
-            m.into(),
-            family,
-            t.into(),
-            s.into(),
-            &q,
-            &DEFAULT_THRESHOLDS,
-        ),
-        q,
-    )
-}
-
-fn close3(a: [f32; 3], b: [f64; 3]) -> bool {
-    a.iter()
-        .zip(b)
-        .all(|(x, y)| (*x as f64 - y).abs() <= 1e-6 * (1.0 + y.abs()))
 }
 
 #[test]
