@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::cache::Cache;
 use crate::classical::pipeline::{self, ClassicalRun};
 use crate::eval::QueryResult;
-use crate::learned::{self, TrainingLog};
+use crate::learned::{self, BackboneKind, TrainingLog};
 use crate::run::prepare::PreparedData;
 use crate::suite::Suite;
 use plan::{JobKind, Keys, Plan, Status, labels};
@@ -368,8 +368,10 @@ fn run_job(
     }
 }
 
-/// A rough duration of a job from nothing, for the ETA: per image and feature type for
-/// classical runs, per image, epoch and network size for training.
+/// A rough duration of a job from nothing on one core of a 2-core machine, for the ETA: per
+/// image and feature type for classical runs, per image, epoch, backbone and network size
+/// for training. Calibrated on the atrium (features: SURF 229 s for the medium run's 852
+/// training images and 145 queries; training: images x epochs per second below).
 fn estimated_seconds(suite: &Suite, data: &PreparedData, kind: &JobKind) -> f64 {
     let count = |splits: &[String]| -> f64 {
         splits
@@ -386,11 +388,11 @@ fn estimated_seconds(suite: &Suite, data: &PreparedData, kind: &JobKind) -> f64 
         } => {
             let splits = suite.splits_of(set, sequence).unwrap_or_default();
             let per_image = match feature {
-                pipeline::FeatureKind::Orb => 0.01,
-                pipeline::FeatureKind::Surf => 0.04,
-                pipeline::FeatureKind::Sift => 0.1,
+                pipeline::FeatureKind::Orb => 0.025,
+                pipeline::FeatureKind::Surf => 0.1,
+                pipeline::FeatureKind::Sift => 0.25,
             };
-            pixels * (count(&splits) * per_image + count(std::slice::from_ref(sequence)) * 0.4)
+            pixels * (count(&splits) * per_image + count(std::slice::from_ref(sequence)) * 1.0)
         }
         JobKind::Train {
             learned: li,
@@ -404,7 +406,17 @@ fn estimated_seconds(suite: &Suite, data: &PreparedData, kind: &JobKind) -> f64 
                 Some(_) => l.fine_tuned().epochs,
                 None => l.epochs,
             };
-            count(splits) * epochs as f64 * size / 300.0
+            // Training images per second at width 0.25 and 64 x 48 (measured in the suites).
+            let rate = match l.backbone {
+                BackboneKind::Vgg16 => 28.0,
+                BackboneKind::Resnet18 => 90.0,
+                BackboneKind::Resnet34 => 50.0,
+                BackboneKind::Resnet50 => 45.0,
+                BackboneKind::Resnet50Cbam => 40.0,
+                BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => 200.0,
+                BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 400.0,
+            };
+            count(splits) * epochs as f64 * size / rate
         }
         JobKind::Predict { sequence, .. } => 0.5 + count(std::slice::from_ref(sequence)) * 0.005,
         JobKind::Data | JobKind::Report => 1.0,
