@@ -9,6 +9,7 @@
 //! `<root>/damaged/`, and built again, so that a damaged cache never stops a run. Entries of
 //! a locbench from before the checksums get theirs on first use.
 
+use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::{Condvar, Mutex};
@@ -224,6 +225,22 @@ fn remove_abandoned(parent: &Path, key: &str) -> Result<usize> {
         }
     }
     Ok(removed)
+}
+
+/// The BLAKE3 hash of a file's contents, remembered for the rest of the process (keys of
+/// trainings name their images by content, and a suite keys many trainings on one set).
+/// A file that cannot be read gives its path instead, so that the stage that reads it
+/// reports the error.
+pub fn content_digest(path: &Path) -> String {
+    static SEEN: Mutex<BTreeMap<PathBuf, String>> = Mutex::new(BTreeMap::new());
+    if let Some(d) = SEEN.lock().expect("digest memo").get(path) {
+        return d.clone();
+    }
+    let digest = hash_file(path).unwrap_or_else(|_| path.display().to_string());
+    SEEN.lock()
+        .expect("digest memo")
+        .insert(path.to_path_buf(), digest.clone());
+    digest
 }
 
 fn hash_file(path: &Path) -> std::io::Result<String> {

@@ -21,6 +21,11 @@ pub fn load(path: &Path, input: [usize; 2]) -> Result<Chw> {
     let img = image::open(path)
         .with_context(|| format!("reading {}", path.display()))?
         .to_rgb8();
+    Ok(from_rgb(img, input))
+}
+
+/// Resizes an image to `[w, h]`.
+pub fn from_rgb(img: image::RgbImage, input: [usize; 2]) -> Chw {
     let (w, h) = (input[0], input[1]);
     let img = if img.width() as usize == w && img.height() as usize == h {
         img
@@ -39,7 +44,7 @@ pub fn load(path: &Path, input: [usize; 2]) -> Result<Chw> {
             data[c * w * h + i] = p.0[c] as f32 / 255.0;
         }
     }
-    Ok(Chw { w, h, data })
+    Chw { w, h, data }
 }
 
 /// Loads all images in parallel.

@@ -368,10 +368,16 @@ struct Meta {
     norm: Normalization,
 }
 
-/// The cache key of a training run (stage `learned`): the config, the training pairs (paths
-/// and targets, not image contents) and the regressor's own source, so that a change to the
-/// networks or the training loop retrains instead of reusing a stale checkpoint.
+/// The cache key of a training run (stage `learned`): the config, the training pairs (image
+/// contents, not paths, with their targets) and the regressor's own source, so that a change
+/// to the networks or the training loop retrains instead of reusing a stale checkpoint, while
+/// a change to the renderer that leaves the training images as they were (a new condition of
+/// the evaluation sequences) does not.
 pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
+    let data: Vec<(String, &Target)> = data
+        .iter()
+        .map(|(path, target)| (crate::cache::content_digest(path), target))
+        .collect();
     let source = [
         include_str!("backbone.rs"),
         include_str!("config.rs"),
