@@ -1,12 +1,14 @@
 //! Renderer throughput on the synthetic atrium: images per second at 640 x 480 for each
-//! mode, on one thread and with rayon over all cores, at poses and with pedestrians taken
-//! from the atrium's own plan (Real for capture, Diverge for model).
+//! mode and capture condition, on one thread and with rayon over all cores, at poses and
+//! with pedestrians taken from the atrium's own plan (Real for the training day's capture,
+//! the medium sequence for the other conditions, Diverge for model mode). Each line gives
+//! its speed relative to the training day's capture, measured in the same run.
 //! `cargo bench --bench render`; prints medians over `REPS` repetitions.
 
 use std::time::Instant;
 
-use locbench::data::generate::atrium::AtriumConfig;
-use locbench::render::{Mode, Renderer};
+use locbench::data::generate::atrium::{AtriumConfig, Capture};
+use locbench::render::{Light, Mode, Renderer};
 use locbench::scene::atrium;
 use rayon::prelude::*;
 
@@ -28,19 +30,49 @@ fn main() {
         scene.textures.len(),
         start.elapsed().as_secs_f64()
     );
-    let config = AtriumConfig::default();
+    let mut config = AtriumConfig::default();
+    for (name, light, wet) in [
+        ("overcast", Light::Overcast, false),
+        ("dusk", Light::Dusk, false),
+        ("night", Light::Night, false),
+        ("wet", Light::Overcast, true),
+    ] {
+        let c = Capture {
+            light,
+            wet,
+            ..Capture::another_day()
+        };
+        config.conditions.insert(name.to_string(), c);
+    }
     let camera = config.camera();
-    let plan = config.plan(&scene, seed);
-    for (mode, split) in [(Mode::Capture, "real"), (Mode::Model, "diverge-medium")] {
-        let start = Instant::now();
-        let renderer = Renderer::new(&scene, mode);
-        let prepare = start.elapsed().as_secs_f64();
+    let (plan, setups) = config.plan(&scene, seed);
+    let mut cases = vec![
+        ("capture, training day".to_string(), "real".to_string()),
+        ("capture, another day".to_string(), "medium".to_string()),
+    ];
+    for name in config.conditions.keys() {
+        cases.push((format!("capture, {name}"), format!("medium@{name}")));
+    }
+    cases.push(("model".to_string(), "diverge-medium".to_string()));
+    let mut reference = None;
+    for (label, split) in cases {
         let frames: Vec<_> = plan
             .iter()
             .filter(|f| f.split == split)
-            .step_by(37)
+            .step_by(7)
             .take(IMAGES)
             .collect();
+        let first = frames[0];
+        let start = Instant::now();
+        let renderer = match first.mode {
+            Mode::Model => Renderer::new(&scene, Mode::Model),
+            Mode::Capture => {
+                let setup = &setups[first.capture];
+                let scene = setup.scene.as_ref().unwrap_or(&scene);
+                Renderer::with_conditions(scene, Mode::Capture, &setup.conditions)
+            }
+        };
+        let prepare = start.elapsed().as_secs_f64();
         let run = |parallel: bool| {
             let times: Vec<f64> = (0..REPS)
                 .map(|_| {
@@ -60,8 +92,10 @@ fn main() {
         };
         let one = run(false);
         let all = run(true);
+        let base = *reference.get_or_insert(one);
         println!(
-            "{mode:?}: prepare {prepare:.2} s; {one:.1} images/s on 1 thread, {all:.1} images/s on {} threads ({:.2}x), 640 x 480, {} images x {REPS} reps, median",
+            "{label}: prepare {prepare:.2} s; {one:.1} images/s on 1 thread ({:.2}x the training day's), {all:.1} images/s on {} threads ({:.2}x), 640 x 480, {} images x {REPS} reps, median",
+            one / base,
             rayon::current_num_threads(),
             all / one,
             frames.len()

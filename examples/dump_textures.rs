@@ -66,7 +66,7 @@ fn main() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
     for (i, (eye, target)) in views.iter().enumerate() {
         let pose = Pose::look_at(Vector3::from(*eye), Vector3::from(*target), Vector3::z());
-        let peds = atrium::pedestrians(s, &pose, &mut rng);
+        let peds = atrium::pedestrians(s, &pose, 4, &mut rng);
         capture
             .render(&camera, &pose, &peds, i as u64)
             .rgb

@@ -22,6 +22,7 @@ fn planned_atrium(config: &AtriumConfig, seed: u64) -> PreparedData {
     let scene = scene::atrium::build(seed);
     let frames = config
         .plan(&scene, seed)
+        .0
         .into_iter()
         .map(|f| Frame {
             image: f.image_path(),

@@ -30,6 +30,12 @@ fn scene(textures: Vec<Texture>, surfaces: Vec<Surface>, sun: Vector3<f64>) -> S
         sun: sun.normalize(),
         sky_horizon: [0.7, 0.75, 0.8],
         sky_zenith: [0.25, 0.4, 0.75],
+
+        lamps: Vec::new(),
+        glowing: Vec::new(),
+        ground: None,
+        panes: Vec::new(),
+        movable: Vec::new(),
     }
 }
 

@@ -411,7 +411,7 @@ fn pedestrians_stand_on_the_ground_clear_of_the_camera() {
         let yaw: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
         let target = p + Vector3::new(yaw.cos(), yaw.sin(), rng.gen_range(-0.6..0.1));
         let camera = Pose::look_at(p, target, Vector3::z());
-        let peds = atrium::pedestrians(s, &camera, &mut rng);
+        let peds = atrium::pedestrians(s, &camera, 4, &mut rng);
         assert_eq!(peds.len() % 15, 0, "three boxes of five faces each");
         assert!(peds.len() <= 4 * 15);
         views_with += (!peds.is_empty()) as usize;

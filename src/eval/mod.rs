@@ -187,6 +187,10 @@ pub struct MethodResult {
     pub family: Family,
     pub training_set: String,
     pub sequence: String,
+    /// The capture condition of a sweep's sequence (`medium@night` is the medium sequence
+    /// at night), as its own column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub condition: Option<String>,
     pub queries: usize,
     /// Queries the method itself localized.
     pub localized: usize,
@@ -410,6 +414,7 @@ impl MethodResult {
             method,
             family,
             training_set,
+            condition: sequence.split_once('@').map(|(_, c)| c.to_string()),
             sequence,
             queries: s.queries,
             localized: s.localized,

@@ -28,6 +28,7 @@
 //! pinhole renders. `render` runs on the calling thread; `Renderer` is `Sync`, so callers
 //! render different images on different threads (`Renderer::new` bakes in parallel).
 
+mod conditions;
 mod post;
 mod shadow;
 mod texture;
@@ -41,7 +42,10 @@ use crate::geometry::Camera;
 use crate::geometry::Pose;
 use crate::scene::{Scene, Surface};
 
+pub use conditions::{Conditions, Light, sun_angles};
 pub use post::randomize_domain;
+
+use conditions::Lighting;
 
 use shadow::Lightmap;
 use texture::MipTexture;
@@ -60,10 +64,6 @@ pub fn default_camera() -> Camera {
 /// Near clipping plane, metres along the optical axis.
 pub const NEAR: f64 = 0.05;
 
-/// Capture lighting: ambient (plus a sky term that favours upward faces) and sun.
-const AMBIENT: f32 = 0.30;
-const SKY_TILT: f32 = 0.08;
-const SUN: f32 = 0.85;
 /// Model lighting: albedo times this constant.
 const FLAT: f32 = 0.75;
 /// Model mode: texture downsampling factor and blur passes.
@@ -184,14 +184,62 @@ struct Prepared {
 }
 
 /// A scene prepared once for one mode: mipmapped (and in model mode degraded) textures,
-/// the surfaces that mode draws, and in capture mode the baked sun shadows.
+/// the surfaces that mode draws, and in capture mode the conditions' light with the baked
+/// sun shadows.
 pub struct Renderer {
     mode: Mode,
     textures: Vec<MipTexture>,
     statics: Vec<Prepared>,
-    sun: Vector3<f64>,
-    sky_horizon: [f32; 3],
-    sky_zenith: [f32; 3],
+    lighting: Lighting,
+    /// Per texture: whether it glows when the lamps are on, and whether rain wets it.
+    glowing: Vec<bool>,
+    wettable: Vec<bool>,
+    puddles: Option<Puddles>,
+}
+
+/// Where rain collects on the ground: a mask over world (x, y), 1 in a puddle.
+struct Puddles {
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    mask: Vec<f32>,
+}
+
+impl Puddles {
+    const CELL: f64 = 0.1;
+
+    fn new(scene: &Scene) -> Option<Puddles> {
+        let ground = scene.ground?;
+        let s = &scene.surfaces[ground];
+        let far = s.origin + s.u + s.v;
+        let (nx, ny) = (
+            (far.x / Self::CELL).ceil().max(1.0) as usize + 1,
+            (far.y / Self::CELL).ceil().max(1.0) as usize + 1,
+        );
+        let mask = (0..nx * ny)
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = ((i % nx) as f64 * Self::CELL, (i / nx) as f64 * Self::CELL);
+                // About a fifth of the paving under water, in patches of a metre or two.
+                let f = crate::scene::texture::fbm(0x9dd1e, x * 0.45, y * 0.45, 3);
+                ((f - 0.56) * 12.0).clamp(0.0, 1.0)
+            })
+            .collect();
+        Some(Puddles {
+            cell: Self::CELL,
+            nx,
+            ny,
+            mask,
+        })
+    }
+
+    fn at(&self, x: f64, y: f64) -> f32 {
+        let (i, j) = ((x / self.cell).round(), (y / self.cell).round());
+        if i < 0.0 || j < 0.0 || i >= self.nx as f64 || j >= self.ny as f64 {
+            return 0.0;
+        }
+        self.mask[j as usize * self.nx + i as usize]
+    }
 }
 
 /// a * x + b * y + c over pixel coordinates.
@@ -218,6 +266,11 @@ struct OnScreen<'a> {
     ambient: f32,
     sun: f32,
     lightmap: Option<&'a Lightmap>,
+    /// World normal of the face the camera sees (for lamps), radiance when the texture
+    /// glows, and whether rain wets it.
+    facing: Vector3<f64>,
+    glow: Option<f32>,
+    wet: bool,
 }
 
 const NONE: u32 = u32::MAX;
@@ -229,7 +282,13 @@ const _: () = {
 };
 
 impl Renderer {
+    /// A renderer for `mode`; capture mode under the default conditions (the scene's sun).
     pub fn new(scene: &Scene, mode: Mode) -> Renderer {
+        Renderer::with_conditions(scene, mode, &Conditions::default())
+    }
+
+    /// A renderer whose capture mode shows `conditions` (model mode ignores them).
+    pub fn with_conditions(scene: &Scene, mode: Mode, conditions: &Conditions) -> Renderer {
         let textures: Vec<MipTexture> = scene
             .textures
             .par_iter()
@@ -255,15 +314,27 @@ impl Renderer {
                 texture_ids.push(s.texture);
             }
         }
-        let sun = if scene.sun.norm() > 0.0 {
-            scene.sun.normalize()
-        } else {
-            Vector3::z()
+        let lighting = Lighting::new(scene, conditions);
+        let lightmaps: Vec<Option<Lightmap>> = match (mode, lighting.sun) {
+            (Mode::Capture, Some(sun)) => shadow::bake(&planes, sun),
+            _ => planes.iter().map(|_| None).collect(),
         };
-        let lightmaps: Vec<Option<Lightmap>> = match mode {
-            Mode::Capture => shadow::bake(&planes, sun),
-            Mode::Model => planes.iter().map(|_| None).collect(),
+        let flags = |ids: &[usize]| {
+            let mut v = vec![false; textures.len()];
+            for &i in ids {
+                v[i] = true;
+            }
+            v
         };
+        let glowing = flags(&scene.glowing);
+        let ground: Vec<usize> = scene
+            .ground
+            .map(|g| scene.surfaces[g].texture)
+            .into_iter()
+            .collect();
+        let wet = mode == Mode::Capture && lighting.wet;
+        let wettable = flags(if wet { &ground } else { &[] });
+        let puddles = if wet { Puddles::new(scene) } else { None };
         let statics = planes
             .into_iter()
             .zip(texture_ids)
@@ -278,9 +349,10 @@ impl Renderer {
             mode,
             textures,
             statics,
-            sun,
-            sky_horizon: scene.sky_horizon,
-            sky_zenith: scene.sky_zenith,
+            lighting,
+            glowing,
+            wettable,
+            puddles,
         }
     }
 
@@ -357,10 +429,7 @@ impl Renderer {
                         Mode::Model => MODEL_BACKGROUND,
                         Mode::Capture => {
                             let d = ray_dx * px + ray_dy * py + ray_d0;
-                            let e = (d.z / d.norm()).clamp(0.0, 1.0) as f32;
-                            std::array::from_fn(|k| {
-                                self.sky_horizon[k] + (self.sky_zenith[k] - self.sky_horizon[k]) * e
-                            })
+                            self.sky((d.z / d.norm()) as f32)
                         }
                     };
                     continue;
@@ -381,18 +450,82 @@ impl Renderer {
                 let lod = 0.5 * rho2.log2();
                 let (s, t) = (s as f32, t as f32);
                 let albedo = sc.texture.sample(s, t, lod);
-                let mut light = sc.ambient;
-                if sc.sun > 0.0 {
-                    light += sc.sun * sc.lightmap.map_or(1.0, |l| l.sample(s, t));
+                if let Some(glow) = sc.glow {
+                    linear[i] = albedo.map(|a| a * glow);
+                    continue;
                 }
-                linear[i] = [albedo[0] * light, albedo[1] * light, albedo[2] * light];
+                let lit = &self.lighting;
+                let mut light = lit.ambient_tint.map(|k| sc.ambient * k);
+                if sc.sun > 0.0 {
+                    let sun = sc.sun * sc.lightmap.map_or(1.0, |l| l.sample(s, t));
+                    for k in 0..3 {
+                        light[k] += sun * lit.sun_tint[k];
+                    }
+                }
+                let (lamps, wet) = (!lit.lamps.is_empty(), sc.wet);
+                if !lamps && !wet {
+                    linear[i] = [
+                        albedo[0] * light[0],
+                        albedo[1] * light[1],
+                        albedo[2] * light[2],
+                    ];
+                    continue;
+                }
+                let ray = ray_dx * px + ray_dy * py + ray_d0;
+                let point = pose.position + ray * z;
+                if lamps {
+                    let p = point.cast::<f32>();
+                    let n = sc.facing.cast::<f32>();
+                    for (at, intensity) in &lit.lamps {
+                        let l = at - p;
+                        let r2 = l.norm_squared().max(0.25);
+                        let cos = n.dot(&l) / r2.sqrt();
+                        if cos > 0.0 {
+                            for k in 0..3 {
+                                light[k] += intensity[k] * cos / r2;
+                            }
+                        }
+                    }
+                }
+                let mut c = [
+                    albedo[0] * light[0],
+                    albedo[1] * light[1],
+                    albedo[2] * light[2],
+                ];
+                if wet {
+                    // Wet paving is darker; water mirrors the sky with Schlick's Fresnel term.
+                    let puddle = self
+                        .puddles
+                        .as_ref()
+                        .map_or(0.0, |m| m.at(point.x, point.y));
+                    let cos = (ray.z.abs() / ray.norm()) as f32;
+                    let fresnel = 0.02 + 0.98 * (1.0 - cos).powi(5);
+                    let sky = self.sky(cos);
+                    let dark = 0.6 - 0.4 * puddle;
+                    let mirror = fresnel * (0.25 + 0.75 * puddle);
+                    c = std::array::from_fn(|k| c[k] * dark + sky[k] * mirror);
+                }
+                linear[i] = c;
             }
         }
         let rgb = match self.mode {
             Mode::Model => post::encode_plain(&linear, camera.width, camera.height),
-            Mode::Capture => post::encode_capture(&linear, camera.width, camera.height, seed),
+            Mode::Capture => post::encode_capture(
+                &linear,
+                camera.width,
+                camera.height,
+                seed,
+                self.lighting.gain,
+            ),
         };
         Rendered { rgb, depth }
+    }
+
+    /// The sky's linear colour at elevation sine `e` (capture mode).
+    fn sky(&self, e: f32) -> [f32; 3] {
+        let e = e.clamp(0.0, 1.0);
+        let (h, z) = (self.lighting.sky_horizon, self.lighting.sky_zenith);
+        std::array::from_fn(|k| h[k] + (z[k] - h[k]) * e)
     }
 
     /// Camera-frame setup of one surface: its linear functions and its clipped, projected
@@ -495,16 +628,25 @@ impl Renderer {
         let s_z = along(&plane.a_s);
         let t_z = along(&plane.a_t);
 
+        // The face towards the camera (camera at the origin of this frame).
+        let facing = if d < 0.0 { plane.n } else { -plane.n };
+        let lit = &self.lighting;
         let (ambient, sun) = match self.mode {
             Mode::Model => (FLAT, 0.0),
             Mode::Capture => {
-                // The face towards the camera (camera at the origin of this frame).
-                let facing = if d < 0.0 { plane.n } else { -plane.n };
-                let ambient = AMBIENT + SKY_TILT * facing.z as f32;
-                let cos = facing.dot(&self.sun) as f32;
-                (ambient, if cos > 0.0 { SUN * cos } else { 0.0 })
+                let ambient = lit.ambient + lit.sky_tilt * facing.z as f32;
+                let cos = lit.sun.map_or(0.0, |sun| facing.dot(&sun) as f32);
+                (
+                    ambient,
+                    if cos > 0.0 {
+                        lit.sun_strength * cos
+                    } else {
+                        0.0
+                    },
+                )
             }
         };
+        let capture = self.mode == Mode::Capture;
         let screen = OnScreen {
             inv_z,
             s_z,
@@ -513,6 +655,9 @@ impl Renderer {
             ambient,
             sun,
             lightmap,
+            facing,
+            glow: lit.glow.filter(|_| capture && self.glowing[texture]),
+            wet: self.wettable[texture],
         };
         Some((screen, poly, count))
     }

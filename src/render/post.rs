@@ -56,8 +56,16 @@ pub(crate) fn encode_plain(linear: &[[f32; 3]], width: u32, height: u32) -> RgbI
 
 /// Capture-mode camera: exposure gain, white balance, a short linear motion blur in a
 /// random direction, signal-dependent Gaussian noise, then sRGB. Every random choice comes
-/// from `seed`, drawn in a fixed order.
-pub(crate) fn encode_capture(linear: &[[f32; 3]], width: u32, height: u32, seed: u64) -> RgbImage {
+/// from `seed`, drawn in a fixed order. `iso` is the sensor gain of the condition (a night's
+/// long exposure): it amplifies the signal and the noise alike, so that the read noise of a
+/// dark scene shows.
+pub(crate) fn encode_capture(
+    linear: &[[f32; 3]],
+    width: u32,
+    height: u32,
+    seed: u64,
+    iso: f32,
+) -> RgbImage {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let exposure: f32 = rng.gen_range(0.75..1.3);
     let balance: [f32; 3] = std::array::from_fn(|_| rng.gen_range(0.92..1.08));
@@ -85,8 +93,9 @@ pub(crate) fn encode_capture(linear: &[[f32; 3]], width: u32, height: u32, seed:
                 acc[2] += k * c[2];
             }
             for ch in 0..3 {
-                let v = (acc[ch] * gain[ch]).max(0.0);
-                let sigma = (read_var + shot * v).sqrt();
+                // Gain 1 leaves every product as it was (x * 1 is x).
+                let v = (acc[ch] * gain[ch] * iso).max(0.0);
+                let sigma = (read_var * iso * iso + shot * v * iso).sqrt();
                 let n: f32 = rng.sample(StandardNormal);
                 raw.push(to_srgb8(lut, v + sigma * n));
             }

@@ -29,10 +29,11 @@ pub const STAGE: &str = "data";
 /// quadrotor scene builds on the atrium's scene code, so its key holds every file; the
 /// atrium's leaves out the quadrotor-only ones (flag false), so that work on seed 002's data
 /// does not render the atrium again.
-const GENERATOR_SOURCE: [(&str, bool); 31] = [
+const GENERATOR_SOURCE: [(&str, bool); 33] = [
     (include_str!("../scene/mod.rs"), true),
     (include_str!("../scene/atrium/mod.rs"), true),
     (include_str!("../scene/atrium/build.rs"), true),
+    (include_str!("../scene/atrium/day.rs"), true),
     (include_str!("../scene/atrium/facades/mod.rs"), true),
     (include_str!("../scene/atrium/facades/openings.rs"), true),
     (include_str!("../scene/atrium/facades/painter.rs"), true),
@@ -52,6 +53,7 @@ const GENERATOR_SOURCE: [(&str, bool); 31] = [
     (include_str!("../scene/texture/materials.rs"), true),
     (include_str!("../scene/texture/noise.rs"), true),
     (include_str!("../render/mod.rs"), true),
+    (include_str!("../render/conditions.rs"), true),
     (include_str!("../render/post.rs"), true),
     (include_str!("../render/shadow.rs"), true),
     (include_str!("../render/texture.rs"), true),
@@ -104,8 +106,9 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
             let key = data_key(suite).expect("generated");
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
                 let scene = scene::atrium::build(seed);
-                let frames = config.plan(&scene, seed);
-                let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
+                let (frames, captures) = config.plan(&scene, seed);
+                let camera = config.camera();
+                let dataset = render_frames(name, &scene, &captures, &camera, &frames, out, quiet)?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
             })?;
@@ -123,7 +126,9 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
                 let scene = scene::quadrotor::build(seed, config.cuboid);
                 let (frames, labels): (Vec<_>, Vec<_>) =
                     config.plan(&scene, seed).into_iter().unzip();
-                let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
+                let captures = [Default::default()];
+                let camera = config.camera();
+                let dataset = render_frames(name, &scene, &captures, &camera, &frames, out, quiet)?;
                 crate::data::labels::write_labels(out, &labels)?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())

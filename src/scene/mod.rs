@@ -70,4 +70,15 @@ pub struct Scene {
     /// Sky colour at the horizon and at the zenith (capture mode draws a gradient).
     pub sky_horizon: [f32; 3],
     pub sky_zenith: [f32; 3],
+    /// Street lamps (light positions) that dusk and night light.
+    pub lamps: Vec<Vector3<f64>>,
+    /// Textures that glow when the lamps are on (lamp bulbs, lit windows).
+    pub glowing: Vec<usize>,
+    /// The surface that rain wets (the ground), if any.
+    pub ground: Option<usize>,
+    /// Window panes, not drawn: on the facades, facing out (the windows that light up at
+    /// night, `scene::atrium::light_windows`).
+    pub panes: Vec<Surface>,
+    /// Surfaces of each piece of street furniture that another day may find moved.
+    pub movable: Vec<std::ops::Range<usize>>,
 }

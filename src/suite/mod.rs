@@ -266,6 +266,10 @@ impl Suite {
                 );
             }
         }
+        if let DataSpec::Atrium(c) = &self.data {
+            c.validate()
+                .map_err(|e| anyhow::anyhow!("field data.atrium.{e}"))?;
+        }
         for (i, r) in self.random_splits.iter().enumerate() {
             if !(r.train_fraction > 0.0 && r.train_fraction < 1.0) {
                 bail!("field random_splits[{i}].train_fraction: must be in (0, 1)");

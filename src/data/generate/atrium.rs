@@ -10,10 +10,12 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use super::{PlannedFrame, item_rng, item_seed};
+use std::collections::BTreeMap;
+
+use super::{CaptureSetup, PlannedFrame, item_rng, item_seed};
 use crate::geometry::Camera;
 use crate::geometry::{Pose, interpolate};
-use crate::render::Mode;
+use crate::render::{Conditions, Light, Mode};
 use crate::scene::{Scene, atrium};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,6 +37,84 @@ pub struct AtriumConfig {
     pub diverge_quaternion_sigma: f64,
     /// Pedestrians in capture images (dynamic occluders).
     pub pedestrians: bool,
+    /// How each capture split ("real", "medium", "low") is taken: conditions, the day's
+    /// scene, the crowd. A split left out is taken as the training images are. The default
+    /// takes the evaluation sequences on another day: an afternoon sun from the south-west
+    /// and street furniture moved, as a second visit to a place finds it.
+    pub capture: BTreeMap<String, Capture>,
+    /// Extra renders of the medium sequence, one split `medium@<name>` per entry (the
+    /// condition sweep of `suites/conditions.toml`).
+    pub conditions: BTreeMap<String, Capture>,
+}
+
+/// How one capture split is taken.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Capture {
+    /// `sun`, `overcast`, `dusk` or `night` (see `render::Light`).
+    pub light: Light,
+    /// Sun direction, degrees: azimuth clockwise from north, elevation; unset keeps the
+    /// training day's sun.
+    pub sun_azimuth_deg: Option<f64>,
+    pub sun_elevation_deg: Option<f64>,
+    /// Rain on the ground.
+    pub wet: bool,
+    /// The day the scene is seen on: 0 is the training images' day; any other number is a
+    /// day with street furniture moved and other posters up (seeded by the number).
+    pub day: u32,
+    /// At most this many pedestrians per image.
+    pub pedestrians: usize,
+}
+
+impl Default for Capture {
+    fn default() -> Self {
+        Capture {
+            light: Light::Sun,
+            sun_azimuth_deg: None,
+            sun_elevation_deg: None,
+            wet: false,
+            day: 0,
+            pedestrians: 4,
+        }
+    }
+}
+
+impl Capture {
+    /// The default evaluation sequences' capture: another day, another sun, more people.
+    pub fn another_day() -> Capture {
+        Capture {
+            sun_azimuth_deg: Some(225.0),
+            sun_elevation_deg: Some(35.0),
+            day: 1,
+            pedestrians: 6,
+            ..Capture::default()
+        }
+    }
+
+    pub fn conditions(&self) -> Conditions {
+        Conditions {
+            light: self.light,
+            sun_azimuth_deg: self.sun_azimuth_deg,
+            sun_elevation_deg: self.sun_elevation_deg,
+            wet: self.wet,
+        }
+    }
+
+    /// Dusk and night light the windows (a share of them).
+    fn lit_windows(&self) -> Option<f64> {
+        match self.light {
+            Light::Dusk => Some(0.3),
+            Light::Night => Some(0.45),
+            _ => None,
+        }
+    }
+
+    /// Checks the values, naming the bad one (`split` says where it was set).
+    pub fn validate(&self, split: &str) -> Result<(), String> {
+        self.conditions()
+            .validate()
+            .map_err(|e| format!("capture.{split}: {e}"))
+    }
 }
 
 impl Default for AtriumConfig {
@@ -51,6 +131,11 @@ impl Default for AtriumConfig {
             diverge_position_sigma: 1.0,
             diverge_quaternion_sigma: 0.1,
             pedestrians: true,
+            capture: SEQUENCES
+                .iter()
+                .map(|s| (s.to_string(), Capture::another_day()))
+                .collect(),
+            conditions: BTreeMap::new(),
         }
     }
 }
@@ -67,6 +152,11 @@ impl AtriumConfig {
     pub fn splits(&self) -> Vec<(String, Mode)> {
         let mut splits = vec![("real".to_string(), Mode::Capture)];
         splits.extend(SEQUENCES.iter().map(|s| (s.to_string(), Mode::Capture)));
+        splits.extend(
+            self.conditions
+                .keys()
+                .map(|name| (format!("medium@{name}"), Mode::Capture)),
+        );
         for kind in ["coincide", "diverge"] {
             splits.extend(
                 SEQUENCES
@@ -77,42 +167,102 @@ impl AtriumConfig {
         splits
     }
 
-    /// Every frame of every split, with its pose, mode, dynamic objects and seed.
-    pub fn plan(&self, scene: &Scene, seed: u64) -> Vec<PlannedFrame> {
+    /// Checks every capture, naming the split and the bad value.
+    pub fn validate(&self) -> Result<(), String> {
+        for (split, c) in &self.capture {
+            if !["real", "medium", "low"].contains(&split.as_str()) {
+                return Err(format!(
+                    "capture.{split}: not a capture split (real, medium, low; other conditions of the medium sequence go under `conditions`)"
+                ));
+            }
+            c.validate(split)?;
+        }
+        for (name, c) in &self.conditions {
+            c.validate(name)
+                .map_err(|e| e.replacen("capture.", "conditions.", 1))?;
+        }
+        Ok(())
+    }
+
+    /// Every frame of every split, with its pose, mode, dynamic objects and seed, and the
+    /// captures (scene and conditions) that the frames' `capture` indices name.
+    pub fn plan(&self, scene: &Scene, seed: u64) -> (Vec<PlannedFrame>, Vec<CaptureSetup>) {
         let real = walking_path(self.real, seed);
         let medium = medium_sequence(self.medium, seed);
         let low = low_sequence(self.low, seed);
         let diverge_medium = self.diverge(&medium, self.diverge_medium, "diverge-medium", seed);
         let diverge_low = self.diverge(&low, self.diverge_low, "diverge-low", seed);
-        let sets: [(&str, Mode, &[Pose]); 7] = [
-            ("real", Mode::Capture, &real),
-            ("medium", Mode::Capture, &medium),
-            ("low", Mode::Capture, &low),
-            ("coincide-medium", Mode::Model, &medium),
-            ("coincide-low", Mode::Model, &low),
-            ("diverge-medium", Mode::Model, &diverge_medium),
-            ("diverge-low", Mode::Model, &diverge_low),
+        let mut sets: Vec<(String, Mode, &[Pose])> = vec![
+            ("real".into(), Mode::Capture, &real),
+            ("medium".into(), Mode::Capture, &medium),
+            ("low".into(), Mode::Capture, &low),
+            ("coincide-medium".into(), Mode::Model, &medium),
+            ("coincide-low".into(), Mode::Model, &low),
+            ("diverge-medium".into(), Mode::Model, &diverge_medium),
+            ("diverge-low".into(), Mode::Model, &diverge_low),
         ];
+        for name in self.conditions.keys() {
+            sets.push((format!("medium@{name}"), Mode::Capture, &medium));
+        }
+        // One setup per distinct scene and conditions, the training day's first.
+        let mut setups: Vec<(Capture, CaptureSetup)> = Vec::new();
+        let mut setup_of = |c: &Capture| -> usize {
+            let same = |a: &Capture| {
+                a.day == c.day
+                    && a.conditions() == c.conditions()
+                    && a.lit_windows() == c.lit_windows()
+            };
+            if let Some(i) = setups.iter().position(|(a, _)| same(a)) {
+                return i;
+            }
+            let changed = c.day != 0 || c.lit_windows().is_some();
+            let scene = changed.then(|| {
+                let mut s = atrium::another_day(scene, seed, c.day);
+                if let Some(share) = c.lit_windows() {
+                    atrium::light_windows(&mut s, seed ^ c.day as u64, share);
+                }
+                s
+            });
+            setups.push((
+                c.clone(),
+                CaptureSetup {
+                    scene,
+                    conditions: c.conditions(),
+                },
+            ));
+            setups.len() - 1
+        };
+        setup_of(&Capture::default());
         let mut frames = Vec::new();
         for (split, mode, poses) in sets {
+            let capture = match split.strip_prefix("medium@") {
+                Some(name) => self.conditions[name].clone(),
+                None => self.capture.get(&split).cloned().unwrap_or_default(),
+            };
+            let setup = setup_of(&capture);
+            // The sweep's renders of the medium sequence share its people and camera noise,
+            // so that only the condition differs.
+            let base = split.split('@').next().unwrap_or(&split).to_string();
             for (index, pose) in poses.iter().enumerate() {
                 let dynamic = if mode == Mode::Capture && self.pedestrians {
-                    atrium::pedestrians(scene, pose, &mut item_rng(seed ^ 0x9ed, split, index))
+                    let mut rng = item_rng(seed ^ 0x9ed, &base, index);
+                    atrium::pedestrians(scene, pose, capture.pedestrians, &mut rng)
                 } else {
                     Vec::new()
                 };
                 frames.push(PlannedFrame {
-                    split: split.to_string(),
+                    seed: item_seed(seed, &base, index),
+                    split: split.clone(),
                     index,
                     pose: *pose,
                     mode,
                     dynamic,
                     randomize: false,
-                    seed: item_seed(seed, split, index),
+                    capture: setup,
                 });
             }
         }
-        frames
+        (frames, setups.into_iter().map(|(_, s)| s).collect())
     }
 
     /// Seed 001's Diverge set: `count` poses interpolated evenly along the evaluation

@@ -16,8 +16,16 @@ use rayon::prelude::*;
 use crate::data::{Dataset, Frame};
 use crate::geometry::Camera;
 use crate::geometry::Pose;
-use crate::render::{Mode, Renderer};
+use crate::render::{Conditions, Mode, Renderer};
 use crate::scene::{Scene, Surface};
+
+/// The scene and conditions of one capture: `None` is the data set's own scene (the
+/// training day's).
+#[derive(Debug, Clone, Default)]
+pub struct CaptureSetup {
+    pub scene: Option<Scene>,
+    pub conditions: Conditions,
+}
 
 /// One image to render.
 #[derive(Debug, Clone)]
@@ -31,6 +39,8 @@ pub struct PlannedFrame {
     /// Apply domain randomization (seed 002) after rendering.
     pub randomize: bool,
     pub seed: u64,
+    /// Capture mode: index of the `CaptureSetup` this frame is taken under.
+    pub capture: usize,
 }
 
 impl PlannedFrame {
@@ -57,19 +67,19 @@ pub fn item_rng(seed: u64, split: &str, index: usize) -> Xoshiro256PlusPlus {
 }
 
 /// Renders `frames` into `out` (images/, depth/) on all cores and returns the data set's
-/// frames in plan order. Every image depends only on its own plan entry, so the bytes are
-/// the same whatever the number of threads.
+/// frames in plan order: model frames from `scene`, capture frames under their
+/// `captures[f.capture]`, one renderer at a time (each holds its textures and shadows).
+/// Every image depends only on its own plan entry, so the bytes are the same whatever the
+/// number of threads.
 pub fn render_frames(
     name: &str,
     scene: &Scene,
+    captures: &[CaptureSetup],
     camera: &Camera,
     frames: &[PlannedFrame],
     out: &Path,
     quiet: bool,
 ) -> Result<Dataset> {
-    let uses = |mode| frames.iter().any(|f| f.mode == mode);
-    let capture = uses(Mode::Capture).then(|| Renderer::new(scene, Mode::Capture));
-    let model = uses(Mode::Model).then(|| Renderer::new(scene, Mode::Model));
     for f in frames {
         for path in [f.image_path(), f.depth_path()] {
             std::fs::create_dir_all(out.join(path.parent().unwrap()))?;
@@ -77,22 +87,37 @@ pub fn render_frames(
     }
     let progress =
         crate::progress::progress_bar(frames.len() as u64, &format!("rendering {name}"), quiet);
-    frames.par_iter().try_for_each(|f| -> Result<()> {
-        let renderer = match f.mode {
-            Mode::Capture => capture.as_ref(),
-            Mode::Model => model.as_ref(),
+    // Groups: model mode, then each capture setup.
+    let groups = std::iter::once(None).chain((0..captures.len()).map(Some));
+    for group in groups {
+        let in_group = |f: &&PlannedFrame| match group {
+            None => f.mode == Mode::Model,
+            Some(c) => f.mode == Mode::Capture && f.capture == c,
+        };
+        let todo: Vec<&PlannedFrame> = frames.iter().filter(in_group).collect();
+        if todo.is_empty() {
+            continue;
         }
-        .expect("a renderer for every mode in the plan");
-        let mut rendered = renderer.render(camera, &f.pose, &f.dynamic, f.seed);
-        if f.randomize {
-            let mut rng = Xoshiro256PlusPlus::seed_from_u64(f.seed ^ 0x5eed_d0a1);
-            crate::render::randomize_domain(&mut rendered.rgb, &mut rng);
-        }
-        write_png_rgb(&out.join(f.image_path()), &rendered.rgb)?;
-        write_png_depth(&out.join(f.depth_path()), &rendered.depth_png())?;
-        progress.inc(1);
-        Ok(())
-    })?;
+        let renderer = match group {
+            None => Renderer::new(scene, Mode::Model),
+            Some(c) => {
+                let setup = &captures[c];
+                let scene = setup.scene.as_ref().unwrap_or(scene);
+                Renderer::with_conditions(scene, Mode::Capture, &setup.conditions)
+            }
+        };
+        todo.par_iter().try_for_each(|f| -> Result<()> {
+            let mut rendered = renderer.render(camera, &f.pose, &f.dynamic, f.seed);
+            if f.randomize {
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(f.seed ^ 0x5eed_d0a1);
+                crate::render::randomize_domain(&mut rendered.rgb, &mut rng);
+            }
+            write_png_rgb(&out.join(f.image_path()), &rendered.rgb)?;
+            write_png_depth(&out.join(f.depth_path()), &rendered.depth_png())?;
+            progress.inc(1);
+            Ok(())
+        })?;
+    }
     progress.finish_and_clear();
     Ok(Dataset {
         name: name.to_string(),

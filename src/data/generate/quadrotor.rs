@@ -115,6 +115,7 @@ impl QuadrotorConfig {
                     dynamic: sample.dynamic,
                     randomize: split == "randomized",
                     seed: item_seed(seed, &split, index),
+                    capture: 0,
                 };
                 let l = &sample.label;
                 let image = frame.image_path().to_string_lossy().into_owned();

@@ -76,6 +76,7 @@ pub fn figure7(
     let plot = Binned {
         title: fig.title.clone(),
         x_desc: "camera height (m)".into(),
+        x_names: Vec::new(),
         panels: vec![
             ("mean position error (m)".into(), panel(|p| p.1)),
             ("mean angle error (°)".into(), panel(|p| p.2)),
@@ -86,11 +87,13 @@ pub fn figure7(
 }
 
 /// Lines of binned means, one panel per quantity, panels stacked, one legend.
-struct Binned {
-    title: String,
-    x_desc: String,
+pub(super) struct Binned {
+    pub(super) title: String,
+    pub(super) x_desc: String,
+    /// Names of the x positions 0, 1, ... (a categorical axis); empty for a numeric one.
+    pub(super) x_names: Vec<String>,
     /// (y axis description, lines of (label, points)).
-    panels: Vec<(String, Vec<(String, Vec<(f64, f64)>)>)>,
+    pub(super) panels: Vec<(String, Vec<(String, Vec<(f64, f64)>)>)>,
 }
 
 impl Binned {
@@ -141,10 +144,24 @@ impl Plot for Binned {
                 .x_label_area_size(40)
                 .y_label_area_size(64)
                 .build_cartesian_2d(x_lo - pad..x_hi + pad, 0.0..(top * 1.1).max(1e-6))?;
+            let name = |x: &f64| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    self.x_names.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            };
+            let x_labels: &dyn Fn(&f64) -> String = if self.x_names.is_empty() {
+                &tick
+            } else {
+                &name
+            };
             chart
                 .configure_mesh()
                 .bold_line_style(GRID)
-                .x_label_formatter(&tick)
+                .x_labels(if self.x_names.is_empty() { 10 } else { 4 * self.x_names.len() + 1 })
+                .x_label_formatter(x_labels)
                 .y_label_formatter(&tick)
                 .light_line_style(WHITE)
                 .x_desc(self.x_desc.as_str())

@@ -8,6 +8,7 @@
 //! `LOCBENCH_FONT`.
 
 mod cdf;
+mod conditions;
 mod draw;
 mod fig5;
 mod fig6;
@@ -15,6 +16,7 @@ mod fig7;
 mod loss;
 
 pub use cdf::{cdf_steps, cumulative_curves, share_within};
+pub use conditions::condition_sweep;
 pub use draw::{FONT_ENV, FONT_PATHS, ensure_font};
 pub use fig5::figure5;
 pub use fig6::{figure6, top_view_axes};
@@ -50,6 +52,7 @@ pub fn write_all(
     let seqs = sequence_order(methods, sequences);
     let mut figures = Vec::new();
     figures.extend(figure5(dir, methods, &seqs)?);
+    figures.extend(condition_sweep(dir, methods)?);
     figures.extend(figure6(dir, methods, &seqs)?);
     figures.extend(loss_curves(dir, losses)?);
     figures.extend(cumulative_curves(dir, methods, &seqs)?);

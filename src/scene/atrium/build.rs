@@ -164,6 +164,7 @@ pub fn build(seed: u64) -> Scene {
             detail: false,
         });
     }
+    let ground_surface = surfaces.len();
     surfaces.push(Surface {
         origin: Vector3::zeros(),
         u: Vector3::new(SIZE[0], 0.0, 0.0),
@@ -171,6 +172,23 @@ pub fn build(seed: u64) -> Scene {
         texture: ground_tex,
         detail: false,
     });
+    let mut lamps = Vec::new();
+    let mut glowing = Vec::new();
+    let mut movable = Vec::new();
+    // The panes, 1 cm out of their facade, facing into the courtyard.
+    let panes: Vec<Surface> = reliefs
+        .iter()
+        .zip(&places)
+        .flat_map(|(rel, p)| {
+            rel.panes.iter().map(move |&[x0, y0, x1, y1]| Surface {
+                origin: p.at(x0, y0, 0.01),
+                u: p.along * (x1 - x0),
+                v: Vector3::new(0.0, 0.0, y1 - y0),
+                texture: 0,
+                detail: true,
+            })
+        })
+        .collect();
 
     // Phase 2: facade relief, pillars and objects.
     let mut b = Builder::new(textures.len());
@@ -298,6 +316,13 @@ pub fn build(seed: u64) -> Scene {
             it.max[2] - it.min[2],
         ];
         let ts = tx::derive(seed, 0x6000 + index as u64);
+        let first = surfaces.len();
+        if matches!(
+            it.kind,
+            Kind::Bench { .. } | Kind::Planter | Kind::Bin | Kind::Board
+        ) {
+            movable.push(first..first);
+        }
         match it.kind {
             Kind::WestPillar | Kind::EastPillar => {
                 let (stone, n) = if it.kind == Kind::WestPillar {
@@ -641,7 +666,9 @@ pub fn build(seed: u64) -> Scene {
                     })
                 });
                 let light = b.add(|| Texture::filled(4, 4, [1.0, 0.95, 0.8]));
+                glowing.push(light);
                 let [cx, cy] = [0.5 * (it.min[0] + it.max[0]), 0.5 * (it.min[1] + it.max[1])];
+                lamps.push(Vector3::new(cx, cy, 3.9));
                 let pole = BoxTextures {
                     sides: [Some(metal); 4],
                     top: None,
@@ -731,6 +758,9 @@ pub fn build(seed: u64) -> Scene {
                 ));
             }
         }
+        if let Some(last) = movable.last_mut().filter(|r| r.start == first) {
+            last.end = surfaces.len();
+        }
     }
     textures.extend(b.build());
 
@@ -744,5 +774,10 @@ pub fn build(seed: u64) -> Scene {
         sun,
         sky_horizon: srgb(0xc9d9ea),
         sky_zenith: srgb(0x5d8fd0),
+        lamps,
+        glowing,
+        ground: Some(ground_surface),
+        panes,
+        movable,
     }
 }

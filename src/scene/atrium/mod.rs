@@ -10,6 +10,7 @@
 //! window grids, doors, signs and relief, and the sun depend on the seed.
 
 mod build;
+mod day;
 mod facades;
 mod furniture;
 mod ground;
@@ -24,6 +25,7 @@ use rayon::prelude::*;
 use super::{Surface, Texture};
 
 pub use build::build;
+pub use day::{another_day, light_windows};
 pub(crate) use facades::{FacadeSpec, Material, facade};
 pub use layout::is_free;
 pub use people::pedestrians;

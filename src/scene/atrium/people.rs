@@ -98,12 +98,12 @@ pub(super) fn head_texture(seed: u64) -> Texture {
     c.into_texture()
 }
 
-/// A few pedestrians (0-4) for one capture image: standing on the ground inside the
+/// A few pedestrians (0 to `most`; 4 on the training day) for one capture image: standing on the ground inside the
 /// courtyard, clear of pillars and objects, mostly in front of the camera at 2-25 m
 /// (horizontal distance), never closer than 1.5 m to the camera position. Each is three
 /// boxes (legs, torso, head) textured from `TORSO_TEXTURES`, `LEG_TEXTURES` and
 /// `HEAD_TEXTURES` of a scene from `build`, marked `detail = true`.
-pub fn pedestrians(scene: &Scene, camera: &Pose, rng: &mut impl Rng) -> Vec<Surface> {
+pub fn pedestrians(scene: &Scene, camera: &Pose, most: usize, rng: &mut impl Rng) -> Vec<Surface> {
     assert!(
         scene.textures.len() >= HEAD_TEXTURES.end,
         "not an atrium scene: too few textures"
@@ -114,7 +114,7 @@ pub fn pedestrians(scene: &Scene, camera: &Pose, rng: &mut impl Rng) -> Vec<Surf
     } else {
         rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI)
     };
-    let count = rng.gen_range(0..=4);
+    let count = rng.gen_range(0..=most);
     let mut out = Vec::new();
     let mut placed: Vec<Vector2<f64>> = Vec::new();
     for _ in 0..count {

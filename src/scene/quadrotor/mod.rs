@@ -365,5 +365,10 @@ pub fn build(seed: u64, cuboid: Cuboid) -> Scene {
         sun,
         sky_horizon: srgb(0xcfdbe6),
         sky_zenith: srgb(0x6a98d0),
+        lamps: Vec::new(),
+        glowing: Vec::new(),
+        ground: None,
+        panes: Vec::new(),
+        movable: Vec::new(),
     }
 }

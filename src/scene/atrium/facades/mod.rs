@@ -48,6 +48,8 @@ pub(crate) struct FacadeRelief {
     pub blades: Vec<(f64, f64)>,
     /// Cornice: bottom y, height.
     pub cornice: (f64, f64),
+    /// Glass panes: x0, y0, x1, y1.
+    pub panes: Vec<[f64; 4]>,
     pub wall: Rgb,
     pub trim: Rgb,
     pub frame: Rgb,
@@ -121,6 +123,7 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
         st: st.clone(),
         seed: spec.seed,
         taken: Vec::new(),
+        panes: Vec::new(),
     };
     let mut relief = FacadeRelief {
         cornice: (h - parapet, 0.35),
@@ -661,5 +664,6 @@ pub(crate) fn facade(spec: &FacadeSpec, glyphs: &Glyphs) -> (Texture, FacadeReli
         let g = tx::unit(seed ^ 4, (x * 70.0) as i64, (y * 70.0) as i64) - 0.5;
         scale(o, (1.0 + 0.16 * large) * (1.0 + 0.06 * g))
     });
+    relief.panes = p.panes;
     (p.c.into_texture(), relief)
 }

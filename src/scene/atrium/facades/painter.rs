@@ -17,6 +17,8 @@ pub(super) struct Painter<'a, R: Rng> {
     pub(super) seed: u64,
     /// Ground-floor rectangles taken by openings and signs: x0, y0, x1, y1.
     pub(super) taken: Vec<[f64; 4]>,
+    /// Every glass pane painted: x0, y0, x1, y1 (the windows that light up at night).
+    pub(super) panes: Vec<[f64; 4]>,
 }
 
 fn overlaps(a: &[f64; 4], b: &[f64; 4]) -> bool {
@@ -121,6 +123,7 @@ impl<R: Rng> Painter<'_, R> {
     }
 
     pub(super) fn glass(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, state: Glass) {
+        self.panes.push([x0, y0, x1, y1]);
         let r = &mut self.r;
         let seed: u64 = r.r#gen();
         let (w, h) = (x1 - x0, y1 - y0);
