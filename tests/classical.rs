@@ -163,3 +163,120 @@ fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_
         .to_string();
     assert!(e.contains("pnp-depth") && e.contains(".png"), "{e}");
 }
+
+/// Queries taken with another camera (wider, another size, barrel distortion) and stored as
+/// JPEG: their keypoints are moved into the training camera, so PnP localizes them as well
+/// as same-camera queries, and far better than when they are taken for the main camera's.
+#[test]
+fn queries_of_another_camera_localize_through_their_own_camera() {
+    use std::collections::BTreeMap;
+
+    use locbench::data::generate::atrium::AtriumConfig;
+    use locbench::data::generate::render_frames;
+    use locbench::data::manifest;
+    use locbench::geometry::Camera;
+
+    let dir = tempfile::tempdir().unwrap();
+    let seed = 11;
+    let atrium = AtriumConfig {
+        width: 320,
+        height: 240,
+        real: 90,
+        medium: 8,
+        low: 1,
+        diverge_medium: 0,
+        diverge_low: 0,
+        pedestrians: false,
+        ..Default::default()
+    };
+    let scene = locbench::scene::atrium::build(seed);
+    let frames: Vec<_> = atrium
+        .plan(&scene, seed)
+        .into_iter()
+        .filter(|f| f.split == "real" || f.split == "medium")
+        .collect();
+    let query = Camera {
+        k1: -0.12,
+        k2: 0.01,
+        ..Camera::from_hfov(360, 270, 68.0)
+    };
+    let cameras = BTreeMap::from([("medium".to_string(), query.clone())]);
+    let jpeg = BTreeMap::from([("medium".to_string(), 92u8)]);
+    let out = dir.path().join("data");
+    let rendered = render_frames(
+        "t",
+        &scene,
+        &atrium.camera(),
+        &cameras,
+        &jpeg,
+        &frames,
+        &out,
+        true,
+    )
+    .unwrap();
+    manifest::write_index(&rendered, &out).unwrap();
+    let dataset = manifest::read(&out).unwrap();
+    assert_eq!(dataset.split_cameras, cameras);
+    let q = dataset.split("medium").next().unwrap();
+    assert_eq!(q.image.extension().unwrap(), "jpg");
+    let bytes = std::fs::read(dataset.image_path(q)).unwrap();
+    assert_eq!(&bytes[..2], &[0xFF, 0xD8], "not a JPEG file");
+    assert_eq!(image::open(dataset.image_path(q)).unwrap().width(), 360);
+    let t = dataset.split("real").next().unwrap();
+    assert_eq!(t.image.extension().unwrap(), "png");
+
+    let config = ClassicalConfig {
+        methods: vec![PoseMethod::Pnp],
+        ..config()
+    };
+    let cache = Cache::new(dir.path().join("cache"));
+    let run = |d: &locbench::data::Dataset| {
+        pipeline::run(
+            d,
+            FeatureKind::Sift,
+            "Real",
+            &["real".into()],
+            "medium",
+            &config,
+            seed,
+            &cache,
+            true,
+        )
+        .unwrap()
+    };
+    let own = good(&run(&dataset), PoseMethod::Pnp);
+    // The same images taken for the main camera's: wrong intrinsics, wrong poses.
+    let mut assumed = dataset.clone();
+    assumed.split_cameras.clear();
+    let wrong = good(&run(&assumed), PoseMethod::Pnp);
+    println!("pnp with the queries' camera: {own}/8, with the main camera's: {wrong}/8");
+    assert!(own >= 5, "pnp localized only {own} of 8");
+    assert!(wrong < own, "{wrong} vs {own}");
+    let key = |d: &locbench::data::Dataset| {
+        pipeline::run_key(
+            d,
+            FeatureKind::Sift,
+            &["real".into()],
+            "medium",
+            &config,
+            seed,
+        )
+    };
+    assert_ne!(key(&dataset), key(&assumed));
+
+    // A training split with its own camera is refused.
+    let e = pipeline::run(
+        &dataset,
+        FeatureKind::Sift,
+        "Low",
+        &["medium".into()],
+        "real",
+        &config,
+        seed,
+        &cache,
+        true,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("medium") && e.contains("own camera"), "{e}");
+}

@@ -41,6 +41,7 @@ fn planned_atrium(config: &AtriumConfig, seed: u64) -> PreparedData {
             name: "atrium".into(),
             root: PathBuf::new(),
             camera: config.camera(),
+            split_cameras: Default::default(),
             frames,
         },
         rendered_splits,

@@ -225,6 +225,7 @@ fn manifest_round_trip_is_exact() {
         name: "src".into(),
         root: src.clone(),
         camera,
+        split_cameras: Default::default(),
         frames,
     };
 
@@ -266,6 +267,7 @@ fn manifest_round_trip_is_exact() {
         name: "gen".into(),
         root: gen_root.clone(),
         camera: original.camera.clone(),
+        split_cameras: Default::default(),
         frames: vec![Frame {
             depth: None,
             ..original.frames[1].clone()
@@ -416,6 +418,108 @@ fn manifest_camera_errors() {
     assert_has(&e, &["camera.toml:4: field fy", "positive"]);
     let e = case("width = 0\nheight = 3\nfx = 10.0\nfy = 1.0\ncx = 2.0\ncy = 1.5\n");
     assert_has(&e, &["camera.toml:1: field width"]);
+}
+
+/// A test camera of its own: another size and lens than `CAMERA_TOML`'s.
+const SPLIT_CAMERA_TOML: &str = "\n[splits.test]\nwidth = 6\nheight = 3\nfx = 12.0\nfy = 12.5\ncx = 3.0\ncy = 1.5\nk1 = -0.2\np2 = 0.001\n";
+
+#[test]
+fn manifest_split_camera_reads_shows_and_round_trips() {
+    let poses =
+        format!("{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\nimages/b.png,test,1,0,0,1,0,0,0\n");
+    let dir = manifest_fixture(&poses);
+    write(
+        &dir.path().join("camera.toml"),
+        &format!("{CAMERA_TOML}{SPLIT_CAMERA_TOML}"),
+    );
+    png(&dir.path().join("images/b.png"), 6, 3);
+    // Through the importer, which checks each image against its split's camera.
+    let d = import(Format::Manifest, dir.path(), &ImportOptions::default()).unwrap();
+    let test = Camera {
+        k1: -0.2,
+        p2: 0.001,
+        fy: 12.5,
+        ..Camera::pinhole(6, 3, 12.0)
+    };
+    assert_eq!(d.camera.width, 4);
+    assert_eq!(d.split_cameras.len(), 1);
+    assert_eq!(d.split_cameras["test"], test);
+    assert_eq!(d.camera_of("test"), &test);
+    assert_eq!(d.camera_of("train"), &d.camera);
+    let summary = d.summary();
+    assert!(
+        summary.contains("camera: 4 x 3 px")
+            && summary.contains("camera of split test: 6 x 3 px, fx 12.0, fy 12.5, cx 3.0, cy 1.5, k1 -0.2, k2 0, p1 0, p2 0.001"),
+        "{summary}"
+    );
+
+    let out = TempDir::new().unwrap();
+    let out = out.path().join("copy");
+    locbench::data::export::export_manifest(&d, &out).unwrap();
+    let back = manifest::read(&out).unwrap();
+    assert_eq!(back.camera, d.camera);
+    assert_eq!(back.split_cameras, d.split_cameras);
+    assert_eq!(back.frames, d.frames);
+
+    // A data set without split cameras writes camera.toml as before: one table.
+    let plain = Dataset {
+        split_cameras: Default::default(),
+        frames: vec![d.frames[0].clone()],
+        ..d
+    };
+    let out2 = dir.path().join("plain");
+    manifest::write(&plain, &out2).unwrap();
+    let text = fs::read_to_string(out2.join("camera.toml")).unwrap();
+    assert!(!text.contains('['), "{text}");
+    assert!(manifest::read(&out2).unwrap().split_cameras.is_empty());
+}
+
+#[test]
+fn manifest_split_camera_errors_name_the_table_and_key() {
+    let poses =
+        format!("{HEADER}\nimages/a.png,train,0,0,0,1,0,0,0\nimages/b.png,test,1,0,0,1,0,0,0\n");
+    let case = |split_table: &str| {
+        let dir = manifest_fixture(&poses);
+        write(
+            &dir.path().join("camera.toml"),
+            &format!("{CAMERA_TOML}{split_table}"),
+        );
+        error(manifest::read(dir.path()))
+    };
+    // CAMERA_TOML has 7 lines, then a blank one and the table's header on line 9.
+    let e = case(&format!("{SPLIT_CAMERA_TOML}focal = 3.0\n"));
+    assert_has(
+        &e,
+        &["camera.toml:18: field splits.test.focal", "unknown field"],
+    );
+    let e = case(&SPLIT_CAMERA_TOML.replace("fx = 12.0", "fx = \"ten\""));
+    assert_has(
+        &e,
+        &["camera.toml:12: field splits.test.fx", "invalid type"],
+    );
+    let e = case(&SPLIT_CAMERA_TOML.replace("fy = 12.5", "fy = -1.0"));
+    assert_has(&e, &["camera.toml:13: field splits.test.fy", "positive"]);
+    let e = case(&SPLIT_CAMERA_TOML.replace("width = 6", "width = 0"));
+    assert_has(
+        &e,
+        &["camera.toml:10: field splits.test.width", "at least 1"],
+    );
+    let e = case(&SPLIT_CAMERA_TOML.replace("cy = 1.5\n", ""));
+    assert_has(&e, &["camera.toml:", "field splits.test.cy", "missing"]);
+    let e = case(&SPLIT_CAMERA_TOML.replace("k1 = -0.2", "k1 = nan"));
+    assert_has(&e, &["camera.toml:16: field splits.test.k1", "finite"]);
+    // A table for a split that poses.csv does not have.
+    let e = case(&SPLIT_CAMERA_TOML.replace("[splits.test]", "[splits.tset]"));
+    assert_has(
+        &e,
+        &[
+            "camera.toml:9: field splits.tset",
+            "poses.csv has no split \"tset\"",
+        ],
+    );
+    // The top level is still checked as before, whatever follows it.
+    let e = case(&SPLIT_CAMERA_TOML.replacen("\n[splits", "focal = 1.0\n[splits", 1));
+    assert_has(&e, &["camera.toml:8: field focal", "unknown field"]);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1002,6 +1106,7 @@ fn manifest_write_refuses_paths_outside_the_root() {
         name: "x".into(),
         root: dir.path().join("a"),
         camera: Camera::pinhole(2, 2, 1.0),
+        split_cameras: Default::default(),
         frames: vec![frame],
     };
     let e = manifest::write(&dataset, &dir.path().join("b")).unwrap_err();

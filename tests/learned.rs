@@ -559,3 +559,91 @@ fn rotation_augmentation_turns_the_object_label_with_the_image() {
     }
     assert!(checked >= 3, "too few rotations drawn: {checked}");
 }
+
+/// A query taken with another camera is reprojected into the training camera before the
+/// network sees it: predicting it equals predicting the reprojected image, and the
+/// prediction's cache key names the cameras.
+#[test]
+fn queries_of_another_camera_are_reprojected_into_the_training_camera() {
+    use locbench::data::{Dataset, Frame};
+    use locbench::geometry::{Camera, reproject_image};
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic(dir.path(), 8);
+    let cfg = LearnedConfig {
+        epochs: 1,
+        lr_decay_epochs: vec![],
+        ..small_config()
+    };
+    let (model, _) = train(&cfg, &data, &TrainOptions { quiet: true }).unwrap();
+    let training = Camera::pinhole(32, 32, 30.0);
+    let query = Camera {
+        k1: -0.15,
+        ..Camera::pinhole(40, 30, 26.0)
+    };
+    // Query images: a gradient with a bright block, at the query camera's size.
+    let mut queries = Vec::new();
+    let mut by_hand = Vec::new();
+    for i in 0..3u32 {
+        let img = image::RgbImage::from_fn(40, 30, |x, y| {
+            let block = x.abs_diff(10 + 8 * i) < 4 && y.abs_diff(12 + 3 * i) < 4;
+            match block {
+                true => image::Rgb([240, 220, 50]),
+                false => image::Rgb([(x * 6) as u8, (y * 8) as u8, 90]),
+            }
+        });
+        let path = dir.path().join(format!("query{i}.png"));
+        img.save(&path).unwrap();
+        queries.push(path);
+        let moved = dir.path().join(format!("moved{i}.png"));
+        reproject_image(&img, &query, &training)
+            .save(&moved)
+            .unwrap();
+        by_hand.push(moved);
+    }
+    let cameras = Some((&query, &training));
+    let reprojected = model.predict_in(&queries, 2, cameras).unwrap();
+    assert_eq!(
+        reprojected.targets,
+        model.predict(&by_hand, 2).unwrap().targets
+    );
+    assert_ne!(
+        reprojected.targets,
+        model.predict(&queries, 2).unwrap().targets
+    );
+    // An image of another size than its camera is refused, naming both.
+    let e = model
+        .predict_in(&by_hand, 2, cameras)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("32 x 32 px") && e.contains("40 x 30 px"), "{e}");
+
+    // Which cameras a prediction involves, and its key.
+    let frame = |split: &str, image: &Path| Frame {
+        image: image.to_path_buf(),
+        split: split.into(),
+        pose: data[0].1.pose().unwrap(),
+        depth: None,
+    };
+    let mut dataset = Dataset {
+        name: "x".into(),
+        root: dir.path().to_path_buf(),
+        camera: training.clone(),
+        split_cameras: Default::default(),
+        frames: vec![frame("train", &data[0].0), frame("test", &queries[0])],
+    };
+    let train = ["train".to_string()];
+    assert_eq!(
+        locbench::learned::query_cameras(&dataset, &train, "test"),
+        None
+    );
+    dataset.split_cameras.insert("test".into(), query.clone());
+    assert_eq!(
+        locbench::learned::query_cameras(&dataset, &train, "test"),
+        cameras
+    );
+    let test = [data[0].clone()];
+    assert_ne!(
+        locbench::learned::predict_key("k", &test, 2, None),
+        locbench::learned::predict_key("k", &test, 2, cameras)
+    );
+}

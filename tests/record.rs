@@ -78,6 +78,7 @@ fn dataset(root: &Path, counts: &[(&str, usize)], w: u32, h: u32, depth: bool) -
         name: "test".into(),
         root: root.to_path_buf(),
         camera: Camera::from_hfov(w, h, 60.0),
+        split_cameras: Default::default(),
         frames,
     }
 }
@@ -435,6 +436,31 @@ fn no_depth_gives_no_scene_and_depth_back_projects() {
     let map = record::scene_from_points((0..1000).map(|i| [i as f64, 0.0, 1.0]), 100, 5);
     assert_eq!(map.len(), 100);
     assert!(map.colors.iter().all(|c| *c == record::MAP_COLOR));
+}
+
+/// Depth of a split taken with its own camera back-projects through that camera.
+#[test]
+fn depth_of_a_split_with_its_own_camera_back_projects_through_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut ds = dataset(tmp.path(), &[("train", 1)], 40, 30, true);
+    ds.frames[0].pose = Pose::new(Vector3::zeros(), UnitQuaternion::identity());
+    let widest = |ds: &Dataset| {
+        let frames: Vec<&Frame> = ds.split("train").collect();
+        let s = record::scene_from_depth(ds, &frames, 200, 3)
+            .unwrap()
+            .unwrap();
+        s.positions
+            .iter()
+            .map(|p| p[0].abs())
+            .fold(0.0f32, f32::max)
+    };
+    // The main camera (60 degrees) sees the 2 m wall up to 2 * 20 / 34.6 = 1.15 m aside.
+    assert!(widest(&ds) > 0.9, "{}", widest(&ds));
+    // A telephoto of focal 100 px only up to 2 * 20 / 100 = 0.4 m.
+    ds.split_cameras
+        .insert("train".into(), Camera::pinhole(40, 30, 100.0));
+    let w = widest(&ds);
+    assert!(w > 0.3 && w <= 0.4 + 1e-6, "{w}");
 }
 
 /// The time `write` adds to an atrium-sized run: 852 training poses, 145 + 198 queries,

@@ -440,3 +440,105 @@ fn mode_serializes_lowercase() {
         Mode::Model
     );
 }
+
+/// Hash of the room's renders (both modes, with a pedestrian) through a camera without
+/// distortion.
+fn undistorted_room_digest() -> String {
+    let sc = room_scene();
+    let cam = Camera::from_hfov(320, 240, 60.0);
+    let pose = Pose::look_at(v(3.0, 4.0, 1.5), v(10.0, 6.0, 1.0), z_up());
+    let pedestrian = surface(v(6.0, 4.5, 1.8), v(0.0, -0.5, 0.0), v(0.0, 0.0, -1.8), 0);
+    let mut h = blake3::Hasher::new();
+    for mode in [Mode::Capture, Mode::Model] {
+        let r = Renderer::new(&sc, mode).render(&cam, &pose, std::slice::from_ref(&pedestrian), 9);
+        h.update(r.rgb.as_raw());
+        for z in &r.depth {
+            h.update(&z.to_le_bytes());
+        }
+    }
+    h.finalize().to_hex().to_string()
+}
+
+/// Cached data sets, and the trainings keyed by their images' contents, rely on renders
+/// without distortion staying byte for byte what they were before the renderer knew
+/// distortion (the digest below is that renderer's).
+#[test]
+fn undistorted_renders_are_byte_identical_to_the_pinhole_renderer() {
+    assert_eq!(
+        undistorted_room_digest(),
+        "4e98ef0b3ff65d4ff8607b6ab42030463888b63bb2a4398aa2e0170f95a37072"
+    );
+}
+
+/// A grey texture of 160 x 120 texels with a red 8 x 8 texel block at [112, 120) x [84, 92),
+/// aligned with model mode's 4 x 4 averaging. Small on the wall, so that the lens bends it
+/// little and its centroid is where its centre projects.
+fn corner_marked_texture() -> Texture {
+    let (w, h) = (160, 120);
+    let mut texels = vec![[0.5f32, 0.5, 0.5]; w * h];
+    for y in 84..92 {
+        for x in 112..120 {
+            texels[y * w + x] = [0.9, 0.02, 0.02];
+        }
+    }
+    Texture::new(w as u32, h as u32, texels)
+}
+
+/// Centroid of the clearly red pixels.
+fn red_centroid(r: &Rendered) -> (f64, f64, f64) {
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for (x, y, p) in r.rgb.enumerate_pixels() {
+        let [red, g, b] = p.0.map(|c| c as i32);
+        if red > g + 40 && red > b + 40 {
+            sx += x as f64;
+            sy += y as f64;
+            n += 1.0;
+        }
+    }
+    (sx / n, sy / n, n)
+}
+
+#[test]
+fn distorted_render_puts_a_point_where_project_distorted_says() {
+    // The wall at x = 5 spans y in [-4, 4] (s along -y), z in [-1.5, 4.5] (t along -z).
+    let wall = surface(v(5.0, 4.0, 4.5), v(0.0, -8.0, 0.0), v(0.0, 0.0, -6.0), 0);
+    let sc = scene(
+        vec![corner_marked_texture()],
+        vec![wall.clone()],
+        v(-1.0, 0.3, 1.0),
+    );
+    let pose = Pose::look_at(v(0.0, 0.0, 1.5), v(5.0, 0.0, 1.5), z_up());
+    let mark = pose.world_to_camera(&wall.point(116.0 / 160.0, 88.0 / 120.0));
+    let lens = Camera {
+        k1: -0.2,
+        ..camera()
+    };
+    let (du, dv) = lens.project_distorted(&mark).unwrap();
+    let (iu, iv) = lens.project(&mark).unwrap();
+    // The test would not tell the two apart if the lens barely moved the mark.
+    assert!(
+        (du - iu).hypot(dv - iv) > 8.0,
+        "({du}, {dv}) vs ({iu}, {iv})"
+    );
+    for mode in [Mode::Capture, Mode::Model] {
+        let renderer = Renderer::new(&sc, mode);
+        let r = renderer.render(&lens, &pose, &[], 4);
+        assert_eq!(r.rgb.dimensions(), (640, 480));
+        let (mx, my, n) = red_centroid(&r);
+        assert!(n > 20.0, "{mode:?}: mark not found ({n} pixels)");
+        assert!(
+            (mx - du).abs() < 1.0 && (my - dv).abs() < 1.0,
+            "{mode:?}: mark at ({mx}, {my}), project_distorted ({du}, {dv})"
+        );
+        // Depth stays the z-depth of the wall seen there: 5 m for every drawn pixel.
+        let z = r.depth_at(du.round() as u32, dv.round() as u32);
+        assert!((z - 5.0).abs() < 1e-3, "{mode:?}: depth {z}");
+        assert!(r.depth.iter().all(|&z| (z - 5.0).abs() < 1e-3));
+        // The same camera without distortion draws it where the pinhole projects it.
+        let (px, py, _) = red_centroid(&renderer.render(&lens.ideal(), &pose, &[], 4));
+        assert!(
+            (px - iu).abs() < 1.0 && (py - iv).abs() < 1.0,
+            "{mode:?}: ({px}, {py})"
+        );
+    }
+}

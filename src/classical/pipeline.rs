@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::cv::{self, Geometry, OrbConfig, PnpConfig, RansacConfig, SiftConfig};
-use super::features::Features;
+use super::features::{Features, Keypoint};
 use super::map::{self, MapConfig, SparseMap};
 use super::pose::weighted_mean;
 use super::query_pose::{essential_pose, pnp_pose};
@@ -19,7 +19,7 @@ use super::surf::{self, SurfConfig};
 use super::vocabulary::{Vocabulary, top_k};
 use crate::cache::{Cache, key_of};
 use crate::data::{Dataset, Frame};
-use crate::geometry::{Pose, position_error, rotation_error_deg};
+use crate::geometry::{Camera, Pose, position_error, rotation_error_deg};
 use crate::progress::progress_bar;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -425,6 +425,8 @@ pub fn run_key(
         include_str!("pipeline.rs"),
         include_str!("query_pose.rs"),
     ]);
+    // The query's keypoints are moved into the main camera, so results depend on its camera.
+    let query_camera = Some(dataset.camera_of(sequence)).filter(|c| **c != dataset.camera);
     key_of(&(
         &dataset.root,
         frames,
@@ -434,7 +436,29 @@ pub fn run_key(
         config,
         seed,
         code,
+        query_camera,
     ))
+}
+
+/// `features` with their keypoints moved from the pixels of camera `from` into those of `to`
+/// (undistorted with `from`, distorted with `to`), for the geometry that assumes `to`.
+fn in_camera(features: &Features, from: &Camera, to: &Camera) -> Features {
+    let keypoints = features
+        .keypoints
+        .iter()
+        .map(|k| {
+            let [x, y] = from.pixel_into(to, [k.x as f64, k.y as f64]);
+            Keypoint {
+                x: x as f32,
+                y: y as f32,
+                ..*k
+            }
+        })
+        .collect();
+    Features {
+        keypoints,
+        descriptors: features.descriptors.clone(),
+    }
 }
 
 /// [`run`] through the cache (stage `classical`, keyed by [`run_key`]): the second time, the
@@ -550,6 +574,15 @@ fn database<'a>(
             f.image.display()
         );
     }
+    // The map and the two-view geometry take training keypoints in the main camera's pixels.
+    if let Some(split) = splits
+        .iter()
+        .find(|s| dataset.camera_of(s) != &dataset.camera)
+    {
+        anyhow::bail!(
+            "training split {split} was taken with its own camera; the classical pipeline needs its training images taken with the data set's camera (queries may have their own)"
+        );
+    }
     let mut frames = Vec::new();
     let mut features = Vec::new();
     let mut keys = Vec::new();
@@ -653,6 +686,14 @@ fn localize(
     config: &ClassicalConfig,
 ) -> Result<QueryRecord> {
     let camera = &dataset.camera;
+    let query_camera = dataset.camera_of(&frame.split);
+    let moved;
+    let features = if query_camera != camera {
+        moved = in_camera(features, query_camera, camera);
+        &moved
+    } else {
+        features
+    };
     let mut times = StageTimes {
         extract_ms,
         ..Default::default()

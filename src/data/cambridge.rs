@@ -43,6 +43,7 @@ pub fn read(root: &Path, focal: Option<f64>) -> Result<Dataset, DataError> {
         name: dataset_name(root),
         root: root.to_path_buf(),
         camera: Camera::pinhole(width, height, focal),
+        split_cameras: Default::default(),
         frames,
     })
 }

@@ -13,7 +13,7 @@ use std::str::FromStr;
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
-use super::{DataError, Dataset, cambridge, kitti, manifest, sevenscenes};
+use super::{DataError, Dataset, Frame, cambridge, kitti, manifest, sevenscenes};
 
 /// A data set format that can be imported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -136,21 +136,26 @@ pub fn import(format: Format, path: &Path, options: &ImportOptions) -> Result<Da
 /// Every image must have the camera's size and every depth image its colour image's (read
 /// from the headers only): intrinsics of another size would give wrong poses silently.
 pub fn check_image_sizes(dataset: &Dataset) -> Result<(), DataError> {
-    let expected = (dataset.camera.width, dataset.camera.height);
-    let mut wrong: Vec<(&Path, (u32, u32))> = Vec::new();
+    let mut wrong: Vec<(&Frame, (u32, u32), (u32, u32))> = Vec::new();
     let mut sizes = Vec::with_capacity(dataset.frames.len());
     for f in &dataset.frames {
+        let camera = dataset.camera_of(&f.split);
+        let expected = (camera.width, camera.height);
         let size = image_size(&dataset.root, &f.image)?;
         if size != expected {
-            wrong.push((&f.image, size));
+            wrong.push((f, size, expected));
         }
         sizes.push(size);
     }
-    if let Some(&(first, size)) = wrong.first() {
+    if let Some(&(first, size, expected)) = wrong.first() {
+        let whose = match dataset.split_cameras.contains_key(&first.split) {
+            true => format!("the camera of split {}", first.split),
+            false => "the camera".to_string(),
+        };
         return Err(DataError::file(
-            &dataset.root.join(first),
+            &dataset.root.join(&first.image),
             format!(
-                "{} x {} pixels where the camera is {} x {} ({} of {} images differ): the camera does not fit the images",
+                "{} x {} pixels where {whose} is {} x {} ({} of {} images differ): the camera does not fit the images",
                 size.0,
                 size.1,
                 expected.0,

@@ -152,6 +152,7 @@ fn load(root: &Path, sequences: &[Sequence]) -> Result<Dataset, DataError> {
         name: dataset_name(root),
         root: root.to_path_buf(),
         camera,
+        split_cameras: Default::default(),
         frames,
     })
 }

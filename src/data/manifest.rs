@@ -3,13 +3,17 @@
 //!
 //! - `<root>/poses.csv`: header `image,split,x,y,z,qw,qx,qy,qz` with an optional trailing
 //!   column `depth`; one row per image, camera-to-world, paths relative to the root;
-//! - `<root>/camera.toml`: `width, height, fx, fy, cx, cy` and optional `k1, k2, p1, p2`.
+//! - `<root>/camera.toml`: `width, height, fx, fy, cx, cy` and optional `k1, k2, p1, p2`,
+//!   then optional tables `[splits.<name>]` with the same keys for splits taken with another
+//!   camera.
 
+use std::collections::BTreeMap;
 use std::io;
 use std::path::{Component, Path};
 
 use anyhow::{Context, bail};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
 
 use super::import::{
     UniqueImages, check_column_count, dataset_name, parse_number, read_text, relative_path,
@@ -29,25 +33,93 @@ const DEPTH_COLUMN: &str = "depth";
 /// Reads and validates the manifest at `root`; the data set is named after the folder.
 pub fn read(root: &Path) -> Result<Dataset, DataError> {
     let poses_path = root.join(POSES_FILE);
-    let camera = read_camera(&root.join(CAMERA_FILE))?;
+    let camera_path = root.join(CAMERA_FILE);
+    let (camera, split_cameras) = read_cameras(&camera_path)?;
     let frames = read_poses(&poses_path)?;
+    if let Some(split) = split_cameras
+        .keys()
+        .find(|s| !frames.iter().any(|f| &f.split == *s))
+    {
+        let text = read_text(&camera_path)?;
+        return Err(DataError::field(
+            &camera_path,
+            header_line(&text, &format!("splits.{split}")),
+            &format!("splits.{split}"),
+            format!("{POSES_FILE} has no split {split:?}"),
+        ));
+    }
     check_files_exist(root, &poses_path, &frames)?;
     Ok(Dataset {
         name: dataset_name(root),
         root: root.to_path_buf(),
         camera,
+        split_cameras,
         frames,
     })
 }
 
-/// Reads `camera.toml`: unknown keys, wrong types and missing keys are errors naming the
-/// line and the key, and so are values that are no camera (zero size, non-positive or
-/// non-finite focal lengths, non-finite centre or distortion).
+/// `camera.toml` as written: the main camera's keys, then the split cameras.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraFile {
+    width: u32,
+    height: u32,
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    #[serde(default)]
+    k1: f64,
+    #[serde(default)]
+    k2: f64,
+    #[serde(default)]
+    p1: f64,
+    #[serde(default)]
+    p2: f64,
+    #[serde(default)]
+    splits: BTreeMap<String, Camera>,
+}
+
+/// Reads the main camera of `camera.toml` (split tables are allowed and checked, not
+/// returned).
 pub fn read_camera(path: &Path) -> Result<Camera, DataError> {
+    read_cameras(path).map(|(camera, _)| camera)
+}
+
+/// Reads `camera.toml`: unknown keys, wrong types and missing keys are errors naming the
+/// line and the key (`splits.<name>.<key>` in a split's table), and so are values that are
+/// no camera (zero size, non-positive or non-finite focal lengths, non-finite centre or
+/// distortion). Returns the main camera and the split cameras.
+pub fn read_cameras(path: &Path) -> Result<(Camera, BTreeMap<String, Camera>), DataError> {
     let text = read_text(path)?;
-    let camera: Camera = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
-    let at =
-        |key: &str, message: String| DataError::field(path, key_line(&text, key), key, message);
+    let file: CameraFile = toml::from_str(&text).map_err(|e| toml_error(path, &text, &e))?;
+    let camera = Camera {
+        width: file.width,
+        height: file.height,
+        fx: file.fx,
+        fy: file.fy,
+        cx: file.cx,
+        cy: file.cy,
+        k1: file.k1,
+        k2: file.k2,
+        p1: file.p1,
+        p2: file.p2,
+    };
+    check_camera(&camera, |key, message| {
+        DataError::field(path, key_line(&text, None, key), key, message)
+    })?;
+    for (split, c) in &file.splits {
+        let table = format!("splits.{split}");
+        check_camera(c, |key, message| {
+            let line = key_line(&text, Some(&table), key);
+            DataError::field(path, line, &format!("{table}.{key}"), message)
+        })?;
+    }
+    Ok((camera, file.splits))
+}
+
+/// The values that make no camera, reported through `at(key, message)`.
+fn check_camera(camera: &Camera, at: impl Fn(&str, String) -> DataError) -> Result<(), DataError> {
     if camera.width == 0 {
         return Err(at("width", "must be at least 1 pixel".into()));
     }
@@ -75,7 +147,7 @@ pub fn read_camera(path: &Path) -> Result<Camera, DataError> {
             return Err(at(key, format!("must be finite, found {value}")));
         }
     }
-    Ok(camera)
+    Ok(())
 }
 
 /// A toml error as a [`DataError`] at the line its span starts on, naming the key.
@@ -102,21 +174,65 @@ fn toml_error(path: &Path, text: &str, error: &toml::de::Error) -> DataError {
             .map(|(key, _)| key.trim().to_string())
             .filter(|key| !key.is_empty() && !key.starts_with('['))
     };
+    // A key of a split's table is named with its table: `splits.test.fx`.
+    let field = field.map(|key| match table_at(text, line) {
+        Some(table) => format!("{table}.{key}"),
+        None => key,
+    });
     match field {
         Some(field) => DataError::field(path, line, &field, message),
         None => DataError::line(path, line, message),
     }
 }
 
-/// The 1-based line on which `key` is assigned (1 when not found).
-fn key_line(text: &str, key: &str) -> usize {
+/// A table header's name without quotes and the spaces around its parts
+/// (`[ splits."my set" ]` is `splits.my set`), None for a line that is no header.
+fn header_name(line: &str) -> Option<String> {
+    let inner = line.trim().strip_prefix('[')?.trim_start_matches('[');
+    let mut name = String::new();
+    let mut quote = None;
+    for c in inner.chars() {
+        match (quote, c) {
+            (None, ']') => return Some(name),
+            (None, '"' | '\'') => quote = Some(c),
+            (None, ' ' | '\t') => {}
+            (Some(q), c) if c == q => quote = None,
+            (_, c) => name.push(c),
+        }
+    }
+    None
+}
+
+/// The table that line `line` (1-based) belongs to, None for the top level.
+fn table_at(text: &str, line: usize) -> Option<String> {
+    text.lines().take(line).filter_map(header_name).last()
+}
+
+/// The 1-based line of the header `[table]` (1 when not found).
+fn header_line(text: &str, table: &str) -> usize {
     text.lines()
-        .position(|l| {
-            l.trim_start()
-                .strip_prefix(key)
-                .is_some_and(|rest| rest.trim_start().starts_with('='))
-        })
+        .position(|l| header_name(l).as_deref() == Some(table))
         .map_or(1, |i| i + 1)
+}
+
+/// The 1-based line on which `key` is assigned in `table` (None: the top level), else the
+/// table's header, else 1.
+fn key_line(text: &str, table: Option<&str>, key: &str) -> usize {
+    let mut current: Option<String> = None;
+    for (i, l) in text.lines().enumerate() {
+        if let Some(name) = header_name(l) {
+            current = Some(name);
+            continue;
+        }
+        let assigns = l
+            .trim_start()
+            .strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='));
+        if assigns && current.as_deref() == table {
+            return i + 1;
+        }
+    }
+    table.map_or(1, |t| header_line(text, t))
 }
 
 /// Reads and validates `poses.csv` (files are not checked here).
@@ -300,7 +416,19 @@ pub fn write_index(dataset: &Dataset, out: &Path) -> io::Result<()> {
     let poses = csv
         .into_inner()
         .map_err(|e| io::Error::other(e.to_string()))?;
-    let camera = toml::to_string(&dataset.camera).map_err(io::Error::other)?;
+    let mut camera = toml::to_string(&dataset.camera).map_err(io::Error::other)?;
+    if !dataset.split_cameras.is_empty() {
+        // Top-level keys must come before any table, so the splits follow as their own text.
+        #[derive(Serialize)]
+        struct Splits<'a> {
+            splits: &'a BTreeMap<String, Camera>,
+        }
+        camera.push('\n');
+        camera += &toml::to_string(&Splits {
+            splits: &dataset.split_cameras,
+        })
+        .map_err(io::Error::other)?;
+    }
     write_file(&out.join(POSES_FILE), &poses)?;
     write_file(&out.join(CAMERA_FILE), camera.as_bytes())
 }

@@ -37,6 +37,8 @@ pub struct Dataset {
     pub name: String,
     pub root: PathBuf,
     pub camera: Camera,
+    /// Splits taken with another camera than `camera` (usually none).
+    pub split_cameras: BTreeMap<String, Camera>,
     pub frames: Vec<Frame>,
 }
 
@@ -45,11 +47,16 @@ impl Dataset {
     /// (what `bench data import` prints).
     pub fn summary(&self) -> String {
         let mut s = format!("data set {} at {}\n", self.name, self.root.display());
-        let c = &self.camera;
-        s += &format!(
-            "camera: {} x {} px, fx {:.1}, fy {:.1}, cx {:.1}, cy {:.1}, k1 {}, k2 {}, p1 {}, p2 {}\n",
-            c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2
-        );
+        let describe = |c: &Camera| {
+            format!(
+                "{} x {} px, fx {:.1}, fy {:.1}, cx {:.1}, cy {:.1}, k1 {}, k2 {}, p1 {}, p2 {}",
+                c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2
+            )
+        };
+        s += &format!("camera: {}\n", describe(&self.camera));
+        for (split, c) in &self.split_cameras {
+            s += &format!("camera of split {split}: {}\n", describe(c));
+        }
         let poses = |split: &str| -> Vec<Pose> { self.split(split).map(|f| f.pose).collect() };
         let train = poses("train");
         for (split, count) in self.split_counts() {
@@ -75,6 +82,11 @@ impl Dataset {
             s.push('\n');
         }
         s
+    }
+
+    /// The camera that took the images of `split`.
+    pub fn camera_of(&self, split: &str) -> &Camera {
+        self.split_cameras.get(split).unwrap_or(&self.camera)
     }
 
     pub fn split(&self, name: &str) -> impl Iterator<Item = &Frame> {

@@ -114,6 +114,7 @@ pub fn read(root: &Path) -> Result<Dataset, DataError> {
         name: dataset_name(root),
         root: root.to_path_buf(),
         camera,
+        split_cameras: Default::default(),
         frames,
     })
 }

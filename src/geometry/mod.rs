@@ -2,8 +2,10 @@
 //! (x right, y down, z forward), unit quaternions (w, x, y, z) stored with w >= 0.
 
 mod camera;
+mod reproject;
 
 pub use camera::Camera;
+pub use reproject::reproject_image;
 
 use nalgebra::{Matrix3, Matrix4, Quaternion, Rotation3, UnitQuaternion, Vector3};
 

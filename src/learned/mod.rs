@@ -29,11 +29,13 @@ pub use backbone::BackboneKind;
 pub use config::{Augment, HeadKind, LearnedConfig, LossKind};
 pub use curve::LossCurve;
 pub use model::Regressor;
-pub use predict::{PREDICT_STAGE, Predicted, Predictions, pairs, predict_cached, predict_key};
+pub use predict::{
+    PREDICT_STAGE, Predicted, Predictions, pairs, predict_cached, predict_key, query_cameras,
+};
 pub use train::{EpochRecord, TrainOptions, TrainingLog, train};
 
 use crate::cache::{Cache, Origin};
-use crate::geometry::{Pose, canonical};
+use crate::geometry::{Camera, Pose, canonical, reproject_image};
 
 /// What a network regresses for one image.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -267,9 +269,48 @@ impl TrainedModel {
     /// Predicts targets for images in batches of `batch_size`. With `use_prior`, each image's
     /// previous frame is the one before it in `images` (the first sees itself).
     pub fn predict(&self, images: &[PathBuf], batch_size: usize) -> Result<Prediction> {
+        self.predict_in(images, batch_size, None)
+    }
+
+    /// [`TrainedModel::predict`] for images taken with camera `from` by a model trained on
+    /// images of camera `to` (`cameras` = Some((from, to))): each image is first reprojected
+    /// into `to`, so that the network sees the field of view and the lens it learned.
+    pub fn predict_in(
+        &self,
+        images: &[PathBuf],
+        batch_size: usize,
+        cameras: Option<(&Camera, &Camera)>,
+    ) -> Result<Prediction> {
         let t0 = Instant::now();
-        let paths: Vec<&Path> = images.iter().map(|p| p.as_path()).collect();
-        let loaded = images::load_all(&paths, self.config.input)?;
+        let loaded = match cameras {
+            None => {
+                let paths: Vec<&Path> = images.iter().map(|p| p.as_path()).collect();
+                images::load_all(&paths, self.config.input)?
+            }
+            Some((from, to)) => {
+                use rayon::prelude::*;
+                images
+                    .par_iter()
+                    .map(|path| -> Result<images::Chw> {
+                        let img = image::open(path)
+                            .with_context(|| format!("reading {}", path.display()))?
+                            .to_rgb8();
+                        if img.dimensions() != (from.width, from.height) {
+                            bail!(
+                                "{} is {} x {} px, but its camera is {} x {} px",
+                                path.display(),
+                                img.width(),
+                                img.height(),
+                                from.width,
+                                from.height
+                            );
+                        }
+                        let img = reproject_image(&img, from, to);
+                        Ok(images::from_rgb(img, self.config.input))
+                    })
+                    .collect::<Result<Vec<_>>>()?
+            }
+        };
         let load = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let mut targets = Vec::with_capacity(images.len());

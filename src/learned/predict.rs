@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::{LearnedConfig, Target, TrainedModel};
 use crate::cache::Cache;
 use crate::data::Dataset;
+use crate::geometry::Camera;
 
 /// Cache stage of predictions.
 pub const PREDICT_STAGE: &str = "prediction";
@@ -58,21 +59,46 @@ pub struct Predictions {
     pub ms_per_image: f64,
 }
 
-/// The cache key of a prediction: the training's key, the test pairs, the batch size and
-/// the source that loads models and predicts.
-pub fn predict_key(train_key: &str, test: &[(PathBuf, Target)], batch_size: usize) -> String {
+/// The query camera and the camera a model trained on `training_splits` saw, when they
+/// differ (the queries of `sequence` are then reprojected into the training camera). Training
+/// splits of several cameras count as taken with the data set's camera.
+pub fn query_cameras<'a>(
+    dataset: &'a Dataset,
+    training_splits: &[String],
+    sequence: &str,
+) -> Option<(&'a Camera, &'a Camera)> {
+    let mut cameras = training_splits.iter().map(|s| dataset.camera_of(s));
+    let first = cameras.next().unwrap_or(&dataset.camera);
+    let training = match cameras.all(|c| c == first) {
+        true => first,
+        false => &dataset.camera,
+    };
+    let query = dataset.camera_of(sequence);
+    (query != training).then_some((query, training))
+}
+
+/// The cache key of a prediction: the training's key, the test pairs, the batch size, the
+/// query and training cameras when they differ, and the source that loads models and
+/// predicts.
+pub fn predict_key(
+    train_key: &str,
+    test: &[(PathBuf, Target)],
+    batch_size: usize,
+    cameras: Option<(&Camera, &Camera)>,
+) -> String {
     let source = [include_str!("mod.rs"), include_str!("predict.rs")].concat();
     crate::cache::key_of(&(
         train_key,
         test,
         batch_size,
         blake3::hash(source.as_bytes()).to_hex().as_str(),
+        cameras,
     ))
 }
 
 /// Predicts the `test` pairs with the model trained in `model_dir` (whose key is
 /// `train_key`) through the cache; `root` is the data set root that image names are
-/// written relative to.
+/// written relative to; `cameras` as [`query_cameras`] gives them.
 pub fn predict_cached(
     cache: &Cache,
     train_key: &str,
@@ -80,12 +106,13 @@ pub fn predict_cached(
     test: &[(PathBuf, Target)],
     root: &Path,
     batch_size: usize,
+    cameras: Option<(&Camera, &Camera)>,
 ) -> Result<Predictions> {
-    let key = predict_key(train_key, test, batch_size);
+    let key = predict_key(train_key, test, batch_size, cameras);
     let (path, _) = cache.get_or_build(PREDICT_STAGE, &key, |out| {
         let model = TrainedModel::load(model_dir, None)?;
         let images: Vec<PathBuf> = test.iter().map(|(p, _)| p.clone()).collect();
-        let prediction = model.predict(&images, batch_size)?;
+        let prediction = model.predict_in(&images, batch_size, cameras)?;
         let queries = test
             .iter()
             .zip(&prediction.targets)

@@ -481,7 +481,6 @@ fn blueprint(rec: &RunRecording) -> Blueprint {
 
 fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
     let ds = rec.dataset;
-    let cam = &ds.camera;
 
     // Paths must not collide after `path_part`, or two methods would draw into one entity.
     let mut seen = HashMap::new();
@@ -539,8 +538,10 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
         lg.trajectory("world/train", &train, TRAIN_COLOR, 1.0)?;
     }
 
-    let (iw, ih) = image_size(cam, rec.image_width);
     for seq in rec.sequences {
+        // A sequence may have been taken with its own camera.
+        let cam = ds.camera_of(seq);
+        let (iw, ih) = image_size(cam, rec.image_width);
         let frames: Vec<_> = ds.split(seq).collect();
         let index: HashMap<String, usize> = frames
             .iter()

@@ -76,7 +76,6 @@ pub fn scene_from_depth(
         return Ok(None);
     }
     let per_frame = max_points.div_ceil(with_depth.len());
-    let cam = &dataset.camera;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut out = ScenePoints::default();
     for frame in with_depth {
@@ -92,6 +91,7 @@ pub fn scene_from_depth(
         if dw == 0 || dh == 0 {
             continue;
         }
+        let cam = dataset.camera_of(&frame.split);
         // Camera pixels per depth pixel, and image pixels per depth pixel.
         let (sx, sy) = (cam.width as f64 / dw as f64, cam.height as f64 / dh as f64);
         let (ix, iy) = (
@@ -110,7 +110,10 @@ pub fn scene_from_depth(
                 continue;
             }
             let (uc, vc) = ((u as f64 + 0.5) * sx - 0.5, (v as f64 + 0.5) * sy - 0.5);
-            let p_cam: Vector3<f64> = cam.back_project(uc, vc, mm as f64 / 1000.0);
+            // Through the lens: the ray of a distorted pixel is its undistorted one.
+            let [x, y] = cam.pixel_to_normalized([uc, vc]);
+            let z = mm as f64 / 1000.0;
+            let p_cam = Vector3::new(x * z, y * z, z);
             let p = frame.pose.camera_to_world(&p_cam);
             let px = (((u as f64 + 0.5) * ix) as u32).min(rgb.width().saturating_sub(1));
             let py = (((v as f64 + 0.5) * iy) as u32).min(rgb.height().saturating_sub(1));

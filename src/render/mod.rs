@@ -21,13 +21,15 @@
 //!    coordinates; their coefficients are set up once per surface and image, giving
 //!    perspective-correct (s, t), exact depth, and the analytic screen derivatives of (s, t)
 //!    that pick the mip level for trilinear texture filtering.
-//! 3. Camera: capture mode applies its random effects from the image's seed; both modes
-//!    encode to sRGB.
+//! 3. Lens: a camera with distortion (k1, k2, p1, p2) is rendered as the ideal pinhole image
+//!    of a larger canvas and warped into its distorted pixels (`distort`), in linear light.
+//! 4. Camera: capture mode applies its random effects from the image's seed to the final
+//!    image; both modes encode to sRGB.
 //!
-//! The camera's distortion coefficients (k1, k2, p1, p2) are ignored: images are ideal
-//! pinhole renders. `render` runs on the calling thread; `Renderer` is `Sync`, so callers
-//! render different images on different threads (`Renderer::new` bakes in parallel).
+//! `render` runs on the calling thread; `Renderer` is `Sync`, so callers render different
+//! images on different threads (`Renderer::new` bakes in parallel).
 
+mod distort;
 mod post;
 mod shadow;
 mod texture;
@@ -41,7 +43,7 @@ use crate::geometry::Camera;
 use crate::geometry::Pose;
 use crate::scene::{Scene, Surface};
 
-pub use post::randomize_domain;
+pub use post::{jpeg_bytes, jpeg_round_trip, randomize_domain};
 
 use shadow::Lightmap;
 use texture::MipTexture;
@@ -289,6 +291,27 @@ impl Renderer {
     /// in capture mode. `seed` drives every random effect of the image, so the same inputs
     /// give identical bytes whatever thread renders them.
     pub fn render(&self, camera: &Camera, pose: &Pose, dynamic: &[Surface], seed: u64) -> Rendered {
+        let (linear, depth) = if camera.has_distortion() {
+            let canvas = distort::canvas(camera);
+            let (linear, depth) = self.render_linear(&canvas, pose, dynamic);
+            distort::warp(camera, &canvas, &linear, &depth)
+        } else {
+            self.render_linear(camera, pose, dynamic)
+        };
+        let rgb = match self.mode {
+            Mode::Model => post::encode_plain(&linear, camera.width, camera.height),
+            Mode::Capture => post::encode_capture(&linear, camera.width, camera.height, seed),
+        };
+        Rendered { rgb, depth }
+    }
+
+    /// Linear colour and z-depth of an ideal pinhole `camera` (its distortion is not used).
+    fn render_linear(
+        &self,
+        camera: &Camera,
+        pose: &Pose,
+        dynamic: &[Surface],
+    ) -> (Vec<[f32; 3]>, Vec<f32>) {
         let camera = &Camera {
             cx: camera.cx + 0.5,
             cy: camera.cy + 0.5,
@@ -388,11 +411,7 @@ impl Renderer {
                 linear[i] = [albedo[0] * light, albedo[1] * light, albedo[2] * light];
             }
         }
-        let rgb = match self.mode {
-            Mode::Model => post::encode_plain(&linear, camera.width, camera.height),
-            Mode::Capture => post::encode_capture(&linear, camera.width, camera.height, seed),
-        };
-        Rendered { rgb, depth }
+        (linear, depth)
     }
 
     /// Camera-frame setup of one surface: its linear functions and its clipped, projected

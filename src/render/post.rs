@@ -1,5 +1,5 @@
-//! Image post-processing: the camera effects of capture mode, sRGB encoding, and the
-//! domain randomization of the quadrotor data.
+//! Image post-processing: the camera effects of capture mode, sRGB encoding, JPEG
+//! compression, and the domain randomization of the quadrotor data.
 
 use std::sync::OnceLock;
 
@@ -95,6 +95,22 @@ pub(crate) fn encode_capture(linear: &[[f32; 3]], width: u32, height: u32, seed:
     RgbImage::from_raw(width, height, raw).expect("image size")
 }
 
+/// `img` as a JPEG file at `quality` (1-100), as a camera writes it.
+pub fn jpeg_bytes(img: &RgbImage, quality: u8) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, quality.clamp(1, 100))
+        .encode_image(img)
+        .expect("JPEG encoding into memory");
+    bytes
+}
+
+/// What `img` looks like after JPEG compression at `quality`: encoded and decoded back.
+pub fn jpeg_round_trip(img: &RgbImage, quality: u8) -> RgbImage {
+    image::load_from_memory_with_format(&jpeg_bytes(img, quality), image::ImageFormat::Jpeg)
+        .expect("decoding our own JPEG")
+        .to_rgb8()
+}
+
 /// A centred box kernel along a segment of `len` pixels at `angle`, as integer offsets
 /// with weights (each sample along the segment split bilinearly over four pixels).
 fn motion_kernel(len: f64, angle: f64) -> Vec<(i32, i32, f32)> {
@@ -180,6 +196,35 @@ mod tests {
             let my: f32 = k.iter().map(|e| e.1 as f32 * e.2).sum();
             assert!(mx.abs() < 1e-4 && my.abs() < 1e-4, "centroid {mx} {my}");
         }
+    }
+
+    #[test]
+    fn jpeg_loses_more_at_lower_quality() {
+        // Texture with edges and gradients, where JPEG's quantization shows.
+        let img = RgbImage::from_fn(96, 64, |x, y| {
+            let check = ((x / 6 + y / 6) % 2) as f32;
+            let wave = ((x as f32 * 0.4).sin() * (y as f32 * 0.3).cos() + 1.0) * 0.5;
+            image::Rgb([
+                (255.0 * check) as u8,
+                (255.0 * wave) as u8,
+                ((x * 7 + y * 3) % 256) as u8,
+            ])
+        });
+        let mean_diff = |other: &RgbImage| {
+            assert_eq!(other.dimensions(), img.dimensions());
+            let sum: f64 = img
+                .as_raw()
+                .iter()
+                .zip(other.as_raw())
+                .map(|(&a, &b)| (a as f64 - b as f64).abs())
+                .sum();
+            sum / img.as_raw().len() as f64
+        };
+        let high = mean_diff(&jpeg_round_trip(&img, 95));
+        let low = mean_diff(&jpeg_round_trip(&img, 30));
+        assert!(high > 0.0 && high < 4.0, "quality 95: mean abs diff {high}");
+        assert!(low > 1.5 * high, "quality 30: {low}, quality 95: {high}");
+        assert_eq!(&jpeg_bytes(&img, 95)[..2], &[0xFF, 0xD8]);
     }
 
     #[test]

@@ -341,6 +341,9 @@ fn run_job(
             let l = &suite.learned[*li];
             let (_, train_key) = keys.stage_key[*train].clone().context("train key")?;
             let test = learned::pairs(l, dataset, labels, std::slice::from_ref(sequence))?;
+            let splits = suite
+                .splits_of(set, sequence)
+                .context("unknown training set")?;
             let p = learned::predict_cached(
                 cache,
                 &train_key,
@@ -348,6 +351,7 @@ fn run_job(
                 &test,
                 &dataset.root,
                 l.batch_size,
+                learned::query_cameras(dataset, &splits, sequence),
             )?;
             let queries = p
                 .queries

@@ -290,6 +290,7 @@ impl Plan {
                 }
                 JobKind::Predict {
                     learned: li,
+                    set,
                     sequence,
                     train,
                     ..
@@ -297,7 +298,9 @@ impl Plan {
                     let l = &suite.learned[*li];
                     let (_, train_key) = stage_key[*train].clone().expect("train key");
                     let test = learned::pairs(l, dataset, &labels, std::slice::from_ref(sequence))?;
-                    let key = learned::predict_key(&train_key, &test, l.batch_size);
+                    let splits = suite.splits_of(set, sequence).unwrap_or_default();
+                    let cameras = learned::query_cameras(dataset, &splits, sequence);
+                    let key = learned::predict_key(&train_key, &test, l.batch_size, cameras);
                     Some((learned::PREDICT_STAGE, key))
                 }
                 JobKind::Report => None,

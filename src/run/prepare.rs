@@ -105,7 +105,16 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
                 let scene = scene::atrium::build(seed);
                 let frames = config.plan(&scene, seed);
-                let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
+                let dataset = render_frames(
+                    name,
+                    &scene,
+                    &config.camera(),
+                    &Default::default(),
+                    &Default::default(),
+                    &frames,
+                    out,
+                    quiet,
+                )?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
             })?;
@@ -123,7 +132,16 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
                 let scene = scene::quadrotor::build(seed, config.cuboid);
                 let (frames, labels): (Vec<_>, Vec<_>) =
                     config.plan(&scene, seed).into_iter().unzip();
-                let dataset = render_frames(name, &scene, &config.camera(), &frames, out, quiet)?;
+                let dataset = render_frames(
+                    name,
+                    &scene,
+                    &config.camera(),
+                    &Default::default(),
+                    &Default::default(),
+                    &frames,
+                    out,
+                    quiet,
+                )?;
                 crate::data::labels::write_labels(out, &labels)?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
@@ -161,6 +179,12 @@ fn apply_random_splits(suite: &Suite, dataset: &mut Dataset) -> Result<()> {
                 true => r.train.clone(),
                 false => r.test.clone(),
             };
+        }
+        // The frames keep the camera that took them.
+        if let Some(camera) = dataset.split_cameras.remove(&r.from) {
+            for split in [&r.train, &r.test] {
+                dataset.split_cameras.insert(split.clone(), camera.clone());
+            }
         }
     }
     Ok(())

@@ -4,6 +4,7 @@
 pub mod atrium;
 pub mod quadrotor;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
@@ -16,7 +17,7 @@ use rayon::prelude::*;
 use crate::data::{Dataset, Frame};
 use crate::geometry::Camera;
 use crate::geometry::Pose;
-use crate::render::{Mode, Renderer};
+use crate::render::{Mode, Renderer, jpeg_bytes};
 use crate::scene::{Scene, Surface};
 
 /// One image to render.
@@ -58,20 +59,29 @@ pub fn item_rng(seed: u64, split: &str, index: usize) -> Xoshiro256PlusPlus {
 
 /// Renders `frames` into `out` (images/, depth/) on all cores and returns the data set's
 /// frames in plan order. Every image depends only on its own plan entry, so the bytes are
-/// the same whatever the number of threads.
+/// the same whatever the number of threads. Frames of a split in `split_cameras` are taken
+/// with that camera instead of `camera`; those of a split in `jpeg` are written as JPEG
+/// files (`images/<split>/<index>.jpg`) at that quality, the others as PNG.
+#[allow(clippy::too_many_arguments)]
 pub fn render_frames(
     name: &str,
     scene: &Scene,
     camera: &Camera,
+    split_cameras: &BTreeMap<String, Camera>,
+    jpeg: &BTreeMap<String, u8>,
     frames: &[PlannedFrame],
     out: &Path,
     quiet: bool,
 ) -> Result<Dataset> {
+    let image_path = |f: &PlannedFrame| match jpeg.get(&f.split) {
+        Some(_) => f.image_path().with_extension("jpg"),
+        None => f.image_path(),
+    };
     let uses = |mode| frames.iter().any(|f| f.mode == mode);
     let capture = uses(Mode::Capture).then(|| Renderer::new(scene, Mode::Capture));
     let model = uses(Mode::Model).then(|| Renderer::new(scene, Mode::Model));
     for f in frames {
-        for path in [f.image_path(), f.depth_path()] {
+        for path in [image_path(f), f.depth_path()] {
             std::fs::create_dir_all(out.join(path.parent().unwrap()))?;
         }
     }
@@ -83,12 +93,18 @@ pub fn render_frames(
             Mode::Model => model.as_ref(),
         }
         .expect("a renderer for every mode in the plan");
+        let camera = split_cameras.get(&f.split).unwrap_or(camera);
         let mut rendered = renderer.render(camera, &f.pose, &f.dynamic, f.seed);
         if f.randomize {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(f.seed ^ 0x5eed_d0a1);
             crate::render::randomize_domain(&mut rendered.rgb, &mut rng);
         }
-        write_png_rgb(&out.join(f.image_path()), &rendered.rgb)?;
+        let path = out.join(image_path(f));
+        match jpeg.get(&f.split) {
+            Some(&quality) => std::fs::write(&path, jpeg_bytes(&rendered.rgb, quality))
+                .with_context(|| format!("writing {}", path.display()))?,
+            None => write_png_rgb(&path, &rendered.rgb)?,
+        }
         write_png_depth(&out.join(f.depth_path()), &rendered.depth_png())?;
         progress.inc(1);
         Ok(())
@@ -98,10 +114,11 @@ pub fn render_frames(
         name: name.to_string(),
         root: out.to_path_buf(),
         camera: camera.clone(),
+        split_cameras: split_cameras.clone(),
         frames: frames
             .iter()
             .map(|f| Frame {
-                image: f.image_path(),
+                image: image_path(f),
                 split: f.split.clone(),
                 pose: f.pose,
                 depth: Some(f.depth_path()),

@@ -1,0 +1,108 @@
+//! Images moved from one camera into another at the same pose: what a query camera's photo
+//! would have looked like through the camera a model was trained on.
+
+use image::RgbImage;
+
+use super::Camera;
+
+/// `img`, taken by `from`, as `to` would see it from the same pose: for each pixel of `to`,
+/// its ray projected into `from` (distortion included) and sampled bilinearly; black where
+/// the ray falls outside `img`.
+pub fn reproject_image(img: &RgbImage, from: &Camera, to: &Camera) -> RgbImage {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let mut out = RgbImage::new(to.width, to.height);
+    for (x, y, px) in out.enumerate_pixels_mut() {
+        let [u, v] = to.pixel_into(from, [x as f64, y as f64]);
+        // Integer coordinates are pixel centres: the image covers [-0.5, w - 0.5).
+        if !(u >= -0.5 && v >= -0.5 && u < w as f64 - 0.5 && v < h as f64 - 0.5) {
+            continue;
+        }
+        let (x0, y0) = (u.floor(), v.floor());
+        let (ax, ay) = (u - x0, v - y0);
+        let at = |xx: i64, yy: i64| {
+            img.get_pixel(xx.clamp(0, w - 1) as u32, yy.clamp(0, h - 1) as u32)
+                .0
+        };
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let (p00, p10, p01, p11) = (
+            at(x0, y0),
+            at(x0 + 1, y0),
+            at(x0, y0 + 1),
+            at(x0 + 1, y0 + 1),
+        );
+        for c in 0..3 {
+            let top = p00[c] as f64 * (1.0 - ax) + p10[c] as f64 * ax;
+            let bottom = p01[c] as f64 * (1.0 - ax) + p11[c] as f64 * ax;
+            px.0[c] = (top * (1.0 - ay) + bottom * ay).round().clamp(0.0, 255.0) as u8;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A smooth but non-constant image, so that a misplaced sample shows.
+    fn textured(w: u32, h: u32) -> RgbImage {
+        RgbImage::from_fn(w, h, |x, y| {
+            let (x, y) = (x as f64, y as f64);
+            image::Rgb([
+                (127.5 + 120.0 * (x * 0.21).sin() * (y * 0.13).cos()) as u8,
+                (127.5 + 120.0 * (x * 0.05 + y * 0.31).sin()) as u8,
+                ((x * 3.0 + y * 7.0) as u32 % 256) as u8,
+            ])
+        })
+    }
+
+    #[test]
+    fn same_camera_is_the_same_image() {
+        let cam = Camera {
+            k1: -0.2,
+            p1: 0.002,
+            ..Camera::pinhole(80, 60, 70.0)
+        };
+        let img = textured(80, 60);
+        assert_eq!(reproject_image(&img, &cam, &cam), img);
+    }
+
+    #[test]
+    fn a_marked_pixel_lands_where_pixel_into_says() {
+        let from = Camera {
+            k1: -0.2,
+            k2: 0.02,
+            ..Camera::pinhole(120, 90, 100.0)
+        };
+        // Wider than `from`, so that its corners see past the source image.
+        let to = Camera {
+            cx: 72.0,
+            ..Camera::pinhole(140, 100, 60.0)
+        };
+        // A 5 x 5 white block on black, centred on pixel (30, 20) of `from`.
+        let mut img = RgbImage::new(120, 90);
+        for y in 18..=22 {
+            for x in 28..=32 {
+                img.put_pixel(x, y, image::Rgb([255, 255, 255]));
+            }
+        }
+        let out = reproject_image(&img, &from, &to);
+        let (mut sx, mut sy, mut total) = (0.0, 0.0, 0.0);
+        for (x, y, p) in out.enumerate_pixels() {
+            let wgt = p.0[0] as f64;
+            sx += wgt * x as f64;
+            sy += wgt * y as f64;
+            total += wgt;
+        }
+        assert!(total > 0.0);
+        let [u, v] = from.pixel_into(&to, [30.0, 20.0]);
+        let (cx, cy) = (sx / total, sy / total);
+        assert!(
+            (cx - u).abs() < 0.5 && (cy - v).abs() < 0.5,
+            "({cx}, {cy}) vs ({u}, {v})"
+        );
+        // Outside the source image: black.
+        let corner = to.pixel_into(&from, [0.0, 0.0]);
+        assert!(corner[0] < -0.5 && corner[1] < -0.5, "{corner:?}");
+        assert_eq!(out.get_pixel(0, 0).0, [0, 0, 0]);
+    }
+}
