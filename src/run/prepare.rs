@@ -29,7 +29,7 @@ pub const STAGE: &str = "data";
 /// quadrotor scene builds on the atrium's scene code, so its key holds every file; the
 /// atrium's leaves out the quadrotor-only ones (flag false), so that work on seed 002's data
 /// does not render the atrium again.
-const GENERATOR_SOURCE: [(&str, bool); 33] = [
+const GENERATOR_SOURCE: [(&str, bool); 34] = [
     (include_str!("../scene/mod.rs"), true),
     (include_str!("../scene/atrium/mod.rs"), true),
     (include_str!("../scene/atrium/build.rs"), true),
@@ -54,6 +54,7 @@ const GENERATOR_SOURCE: [(&str, bool); 33] = [
     (include_str!("../scene/texture/noise.rs"), true),
     (include_str!("../render/mod.rs"), true),
     (include_str!("../render/conditions.rs"), true),
+    (include_str!("../render/distort.rs"), true),
     (include_str!("../render/post.rs"), true),
     (include_str!("../render/shadow.rs"), true),
     (include_str!("../render/texture.rs"), true),
@@ -107,8 +108,17 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
                 let scene = scene::atrium::build(seed);
                 let (frames, captures) = config.plan(&scene, seed);
-                let camera = config.camera();
-                let dataset = render_frames(name, &scene, &captures, &camera, &frames, out, quiet)?;
+                let dataset = render_frames(
+                    name,
+                    &scene,
+                    &captures,
+                    &config.camera(),
+                    &config.split_cameras(),
+                    &config.jpeg(),
+                    &frames,
+                    out,
+                    quiet,
+                )?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
             })?;
@@ -126,9 +136,17 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
                 let scene = scene::quadrotor::build(seed, config.cuboid);
                 let (frames, labels): (Vec<_>, Vec<_>) =
                     config.plan(&scene, seed).into_iter().unzip();
-                let captures = [Default::default()];
-                let camera = config.camera();
-                let dataset = render_frames(name, &scene, &captures, &camera, &frames, out, quiet)?;
+                let dataset = render_frames(
+                    name,
+                    &scene,
+                    &[Default::default()],
+                    &config.camera(),
+                    &Default::default(),
+                    &Default::default(),
+                    &frames,
+                    out,
+                    quiet,
+                )?;
                 crate::data::labels::write_labels(out, &labels)?;
                 manifest::write_index(&dataset, out).context("writing the manifest")?;
                 Ok(())
@@ -166,6 +184,12 @@ fn apply_random_splits(suite: &Suite, dataset: &mut Dataset) -> Result<()> {
                 true => r.train.clone(),
                 false => r.test.clone(),
             };
+        }
+        // The frames keep the camera that took them.
+        if let Some(camera) = dataset.split_cameras.remove(&r.from) {
+            for split in [&r.train, &r.test] {
+                dataset.split_cameras.insert(split.clone(), camera.clone());
+            }
         }
     }
     Ok(())

@@ -64,6 +64,15 @@ pub struct Capture {
     pub day: u32,
     /// At most this many pedestrians per image.
     pub pedestrians: usize,
+    /// The camera, where it is not the suite's (`width`, `height`, `hfov_deg` of
+    /// `[data.atrium]`): its image size and field of view, OpenCV's radial distortion
+    /// (rendered; the pipelines remove it), and JPEG compression of the images.
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub hfov_deg: Option<f64>,
+    pub k1: f64,
+    pub k2: f64,
+    pub jpeg_quality: Option<u8>,
 }
 
 impl Default for Capture {
@@ -75,20 +84,52 @@ impl Default for Capture {
             wet: false,
             day: 0,
             pedestrians: 4,
+            width: None,
+            height: None,
+            hfov_deg: None,
+            k1: 0.0,
+            k2: 0.0,
+            jpeg_quality: None,
         }
     }
 }
 
 impl Capture {
-    /// The default evaluation sequences' capture: another day, another sun, more people.
+    /// The default evaluation sequences' capture: another day, another sun, more people, and
+    /// another camera (a video camera's: 800 x 600, 66 degrees wide against the mapping
+    /// camera's 60, slight barrel distortion, JPEG at quality 85).
     pub fn another_day() -> Capture {
         Capture {
             sun_azimuth_deg: Some(225.0),
             sun_elevation_deg: Some(35.0),
             day: 1,
             pedestrians: 6,
+            width: Some(800),
+            height: Some(600),
+            hfov_deg: Some(66.0),
+            k1: -0.05,
+            k2: 0.0,
+            jpeg_quality: Some(85),
             ..Capture::default()
         }
+    }
+
+    /// This capture's camera, None when it is the suite's own.
+    fn camera(&self, suite: &AtriumConfig) -> Option<Camera> {
+        let own = self.width.is_some()
+            || self.height.is_some()
+            || self.hfov_deg.is_some()
+            || self.k1 != 0.0
+            || self.k2 != 0.0;
+        own.then(|| Camera {
+            k1: self.k1,
+            k2: self.k2,
+            ..Camera::from_hfov(
+                self.width.unwrap_or(suite.width),
+                self.height.unwrap_or(suite.height),
+                self.hfov_deg.unwrap_or(suite.hfov_deg),
+            )
+        })
     }
 
     pub fn conditions(&self) -> Conditions {
@@ -113,7 +154,23 @@ impl Capture {
     pub fn validate(&self, split: &str) -> Result<(), String> {
         self.conditions()
             .validate()
-            .map_err(|e| format!("capture.{split}: {e}"))
+            .map_err(|e| format!("capture.{split}: {e}"))?;
+        let bad = |field: &str, why: String| Err(format!("capture.{split}.{field}: {why}"));
+        if self.width == Some(0) || self.height == Some(0) {
+            return bad("width", "the image size must not be zero".into());
+        }
+        if let Some(h) = self.hfov_deg.filter(|h| !(1.0..=170.0).contains(h)) {
+            return bad("hfov_deg", format!("{h} is outside [1, 170]"));
+        }
+        for (field, k) in [("k1", self.k1), ("k2", self.k2)] {
+            if !(-0.5..=0.5).contains(&k) {
+                return bad(field, format!("{k} is outside [-0.5, 0.5]"));
+            }
+        }
+        if let Some(q) = self.jpeg_quality.filter(|q| !(1..=100).contains(q)) {
+            return bad("jpeg_quality", format!("{q} is outside [1, 100]"));
+        }
+        Ok(())
     }
 }
 
@@ -165,6 +222,41 @@ impl AtriumConfig {
             );
         }
         splits
+    }
+
+    /// Each capture split's capture (the training day's where the suite sets none).
+    fn captures(&self) -> Vec<(String, Capture)> {
+        let mut out: Vec<(String, Capture)> = ["real", "medium", "low"]
+            .iter()
+            .map(|s| {
+                (
+                    s.to_string(),
+                    self.capture.get(*s).cloned().unwrap_or_default(),
+                )
+            })
+            .collect();
+        out.extend(
+            self.conditions
+                .iter()
+                .map(|(name, c)| (format!("medium@{name}"), c.clone())),
+        );
+        out
+    }
+
+    /// The splits taken with another camera than the suite's, with their cameras.
+    pub fn split_cameras(&self) -> BTreeMap<String, Camera> {
+        self.captures()
+            .into_iter()
+            .filter_map(|(split, c)| c.camera(self).map(|cam| (split, cam)))
+            .collect()
+    }
+
+    /// The splits whose images are JPEG files, with their quality.
+    pub fn jpeg(&self) -> BTreeMap<String, u8> {
+        self.captures()
+            .into_iter()
+            .filter_map(|(split, c)| c.jpeg_quality.map(|q| (split, q)))
+            .collect()
     }
 
     /// Checks every capture, naming the split and the bad value.

@@ -160,7 +160,11 @@ impl Plot for Binned {
             chart
                 .configure_mesh()
                 .bold_line_style(GRID)
-                .x_labels(if self.x_names.is_empty() { 10 } else { 4 * self.x_names.len() + 1 })
+                .x_labels(if self.x_names.is_empty() {
+                    10
+                } else {
+                    4 * self.x_names.len() + 1
+                })
                 .x_label_formatter(x_labels)
                 .y_label_formatter(&tick)
                 .light_line_style(WHITE)
