@@ -1,5 +1,5 @@
-//! Renderer throughput on the synthetic atrium: images per second at 640 x 480 for each
-//! mode and capture condition, on one thread and with rayon over all cores, at poses and
+//! Renderer throughput on the synthetic atrium: images per second for each mode and capture
+//! condition (at each split's camera), on one thread and with rayon over all cores, at poses and
 //! with pedestrians taken from the atrium's own plan (Real for the training day's capture,
 //! the medium sequence for the other conditions, Diverge for model mode). Each line gives
 //! its speed relative to the training day's capture, measured in the same run.
@@ -44,7 +44,8 @@ fn main() {
         };
         config.conditions.insert(name.to_string(), c);
     }
-    let camera = config.camera();
+    let main_camera = config.camera();
+    let split_cameras = config.split_cameras();
     let (plan, setups) = config.plan(&scene, seed);
     let mut cases = vec![
         ("capture, training day".to_string(), "real".to_string()),
@@ -63,6 +64,8 @@ fn main() {
             .take(IMAGES)
             .collect();
         let first = frames[0];
+        // The split's own camera where it has one (the default sequences' video camera).
+        let camera = split_cameras.get(&split).unwrap_or(&main_camera);
         let start = Instant::now();
         let renderer = match first.mode {
             Mode::Model => Renderer::new(&scene, Mode::Model),
@@ -78,7 +81,7 @@ fn main() {
                 .map(|_| {
                     let start = Instant::now();
                     let render = |f: &&&locbench::data::generate::PlannedFrame| {
-                        std::hint::black_box(renderer.render(&camera, &f.pose, &f.dynamic, f.seed));
+                        std::hint::black_box(renderer.render(camera, &f.pose, &f.dynamic, f.seed));
                     };
                     if parallel {
                         frames.par_iter().for_each(|f| render(&f))
@@ -94,10 +97,17 @@ fn main() {
         let all = run(true);
         let base = *reference.get_or_insert(one);
         println!(
-            "{label}: prepare {prepare:.2} s; {one:.1} images/s on 1 thread ({:.2}x the training day's), {all:.1} images/s on {} threads ({:.2}x), 640 x 480, {} images x {REPS} reps, median",
+            "{label}: prepare {prepare:.2} s; {one:.1} images/s on 1 thread ({:.2}x the training day's), {all:.1} images/s on {} threads ({:.2}x), {} x {}{}, {} images x {REPS} reps, median",
             one / base,
             rayon::current_num_threads(),
             all / one,
+            camera.width,
+            camera.height,
+            if camera.has_distortion() {
+                " with distortion"
+            } else {
+                ""
+            },
             frames.len()
         );
     }

@@ -23,6 +23,8 @@ low = 1
 diverge_medium = 0
 diverge_low = 0
 pedestrians = false
+# Queries taken on the training day with the training camera: this test is about the map.
+[data.atrium.capture.medium]
 [[training_sets]]
 name = "Real"
 splits = ["real"]
@@ -187,11 +189,13 @@ fn queries_of_another_camera_localize_through_their_own_camera() {
         diverge_medium: 0,
         diverge_low: 0,
         pedestrians: false,
+        // The training day's light, so that only the camera differs.
+        capture: BTreeMap::new(),
         ..Default::default()
     };
     let scene = locbench::scene::atrium::build(seed);
-    let frames: Vec<_> = atrium
-        .plan(&scene, seed)
+    let (frames, captures) = atrium.plan(&scene, seed);
+    let frames: Vec<_> = frames
         .into_iter()
         .filter(|f| f.split == "real" || f.split == "medium")
         .collect();
@@ -206,6 +210,7 @@ fn queries_of_another_camera_localize_through_their_own_camera() {
     let rendered = render_frames(
         "t",
         &scene,
+        &captures,
         &atrium.camera(),
         &cameras,
         &jpeg,

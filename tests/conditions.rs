@@ -238,3 +238,37 @@ fn a_bad_capture_is_refused_naming_the_split_and_field() {
         "{err}"
     );
 }
+
+#[test]
+fn the_default_sequences_are_taken_with_a_video_camera_and_real_with_the_suites() {
+    let config = AtriumConfig::default();
+    let cameras = config.split_cameras();
+    assert!(!cameras.contains_key("real"));
+    for split in ["medium", "low"] {
+        let c = &cameras[split];
+        assert_eq!((c.width, c.height, c.k1), (800, 600, -0.05), "{split}");
+        // 66 degrees across 800 pixels.
+        let hfov = 2.0 * (400.0 / c.fx).atan().to_degrees();
+        assert!((hfov - 66.0).abs() < 1e-9, "{split}: {hfov}");
+        assert_eq!(config.jpeg().get(split), Some(&85));
+    }
+}
+
+#[test]
+fn a_bad_camera_of_a_capture_is_refused_naming_the_field() {
+    let path = std::env::temp_dir().join("locbench-conditions-bad-camera.toml");
+    for (line, field) in [
+        ("jpeg_quality = 0", "capture.low.jpeg_quality"),
+        ("k1 = 0.9", "capture.low.k1"),
+        ("hfov_deg = 200.0", "capture.low.hfov_deg"),
+    ] {
+        let text = format!(
+            "name = \"x\"\nsequences = [\"low\"]\n[data.atrium.capture.low]\n{line}\n[[training_sets]]\nname = \"Real\"\nsplits = [\"real\"]\n"
+        );
+        let err = format!(
+            "{:#}",
+            locbench::suite::Suite::parse(&text, &path).unwrap_err()
+        );
+        assert!(err.contains(field), "{line}: {err}");
+    }
+}

@@ -188,10 +188,18 @@ fn generation_is_deterministic_cached_and_reads_back_as_a_manifest() {
         ("real", 6),
     ];
     assert_eq!(counts.into_iter().collect::<Vec<_>>(), want.to_vec());
-    // Every frame has its image and depth, of the configured size.
+    // Every frame has its image and depth, of its split's camera's size: the suite's for
+    // the training and rendered sets, the default video camera's for the sequences.
     for f in &a.dataset.frames {
         let img = image::open(a.dataset.image_path(f)).unwrap();
-        assert_eq!((img.width(), img.height()), (96, 72));
+        let size = if f.split == "medium" || f.split == "low" {
+            (800, 600)
+        } else {
+            (96, 72)
+        };
+        assert_eq!((img.width(), img.height()), size, "{}", f.split);
+        let camera = a.dataset.camera_of(&f.split);
+        assert_eq!((camera.width, camera.height), size, "{}", f.split);
         assert!(a.dataset.depth_path(f).unwrap().is_file());
     }
     // The same suite in another cache gives identical bytes.

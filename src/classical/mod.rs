@@ -2,6 +2,7 @@
 //! features, a bag of visual words with histogram-intersection retrieval, matching with
 //! Lowe's ratio test and RANSAC, and a pose from retrieval, essential matrices or PnP.
 
+pub mod config;
 pub mod cv;
 pub mod features;
 pub mod log;
