@@ -51,25 +51,48 @@ pub(crate) fn canvas(camera: &Camera) -> Camera {
     }
 }
 
-/// The distorted image of `camera` from the linear colour and depth of `canvas`'s: colour
-/// bilinear, depth from the nearest canvas pixel (the z-depth of a surface actually seen,
-/// never a blend across an edge). Pixels whose source falls off the canvas are black, depth 0.
-pub(crate) fn warp(
-    camera: &Camera,
-    canvas: &Camera,
-    linear: &[[f32; 3]],
-    depth: &[f32],
-) -> (Vec<[f32; 3]>, Vec<f32>) {
+/// A distorted camera's canvas and, per output pixel, where it samples the canvas: built once
+/// per camera (undistorting a pixel iterates), used by every image of that camera.
+pub(crate) struct Lens {
+    pub(crate) camera: Camera,
+    pub(crate) canvas: Camera,
+    /// Canvas coordinates of each output pixel's source, row-major.
+    sources: Vec<[f64; 2]>,
+}
+
+impl Lens {
+    pub(crate) fn new(camera: &Camera) -> Lens {
+        let canvas = canvas(camera);
+        let (dx, dy) = (canvas.cx - camera.cx, canvas.cy - camera.cy);
+        let sources = (0..camera.height)
+            .flat_map(|y| (0..camera.width).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let [u, v] = source(camera, x as f64, y as f64);
+                [u + dx, v + dy]
+            })
+            .collect();
+        Lens {
+            camera: camera.clone(),
+            canvas,
+            sources,
+        }
+    }
+}
+
+/// The distorted image of `lens.camera` from the linear colour and depth of its canvas:
+/// colour bilinear, depth from the nearest canvas pixel (the z-depth of a surface actually
+/// seen, never a blend across an edge). Pixels whose source falls off the canvas are black,
+/// depth 0.
+pub(crate) fn warp(lens: &Lens, linear: &[[f32; 3]], depth: &[f32]) -> (Vec<[f32; 3]>, Vec<f32>) {
+    let (camera, canvas) = (&lens.camera, &lens.canvas);
     let (cw, ch) = (canvas.width as i64, canvas.height as i64);
-    let (dx, dy) = (canvas.cx - camera.cx, canvas.cy - camera.cy);
     let n = camera.width as usize * camera.height as usize;
     let mut out = vec![[0.0f32; 3]; n];
     let mut out_depth = vec![0.0f32; n];
     let at = |x: i64, y: i64| (y.clamp(0, ch - 1) * cw + x.clamp(0, cw - 1)) as usize;
     for y in 0..camera.height {
         for x in 0..camera.width {
-            let [u, v] = source(camera, x as f64, y as f64);
-            let (u, v) = (u + dx, v + dy);
+            let [u, v] = lens.sources[y as usize * camera.width as usize + x as usize];
             if !(u >= -0.5 && v >= -0.5 && u < cw as f64 - 0.5 && v < ch as f64 - 0.5) {
                 continue;
             }
@@ -135,7 +158,7 @@ mod tests {
             .map(|i| [(i % cw) as f32, (i / cw) as f32, 1.0])
             .collect();
         let depth: Vec<f32> = (0..cw * ch).map(|i| i as f32).collect();
-        let (out, out_depth) = warp(&camera, &c, &linear, &depth);
+        let (out, out_depth) = warp(&Lens::new(&camera), &linear, &depth);
         for (x, y) in [(0, 0), (31, 23), (16, 12), (5, 19)] {
             let [u, v] = source(&camera, x as f64, y as f64);
             let (u, v) = (u + c.cx - camera.cx, v + c.cy - camera.cy);

@@ -197,6 +197,8 @@ pub struct Renderer {
     glowing: Vec<bool>,
     wettable: Vec<bool>,
     puddles: Option<Puddles>,
+    /// Lenses of the distorted cameras rendered so far.
+    lenses: std::sync::Mutex<Vec<std::sync::Arc<distort::Lens>>>,
 }
 
 /// Where rain collects on the ground: a mask over world (x, y), 1 in a puddle.
@@ -355,6 +357,7 @@ impl Renderer {
             glowing,
             wettable,
             puddles,
+            lenses: Default::default(),
         }
     }
 
@@ -364,9 +367,9 @@ impl Renderer {
     /// give identical bytes whatever thread renders them.
     pub fn render(&self, camera: &Camera, pose: &Pose, dynamic: &[Surface], seed: u64) -> Rendered {
         let (linear, depth) = if camera.has_distortion() {
-            let canvas = distort::canvas(camera);
-            let (linear, depth) = self.render_linear(&canvas, pose, dynamic);
-            distort::warp(camera, &canvas, &linear, &depth)
+            let lens = self.lens(camera);
+            let (linear, depth) = self.render_linear(&lens.canvas, pose, dynamic);
+            distort::warp(&lens, &linear, &depth)
         } else {
             self.render_linear(camera, pose, dynamic)
         };
@@ -538,6 +541,17 @@ impl Renderer {
             }
         }
         (linear, depth)
+    }
+
+    /// The lens of a distorted camera, built on its first image and kept for the others.
+    fn lens(&self, camera: &Camera) -> std::sync::Arc<distort::Lens> {
+        let mut lenses = self.lenses.lock().expect("lens cache");
+        if let Some(l) = lenses.iter().find(|l| l.camera == *camera) {
+            return l.clone();
+        }
+        let lens = std::sync::Arc::new(distort::Lens::new(camera));
+        lenses.push(lens.clone());
+        lens
     }
 
     /// The sky's linear colour at elevation sine `e` (capture mode).
