@@ -272,3 +272,15 @@ fn a_bad_camera_of_a_capture_is_refused_naming_the_field() {
         assert!(err.contains(field), "{line}: {err}");
     }
 }
+
+#[test]
+fn a_sequence_without_images_has_no_camera_of_its_own() {
+    // suites/conditions.toml renders no low sequence: no camera.toml table may name it.
+    let config = AtriumConfig {
+        low: 0,
+        ..Default::default()
+    };
+    assert!(config.split_cameras().contains_key("medium"));
+    assert!(!config.split_cameras().contains_key("low"));
+    assert!(!config.jpeg().contains_key("low"));
+}

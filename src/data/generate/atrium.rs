@@ -225,10 +225,17 @@ impl AtriumConfig {
     }
 
     /// Each capture split's capture (the training day's where the suite sets none).
+    /// Splits without images (a count of 0) are left out.
     fn captures(&self) -> Vec<(String, Capture)> {
-        let mut out: Vec<(String, Capture)> = ["real", "medium", "low"]
+        let counts = [
+            ("real", self.real),
+            ("medium", self.medium),
+            ("low", self.low),
+        ];
+        let mut out: Vec<(String, Capture)> = counts
             .iter()
-            .map(|s| {
+            .filter(|(_, n)| *n > 0)
+            .map(|(s, _)| {
                 (
                     s.to_string(),
                     self.capture.get(*s).cloned().unwrap_or_default(),
@@ -238,6 +245,7 @@ impl AtriumConfig {
         out.extend(
             self.conditions
                 .iter()
+                .filter(|_| self.medium > 0)
                 .map(|(name, c)| (format!("medium@{name}"), c.clone())),
         );
         out
