@@ -1,9 +1,10 @@
 //! A software rasterizer for `Scene`s: RGB and z-depth (metres) for a pinhole camera at a
 //! pose, in two modes that reproduce the gap between photos and renders of an SfM model.
 //!
-//! - `Mode::Capture` stands for the real photos: directional sun light with baked shadows,
-//!   sky gradient, per-image exposure and white balance, slight motion blur, sensor noise;
-//!   the caller adds dynamic occluders (pedestrians) per image.
+//! - `Mode::Capture` stands for the real photos, under a capture's `Conditions`: sun light
+//!   with baked shadows (or an overcast sky, dusk, night with lamps and glowing windows; wet
+//!   ground), sky gradient, per-image exposure and white balance, slight motion blur, sensor
+//!   noise; the caller adds dynamic occluders (pedestrians) per image.
 //! - `Mode::Model` stands for renders of a reconstructed mesh: `detail` surfaces left out,
 //!   textures at a quarter of the resolution and blurred, flat lighting, an empty dark
 //!   background, no camera effects.
