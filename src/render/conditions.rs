@@ -6,6 +6,7 @@
 //! its gain 1, and multiplying by 1 or adding 0 leaves a float as it was.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::scene::Scene;
@@ -221,6 +222,51 @@ impl Lighting {
                 ..day
             },
         }
+    }
+}
+
+/// Where rain collects on the ground: a mask over world (x, y), 1 in a puddle.
+pub(crate) struct Puddles {
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    mask: Vec<f32>,
+}
+
+impl Puddles {
+    const CELL: f64 = 0.1;
+
+    pub(crate) fn new(scene: &Scene) -> Option<Puddles> {
+        let ground = scene.ground?;
+        let s = &scene.surfaces[ground];
+        let far = s.origin + s.u + s.v;
+        let (nx, ny) = (
+            (far.x / Self::CELL).ceil().max(1.0) as usize + 1,
+            (far.y / Self::CELL).ceil().max(1.0) as usize + 1,
+        );
+        let mask = (0..nx * ny)
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = ((i % nx) as f64 * Self::CELL, (i / nx) as f64 * Self::CELL);
+                // About a fifth of the paving under water, in patches of a metre or two.
+                let f = crate::scene::texture::fbm(0x9dd1e, x * 0.45, y * 0.45, 3);
+                ((f - 0.56) * 12.0).clamp(0.0, 1.0)
+            })
+            .collect();
+        Some(Puddles {
+            cell: Self::CELL,
+            nx,
+            ny,
+            mask,
+        })
+    }
+
+    pub(crate) fn at(&self, x: f64, y: f64) -> f32 {
+        let (i, j) = ((x / self.cell).round(), (y / self.cell).round());
+        if i < 0.0 || j < 0.0 || i >= self.nx as f64 || j >= self.ny as f64 {
+            return 0.0;
+        }
+        self.mask[j as usize * self.nx + i as usize]
     }
 }
 
