@@ -52,8 +52,14 @@ def ocr(png):
         big = os.path.join(tmp, "x2.png")
         image = Image.open(png)
         image.resize((image.width * 2, image.height * 2), Image.LANCZOS).save(big)
-        out = subprocess.run(["tesseract", big, "stdout"], capture_output=True, text=True)
-    return normalized(out.stdout)
+        # Automatic page segmentation merges a view's title with the plot under it when
+        # legend lines come close; sparse-text segmentation reads each title on its own.
+        # Both readings are kept.
+        texts = [
+            subprocess.run(["tesseract", big, "stdout", *psm], capture_output=True, text=True).stdout
+            for psm in ([], ["--psm", "11"])
+        ]
+    return normalized("\n".join(texts))
 
 
 def normalized(text):
