@@ -63,10 +63,14 @@ fn mean_around(r: &Rendered, x: i64, y: i64, radius: i64) -> f64 {
 /// Grey texture with a red square of texels [40, 48) x [12, 20) (aligned with the 4 x 4
 /// blocks that model mode averages).
 fn marked_texture() -> Texture {
-    let (w, h) = (64, 48);
+    grey_with_red_block(64, 48, 40, 12)
+}
+
+/// A grey `w` x `h` texture with a red 8 x 8 texel block whose first texel is (x0, y0).
+fn grey_with_red_block(w: usize, h: usize, x0: usize, y0: usize) -> Texture {
     let mut texels = vec![[0.5f32, 0.5, 0.5]; w * h];
-    for y in 12..20 {
-        for x in 40..48 {
+    for y in y0..y0 + 8 {
+        for x in x0..x0 + 8 {
             texels[y * w + x] = [0.9, 0.02, 0.02];
         }
     }
@@ -480,14 +484,7 @@ fn undistorted_renders_are_byte_identical_to_the_pinhole_renderer() {
 /// aligned with model mode's 4 x 4 averaging. Small on the wall, so that the lens bends it
 /// little and its centroid is where its centre projects.
 fn corner_marked_texture() -> Texture {
-    let (w, h) = (160, 120);
-    let mut texels = vec![[0.5f32, 0.5, 0.5]; w * h];
-    for y in 84..92 {
-        for x in 112..120 {
-            texels[y * w + x] = [0.9, 0.02, 0.02];
-        }
-    }
-    Texture::new(w as u32, h as u32, texels)
+    grey_with_red_block(160, 120, 112, 84)
 }
 
 /// Centroid of the clearly red pixels.

@@ -64,18 +64,6 @@ impl Conditions {
         }
         Ok(())
     }
-
-    /// A short name for tables and figures: "sun", "sun 250/30", "overcast, wet", ...
-    pub fn label(&self) -> String {
-        let mut s = self.light.name().to_string();
-        if let (Some(a), Some(e)) = (self.sun_azimuth_deg, self.sun_elevation_deg) {
-            s += &format!(" {a:.0}/{e:.0}");
-        }
-        if self.wet {
-            s += ", wet";
-        }
-        s
-    }
 }
 
 impl Light {
@@ -127,7 +115,7 @@ fn direction(azimuth_deg: f64, elevation_deg: f64) -> Vector3<f64> {
 }
 
 /// The azimuth and elevation (degrees) of a unit sun vector.
-pub fn sun_angles(sun: &Vector3<f64>) -> (f64, f64) {
+fn sun_angles(sun: &Vector3<f64>) -> (f64, f64) {
     (
         sun.x.atan2(sun.y).to_degrees().rem_euclid(360.0),
         sun.z.clamp(-1.0, 1.0).asin().to_degrees(),

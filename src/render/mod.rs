@@ -45,7 +45,7 @@ use crate::geometry::Camera;
 use crate::geometry::Pose;
 use crate::scene::{Scene, Surface};
 
-pub use conditions::{Conditions, Light, sun_angles};
+pub use conditions::{Conditions, Light};
 pub use post::{jpeg_bytes, jpeg_round_trip, randomize_domain};
 
 use conditions::{Lighting, Puddles};
