@@ -318,6 +318,7 @@ fn learned_loss_and_xyztheta_training_record_their_components_and_are_seeded() {
                 shift: 0.1,
                 rotation_deg: 5.0,
                 jitter: 0.2,
+                shadow: 0.3,
                 randomize: true,
             },
             ..small_config()
@@ -645,5 +646,57 @@ fn queries_of_another_camera_are_reprojected_into_the_training_camera() {
     assert_ne!(
         locbench::learned::predict_key("k", &test, 2, None),
         locbench::learned::predict_key("k", &test, 2, cameras)
+    );
+}
+
+/// Shadow augmentation scales straight-edged regions of the image and nothing else: on a
+/// uniform grey image every pixel's factor lies in [1 - s, 1 / (1 - s)], the channels of a
+/// pixel alike, at most three distinct factors (two edges, the second over the first), and over many draws shadows, lit
+/// patches and untouched images all occur.
+#[test]
+fn shadow_augmentation_scales_half_planes_darker_and_brighter() {
+    use locbench::learned::config::Augment;
+    use locbench::learned::images::{Chw, augment};
+    use rand::SeedableRng;
+    let (w, h) = (64usize, 48usize);
+    let grey = 0.4f32;
+    let image = Chw {
+        w,
+        h,
+        data: vec![grey; 3 * w * h],
+    };
+    let s = 0.5;
+    let aug = Augment {
+        shadow: s,
+        ..Augment::default()
+    };
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+    let (mut darker, mut brighter, mut untouched) = (0, 0, 0);
+    for _ in 0..60 {
+        let (out, turned) = augment(&image, &aug, &mut rng);
+        assert_eq!(turned, 0.0);
+        let mut factors: Vec<f32> = Vec::new();
+        for (i, &v) in out.data.iter().enumerate() {
+            let f = v / grey;
+            assert!(
+                f >= (1.0 - s) as f32 - 1e-5 && f <= (1.0 / (1.0 - s)) as f32 + 1e-5,
+                "pixel {i}: factor {f}"
+            );
+            // The three channels of a pixel are scaled alike.
+            assert_eq!(v, out.data[i % (w * h)]);
+            if !factors.iter().any(|g| (g - f).abs() < 1e-6) {
+                factors.push(f);
+            }
+        }
+        assert!(factors.len() <= 3, "{} distinct factors", factors.len());
+        if factors.len() == 1 && (factors[0] - 1.0).abs() < 1e-6 {
+            untouched += 1;
+        }
+        darker += factors.iter().any(|&f| f < 0.9) as usize;
+        brighter += factors.iter().any(|&f| f > 1.1) as usize;
+    }
+    assert!(
+        darker >= 10 && brighter >= 10 && untouched >= 5,
+        "darker {darker}, brighter {brighter}, untouched {untouched}"
     );
 }

@@ -47,6 +47,10 @@ pub struct Augment {
     pub rotation_deg: f64,
     /// Colour jitter amplitude: brightness, contrast and saturation factors in [1 - j, 1 + j].
     pub jitter: f64,
+    /// Random cast shadows: up to two half-planes of the image, each bounded by a random
+    /// straight edge, scaled by a factor between `1 - shadow` and `1 / (1 - shadow)`
+    /// (uniform in log), as another sun's shadows fall elsewhere. 0 turns it off.
+    pub shadow: f64,
     /// Domain randomization (seed 002): contrast in [0.5, 1.5], brightness in [0.6, 1.4] and a
     /// hue rotation uniform over the circle.
     pub randomize: bool,
@@ -58,6 +62,7 @@ impl Default for Augment {
             shift: 0.0,
             rotation_deg: 0.0,
             jitter: 0.0,
+            shadow: 0.0,
             randomize: false,
         }
     }
@@ -65,7 +70,11 @@ impl Default for Augment {
 
 impl Augment {
     pub fn is_off(&self) -> bool {
-        self.shift == 0.0 && self.rotation_deg == 0.0 && self.jitter == 0.0 && !self.randomize
+        self.shift == 0.0
+            && self.rotation_deg == 0.0
+            && self.jitter == 0.0
+            && self.shadow == 0.0
+            && !self.randomize
     }
 }
 
@@ -219,6 +228,7 @@ impl LearnedConfig {
             "[0, 180]",
         )?;
         within("augment.jitter", self.augment.jitter, "[0, 1)")?;
+        within("augment.shadow", self.augment.shadow, "[0, 1)")?;
         let pose_loss = matches!(self.loss, LossKind::Static | LossKind::Learned);
         anyhow::ensure!(
             pose_loss != self.is_xyztheta(),

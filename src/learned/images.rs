@@ -129,6 +129,9 @@ pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> (Chw, f64) {
             }
         }
     }
+    if aug.shadow > 0.0 {
+        cast_shadows(&mut out, aug.shadow, rng);
+    }
     // Photometric: brightness, contrast, saturation, hue.
     let mut brightness = 1.0f32;
     let mut contrast = 1.0f32;
@@ -171,4 +174,36 @@ pub fn augment(im: &Chw, aug: &Augment, rng: &mut impl Rng) -> (Chw, f64) {
         }
     }
     (out, turned)
+}
+
+/// Scales up to two random half-planes of `im` by factors in `[1 - strength, 1 / (1 -
+/// strength)]`, uniform in log so that darker and brighter are as likely: a shadow that
+/// falls where the training day had sun, or sun where it had shadow. Where the two overlap
+/// the second one's factor holds, as two shadows on one wall are no darker than one.
+fn cast_shadows(im: &mut Chw, strength: f64, rng: &mut impl Rng) {
+    let (w, h) = (im.w, im.h);
+    let plane = w * h;
+    let span = (1.0 - strength).ln().abs();
+    let mut factors = vec![1f32; plane];
+    for _ in 0..rng.gen_range(0..=2) {
+        // The edge passes through a random point of the image at a random angle.
+        let (px, py) = (rng.gen_range(0.0..w as f64), rng.gen_range(0.0..h as f64));
+        let (s, c) = rng.gen_range(0.0..std::f64::consts::TAU).sin_cos();
+        let factor = rng.gen_range(-span..=span).exp() as f32;
+        for y in 0..h {
+            for x in 0..w {
+                if (x as f64 - px) * c + (y as f64 - py) * s > 0.0 {
+                    factors[y * w + x] = factor;
+                }
+            }
+        }
+    }
+    for ch in 0..3 {
+        for (v, f) in im.data[ch * plane..(ch + 1) * plane]
+            .iter_mut()
+            .zip(&factors)
+        {
+            *v = (*v * f).min(1.0);
+        }
+    }
 }
