@@ -541,7 +541,7 @@ fn the_setting_table_lists_each_regressors_training() {
     use locbench::learned::LearnedConfig;
     use locbench::report::setting;
     let cfg: LearnedConfig = toml::from_str(
-        "name = \"vgg16\"\nbackbone = \"vgg16\"\nhead = \"posenet\"\nloss = \"learned\"\nwidth = 0.125\ninput = [64, 48]\nepochs = 30\nfine_tune_epochs = 8\nlr = 1e-3\nbatch_size = 16\nlr_decay_epochs = [22]\ninit_from_set = \"Real\"\nrepeats = 3\naugment = { shift = 0.1, jitter = 0.2 }\n",
+        "name = \"vgg16\"\nbackbone = \"vgg16\"\nhead = \"posenet\"\nloss = \"learned\"\nwidth = 0.125\ninput = [64, 48]\nepochs = 30\nfine_tune_epochs = 8\nlr = 1e-3\nbatch_size = 16\nlr_decay_epochs = [22]\ninit_from_set = \"Real\"\nrepeats = 3\naugment = { shift = 0.1, jitter = 0.2, shadow = 0.5 }\n",
     )
     .unwrap();
     let t = setting::learned_table(&[cfg], &names(&["Real", "Diverge"]));
@@ -557,7 +557,7 @@ fn the_setting_table_lists_each_regressors_training() {
             "from scratch on Real; the other sets from its Real weights",
             "learned weighting (s_p 0, s_o -3 at start)",
             "Adam, lr 0.001, x0.1 from epoch 23, batch 16",
-            "shift 0.1, colour jitter 0.2",
+            "shift 0.1, colour jitter 0.2, cast shadows 0.5",
             "Real, Diverge",
             "3",
         ]

@@ -90,6 +90,9 @@ pub fn learned_table(learned: &[LearnedConfig], training_sets: &[String]) -> Tab
                 if a.jitter > 0.0 {
                     parts.push(format!("colour jitter {}", a.jitter));
                 }
+                if a.shadow > 0.0 {
+                    parts.push(format!("cast shadows {}", a.shadow));
+                }
                 if a.randomize {
                     parts.push("domain randomization".into());
                 }
