@@ -24,17 +24,17 @@ fn the_atrium_plan_trains_each_distinct_set_once_and_starts_augmented_sets_from_
     let suite = Suite::load(&suite_file("atrium.toml")).unwrap();
     let plan = Plan::new(&suite);
     let count = |f: fn(&JobKind) -> bool| plan.jobs.iter().filter(|j| f(&j.kind)).count();
-    assert!(suite.learned.iter().all(|l| l.repeats == 3));
+    assert!(suite.learned.iter().all(|l| l.repeats == 2));
     // 3 features x 1 database x 2 sequences.
     assert_eq!(count(|k| matches!(k, JobKind::Classical { .. })), 6);
     // Per network and repeat: Real once (the same splits for both sequences), the four
     // other sets per sequence.
     assert_eq!(
         count(|k| matches!(k, JobKind::Train { .. })),
-        2 * 3 * (1 + 4 * 2)
+        2 * 2 * (1 + 4 * 2)
     );
-    // 2 networks x 3 repeats x 5 sets x 2 sequences.
-    assert_eq!(count(|k| matches!(k, JobKind::Predict { .. })), 60);
+    // 2 networks x 2 repeats x 5 sets x 2 sequences.
+    assert_eq!(count(|k| matches!(k, JobKind::Predict { .. })), 40);
     for (i, job) in plan.jobs.iter().enumerate() {
         assert!(
             job.deps.iter().all(|&d| d < i),
