@@ -413,8 +413,21 @@ struct Meta {
 /// contents, not paths, with their targets) and the regressor's own source, so that a change
 /// to the networks or the training loop retrains instead of reusing a stale checkpoint, while
 /// a change to the renderer that leaves the training images as they were (a new condition of
-/// the evaluation sequences) does not.
+/// the evaluation sequences) does not. What only says how other trainings start from this one
+/// (`init_from_set`, `fine_tune_epochs`) stays out of a training that starts from scratch, and
+/// a checkpoint of the cache that a training starts from enters by its key (its folder's
+/// name), not by where the cache lies, so that moving the cache retrains nothing.
 pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
+    let mut config = config.clone();
+    match config.init_from.as_deref().and_then(cached_training_key) {
+        Some(key) => config.init_from = Some(key),
+        None if config.init_from.is_none() => {
+            config.init_from_set = None;
+            config.fine_tune_epochs = None;
+        }
+        // A checkpoint of the user's own: its path is all that names it.
+        None => {}
+    }
     let data: Vec<(String, &Target)> = data
         .iter()
         .map(|(path, target)| (crate::cache::content_digest(path), target))
@@ -429,7 +442,7 @@ pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
     ]
     .concat();
     crate::cache::key_of(&(
-        config,
+        &config,
         data,
         blake3::hash(source.as_bytes()).to_hex().as_str(),
     ))
@@ -437,6 +450,15 @@ pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
 
 /// Cache stage of trained regressors.
 pub const TRAIN_STAGE: &str = "learned";
+
+/// The key of a training whose cache entry `dir` is (`.../learned/<key>`), else None.
+fn cached_training_key(dir: &str) -> Option<String> {
+    let dir = Path::new(dir);
+    let stage = dir.parent()?.file_name()?;
+    let key = dir.file_name()?.to_str()?;
+    let is_key = key.len() == 32 && key.bytes().all(|b| b.is_ascii_hexdigit());
+    (stage == TRAIN_STAGE && is_key).then(|| key.to_string())
+}
 
 /// Trains through the cache (keyed by [`train_key`]); the entry holds the checkpoint and the
 /// log.
@@ -456,4 +478,56 @@ pub fn train_cached(
     let model = TrainedModel::load(&dir, None)?;
     let log: TrainingLog = serde_json::from_slice(&std::fs::read(dir.join(LOG_FILE))?)?;
     Ok((model, log, origin, dir))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_training_key_holds_what_the_training_computes_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let image = dir.path().join("0.png");
+        std::fs::write(&image, b"pixels").unwrap();
+        let pose = Pose::new(Vector3::zeros(), UnitQuaternion::identity());
+        let data = vec![(image, Target::Pose(pose))];
+        let scratch = LearnedConfig::default();
+        let key = train_key(&scratch, &data);
+        // How other trainings start from this one is not part of it.
+        let announced = LearnedConfig {
+            init_from_set: Some("Real".into()),
+            fine_tune_epochs: Some(4),
+            ..scratch.clone()
+        };
+        assert_eq!(train_key(&announced, &data), key);
+        // What it trains with is.
+        let longer = LearnedConfig {
+            epochs: scratch.epochs + 1,
+            ..scratch.clone()
+        };
+        assert_ne!(train_key(&longer, &data), key);
+        // A fine-tuning names its start by the checkpoint's key, wherever the cache lies.
+        let from = |dir: &str| LearnedConfig {
+            init_from: Some(format!("{dir}/learned/5f8ced9f7c0629339e60667c28a94535")),
+            init_from_set: Some("Real".into()),
+            ..scratch.clone()
+        };
+        let tuned = train_key(&from("/home/a/cache"), &data);
+        assert_eq!(train_key(&from("/tmp/elsewhere"), &data), tuned);
+        assert_ne!(tuned, key);
+        let other_start = LearnedConfig {
+            init_from: Some("/home/a/cache/learned/27244b38b6b801d12a645411141e5995".into()),
+            ..from("/home/a/cache")
+        };
+        assert_ne!(train_key(&other_start, &data), tuned);
+        // A checkpoint of the user's own is named by its whole path.
+        let own = |dir: &str| LearnedConfig {
+            init_from: Some(format!("{dir}/weights")),
+            ..scratch.clone()
+        };
+        assert_ne!(
+            train_key(&own("/home/a"), &data),
+            train_key(&own("/home/b"), &data)
+        );
+    }
 }
