@@ -63,6 +63,18 @@ fn without_times(run: &ClassicalRun) -> String {
     serde_json::to_string(&run).unwrap()
 }
 
+/// The cache key of a SIFT run on Real against the medium sequence.
+fn sift_medium_key(d: &locbench::data::Dataset, config: &ClassicalConfig, seed: u64) -> String {
+    pipeline::run_key(
+        d,
+        FeatureKind::Sift,
+        &["real".into()],
+        "medium",
+        config,
+        seed,
+    )
+}
+
 #[test]
 fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_map() {
     let dir = tempfile::tempdir().unwrap();
@@ -125,6 +137,30 @@ fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_
     )
     .unwrap();
     assert_eq!(without_times(&first), without_times(&again));
+
+    // The same images under another root (the data or the cache moved): the same key, so
+    // nothing is computed again; another image in a query's place: another key.
+    let moved_root = dir.path().join("moved");
+    std::os::unix::fs::symlink(&data.dataset.root, &moved_root).unwrap();
+    let mut moved = data.dataset.clone();
+    moved.root = moved_root;
+    let key = |d: &locbench::data::Dataset| sift_medium_key(d, &config, suite.seed);
+    assert_eq!(key(&moved), key(&data.dataset));
+    let mut swapped = data.dataset.clone();
+    let first_query = swapped
+        .frames
+        .iter()
+        .position(|f| f.split == "medium")
+        .unwrap();
+    let other = swapped
+        .frames
+        .iter()
+        .find(|f| f.split == "real")
+        .unwrap()
+        .image
+        .clone();
+    swapped.frames[first_query].image = other;
+    assert_ne!(key(&swapped), key(&data.dataset));
 
     // The same images without depth: pnp gives the same poses (its map never read depth),
     // pnp-depth is refused with the image that lacks it.
@@ -257,16 +293,7 @@ fn queries_of_another_camera_localize_through_their_own_camera() {
     println!("pnp with the queries' camera: {own}/8, with the main camera's: {wrong}/8");
     assert!(own >= 5, "pnp localized only {own} of 8");
     assert!(wrong < own, "{wrong} vs {own}");
-    let key = |d: &locbench::data::Dataset| {
-        pipeline::run_key(
-            d,
-            FeatureKind::Sift,
-            &["real".into()],
-            "medium",
-            &config,
-            seed,
-        )
-    };
+    let key = |d: &locbench::data::Dataset| sift_medium_key(d, &config, seed);
     assert_ne!(key(&dataset), key(&assumed));
 
     // A training split with its own camera is refused.

@@ -45,10 +45,7 @@ pub fn split_features(
     quiet: bool,
 ) -> Result<(FeatureBank, String)> {
     let frames: Vec<&Frame> = dataset.split(split).collect();
-    let images: Vec<String> = frames
-        .iter()
-        .map(|f| f.image.to_string_lossy().into_owned())
-        .collect();
+    let images: Vec<String> = frames.iter().map(|f| image_digest(dataset, f)).collect();
     let code = source_hash(&[
         include_str!("features.rs"),
         include_str!("surf/mod.rs"),
@@ -65,8 +62,7 @@ pub fn split_features(
         include_str!("cv/triangulate.rs"),
         include_str!("cv/convert.rs"),
     ]);
-    let root = dataset.root.canonicalize().unwrap_or(dataset.root.clone());
-    let key = key_of(&(root, &images, kind, config.feature_params(kind), code));
+    let key = key_of(&(&images, kind, config.feature_params(kind), code));
     let (path, _) = cache.get_or_build("features", &key, |out| {
         let bar = progress_bar(
             frames.len() as u64,
@@ -99,6 +95,11 @@ pub fn split_features(
         )
     })?;
     Ok((read_postcard(&path.join("features.bin"))?, key))
+}
+
+/// An image by its content, so that a key holds wherever the data or the cache lie.
+fn image_digest(dataset: &Dataset, frame: &Frame) -> String {
+    crate::cache::content_digest(&dataset.image_path(frame))
 }
 
 pub fn write_postcard<T: Serialize>(path: &Path, value: &T) -> Result<()> {
@@ -190,8 +191,9 @@ pub(super) struct Database<'a> {
     depth_map: Option<SparseMap>,
 }
 
-/// The cache key of one [`run`]: the frames of its splits (images and poses under the data's
-/// root), the feature type, the whole configuration, the seed and the pipeline's source.
+/// The cache key of one [`run`]: the frames of its splits (image names under the data's root,
+/// contents and poses: the records name the images), the feature type, the whole
+/// configuration, the seed and the pipeline's source.
 pub fn run_key(
     dataset: &Dataset,
     feature: FeatureKind,
@@ -200,12 +202,15 @@ pub fn run_key(
     config: &ClassicalConfig,
     seed: u64,
 ) -> String {
-    let frames: Vec<(String, &Pose)> = training_splits
+    let frames: Vec<(String, String, &Pose)> = training_splits
         .iter()
         .map(String::as_str)
         .chain([sequence])
         .flat_map(|s| dataset.split(s))
-        .map(|f| (f.image.to_string_lossy().into_owned(), &f.pose))
+        .map(|f| {
+            let name = f.image.to_string_lossy().into_owned();
+            (name, image_digest(dataset, f), &f.pose)
+        })
         .collect();
     let code = source_hash(&[
         include_str!("features.rs"),
@@ -232,7 +237,6 @@ pub fn run_key(
     // The query's keypoints are moved into the main camera, so results depend on its camera.
     let query_camera = Some(dataset.camera_of(sequence)).filter(|c| **c != dataset.camera);
     key_of(&(
-        &dataset.root,
         frames,
         training_splits,
         sequence,
@@ -441,7 +445,14 @@ fn database<'a>(
             include_str!("cv/triangulate.rs"),
             include_str!("cv/convert.rs"),
         ]);
-        let depth: Vec<_> = frames.iter().map(|f| &f.depth).collect();
+        let depth: Vec<Option<String>> = frames
+            .iter()
+            .map(|f| {
+                f.depth
+                    .as_ref()
+                    .map(|d| crate::cache::content_digest(&dataset.root.join(d)))
+            })
+            .collect();
         let map_key = key_of(&(
             &keys,
             &config.map,
