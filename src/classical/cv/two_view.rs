@@ -29,6 +29,8 @@ pub struct RansacConfig {
     /// Inlier threshold in pixels (distance to the epipolar line / Sampson distance).
     pub threshold_px: f64,
     pub confidence: f64,
+    /// OpenCV's default for both models: RANSAC stops earlier wherever a model has enough
+    /// support, so only pairs with few inliers run this long.
     pub max_iterations: i32,
 }
 
@@ -37,7 +39,7 @@ impl Default for RansacConfig {
         RansacConfig {
             threshold_px: 1.0,
             confidence: 0.999,
-            max_iterations: 2000,
+            max_iterations: 1000,
         }
     }
 }
