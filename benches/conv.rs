@@ -1,4 +1,4 @@
-//! Where training time goes in 3 x 3 convolutions (issue 13): burn's `conv2d` on flex
+//! Where training time goes in 3 x 3 convolutions (issue 13): burn's `conv2d` on flex (or tch)
 //! against the same convolution written as shifted slices of the padded input (im2col)
 //! and one matrix product, forward and backward, on VGG16's layers at the learned bench's
 //! setting (width 0.25, 64 x 64, batch 8). Both give the same output (checked); the times
@@ -7,13 +7,14 @@
 //! It also prints conv2d's forward alone and the GFLOP/s of each (2 per multiply-add;
 //! forward + backward counted as 3x the forward), to show which pass loses.
 //!
-//! `cargo bench --bench conv` (env: CONV_BENCH_BATCH, CONV_BENCH_REPS).
+//! `cargo bench --bench conv` (env: CONV_BENCH_BATCH, CONV_BENCH_REPS, CONV_BENCH_BACKEND: flex
+//! by default, or tch with `--features tch`).
 
 use std::time::Instant;
 
 use burn::tensor::module::conv2d;
 use burn::tensor::ops::{ConvOptions, PadMode};
-use burn::tensor::{Device, Distribution, Tensor};
+use burn::tensor::{Distribution, Tensor};
 
 fn env(name: &str, default: usize) -> usize {
     std::env::var(name)
@@ -55,7 +56,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn main() {
     let batch = env("CONV_BENCH_BATCH", 8);
     let reps = env("CONV_BENCH_REPS", 7);
-    let device = Device::flex().autodiff();
+    let backend = std::env::var("CONV_BENCH_BACKEND").unwrap_or_else(|_| "flex".into());
+    let plain = locbench::learned::device_for(&backend).unwrap();
+    let device = plain.clone().autodiff();
     // VGG16's convolutions at width 0.25 on a 64 x 64 input: (cin, cout, side).
     let layers = [
         (3, 16, 64),
@@ -73,7 +76,7 @@ fn main() {
         (128, 128, 4),
     ];
     println!(
-        "conv bench: 3x3 convolutions of VGG16 at width 0.25, batch {batch}, forward + backward, {} threads, median of {reps}",
+        "conv bench: 3x3 convolutions of VGG16 at width 0.25 on {backend}, batch {batch}, forward + backward, {} threads, median of {reps}",
         rayon::current_num_threads()
     );
     println!(
@@ -128,7 +131,6 @@ fn main() {
         }
         let (a, s) = (median(a_ms), median(b_ms));
         // burn's conv2d forward alone, without the graph.
-        let plain = Device::flex();
         let (xp, wp, bp) = (
             Tensor::<4>::random(
                 [batch, cin, side, side],

@@ -4,7 +4,7 @@
 //! small network on flex and ndarray side by side.
 //!
 //! `cargo bench --bench learned` (env: LEARNED_BENCH_WIDTH, LEARNED_BENCH_INPUT, LEARNED_BENCH_N,
-//! LEARNED_BENCH_ONLY).
+//! LEARNED_BENCH_ONLY, LEARNED_BENCH_BACKEND: flex by default, or tch with `--features tch`).
 
 use std::path::{Path, PathBuf};
 
@@ -65,6 +65,7 @@ fn main() {
     let width: f64 = env("LEARNED_BENCH_WIDTH", 0.25);
     let side: usize = env("LEARNED_BENCH_INPUT", 64);
     let n: usize = env("LEARNED_BENCH_N", 32);
+    let backend: String = env("LEARNED_BENCH_BACKEND", "flex".to_string());
     let dir = tempfile::tempdir().unwrap();
     let data = images(dir.path(), n, side);
     let base = LearnedConfig {
@@ -77,10 +78,11 @@ fn main() {
         validation_fraction: 0.0,
         head: HeadKind::Gelu,
         loss: LossKind::Static,
+        backend: backend.clone(),
         ..Default::default()
     };
     println!(
-        "learned bench: width {width}, input {side}x{side}, {n} images, batch 8, {} threads",
+        "learned bench: backend {backend}, width {width}, input {side}x{side}, {n} images, batch 8, {} threads",
         rayon::current_num_threads()
     );
     println!(
@@ -111,7 +113,12 @@ fn main() {
         );
     }
     println!("\nbackends, squeezeposenet at width {width}, {side}x{side}:");
-    for backend in ["flex", "ndarray"] {
+    let backends: &[&str] = if cfg!(feature = "tch") {
+        &["flex", "ndarray", "tch"]
+    } else {
+        &["flex", "ndarray"]
+    };
+    for &backend in backends {
         let cfg = LearnedConfig {
             backbone: BackboneKind::Squeezeposenet,
             head: HeadKind::Posenet,

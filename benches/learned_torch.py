@@ -10,6 +10,9 @@ PyTorch is not a dependency of locbench: whoever runs this installs it (`pip ins
 
     python3 benches/learned_torch.py            # width 0.25, 64 x 64, 2 threads
     LEARNED_BENCH_WIDTH=0.5 python3 benches/learned_torch.py
+
+With LEARNED_BENCH_BACKEND=tch, locbench trains on burn's libtorch backend (`--features tch`;
+its build takes libtorch from this Python's torch through LIBTORCH_USE_PYTORCH=1).
 """
 
 import os
@@ -26,6 +29,7 @@ WIDTH = float(os.environ.get("LEARNED_BENCH_WIDTH", "0.25"))
 SIDE = int(os.environ.get("LEARNED_BENCH_INPUT", "64"))
 N = int(os.environ.get("LEARNED_BENCH_N", "32"))
 THREADS = int(os.environ.get("RAYON_NUM_THREADS", str(os.cpu_count())))
+BACKEND = os.environ.get("LEARNED_BENCH_BACKEND", "flex")
 BATCH = 8
 
 
@@ -238,9 +242,15 @@ def torch_train_images_per_second(name, epochs=3):
 
 def locbench_train_images_per_second():
     env = dict(os.environ, LEARNED_BENCH_WIDTH=str(WIDTH), LEARNED_BENCH_INPUT=str(SIDE),
-               LEARNED_BENCH_N=str(N))
-    out = subprocess.run(["cargo", "bench", "--bench", "learned"], env=env, check=True,
-                         capture_output=True, text=True).stdout
+               LEARNED_BENCH_N=str(N), LEARNED_BENCH_BACKEND=BACKEND)
+    command = ["cargo", "bench", "--bench", "learned"]
+    if BACKEND == "tch":
+        command += ["--features", "tch"]
+        env.setdefault("LIBTORCH_USE_PYTORCH", "1")
+        # The bench links this torch's libraries; the loader finds them here.
+        lib = os.path.join(os.path.dirname(torch.__file__), "lib")
+        env["LD_LIBRARY_PATH"] = os.pathsep.join(filter(None, [lib, env.get("LD_LIBRARY_PATH")]))
+    out = subprocess.run(command, env=env, check=True, capture_output=True, text=True).stdout
     print(out)
     figures = {}
     for line in out.splitlines():
@@ -255,6 +265,7 @@ def main():
     ours = locbench_train_images_per_second()
     print(f"PyTorch {torch.__version__}: width {WIDTH}, input {SIDE}x{SIDE}, {N} images, "
           f"batch {BATCH}, {THREADS} threads")
+    print(f"locbench on {BACKEND}")
     print(f"{'backbone':<16} {'locbench/s':>11} {'pytorch/s':>10} {'ratio':>7}")
     worst = None
     for name, rate in ours.items():

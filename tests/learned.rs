@@ -1,5 +1,8 @@
 //! Learned regressors: shapes, CBAM by hand, the learned loss's gradient, a small fit,
 //! checkpoints, input-dependent features at initialization.
+//!
+//! The trainings run on flex, or on the backend LOCBENCH_TEST_BACKEND names (for example
+//! `LOCBENCH_TEST_BACKEND=tch cargo test --release --features tch --test learned`).
 
 use std::path::{Path, PathBuf};
 
@@ -209,6 +212,7 @@ fn small_config() -> LearnedConfig {
         lr: 3e-3,
         lr_decay_epochs: vec![9],
         validation_fraction: 0.0,
+        backend: std::env::var("LOCBENCH_TEST_BACKEND").unwrap_or_else(|_| "flex".into()),
         ..Default::default()
     }
 }

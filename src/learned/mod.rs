@@ -186,11 +186,16 @@ pub fn device_for(backend: &str) -> Result<Device> {
         "cuda" => Ok(Device::cuda(0)),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        #[cfg(feature = "tch")]
+        #[allow(deprecated)]
+        "tch" => Ok(Device::libtorch()),
         #[cfg(not(feature = "cuda"))]
         "cuda" => bail!("backend \"cuda\" needs locbench built with the cargo feature \"cuda\""),
         #[cfg(not(feature = "wgpu"))]
         "wgpu" => bail!("backend \"wgpu\" needs locbench built with the cargo feature \"wgpu\""),
-        other => bail!("unknown backend {other:?} (flex, ndarray, cuda, wgpu)"),
+        #[cfg(not(feature = "tch"))]
+        "tch" => bail!("backend \"tch\" needs locbench built with the cargo feature \"tch\""),
+        other => bail!("unknown backend {other:?} (flex, ndarray, tch, cuda, wgpu)"),
     }
 }
 
@@ -529,5 +534,28 @@ mod tests {
             train_key(&own("/home/a"), &data),
             train_key(&own("/home/b"), &data)
         );
+    }
+
+    #[test]
+    fn a_backend_left_out_of_the_build_names_the_cargo_feature_that_brings_it() {
+        let built = [
+            ("tch", cfg!(feature = "tch")),
+            ("cuda", cfg!(feature = "cuda")),
+            ("wgpu", cfg!(feature = "wgpu")),
+        ];
+        for (backend, _) in built.into_iter().filter(|(_, built)| !built) {
+            assert_eq!(
+                device_for(backend).unwrap_err().to_string(),
+                format!(
+                    "backend \"{backend}\" needs locbench built with the cargo feature \"{backend}\""
+                )
+            );
+        }
+        let e = device_for("torch").unwrap_err().to_string();
+        assert!(
+            e.contains("\"torch\"") && e.contains("flex, ndarray, tch, cuda, wgpu"),
+            "{e}"
+        );
+        assert!(device_for("flex").is_ok());
     }
 }
