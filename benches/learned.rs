@@ -103,7 +103,7 @@ fn main() {
         let flops = forward_flops(&cfg) as f64;
         let (t, i) = run(&cfg, &data);
         println!(
-            "{:<16} {:>10.1} {:>10.1} {:>10.1} {:>12.2} {:>12.2}",
+            "{:<16} {:>10.1} {:>10.2} {:>10.2} {:>12.2} {:>12.2}",
             kind.name(),
             flops / 1e6,
             t,
