@@ -1,7 +1,7 @@
 //! Throughput of the learned regressors at a small suite size on this machine: training and
 //! inference images per second and analytic FLOPs per image (convolutions and dense layers,
 //! 2 per multiply-add; training counted as 3x the forward pass), so GFLOP/s shows. Then one
-//! small network on flex and ndarray side by side.
+//! small network on flex and ndarray (and tch, when built with it) side by side.
 //!
 //! `cargo bench --bench learned` (env: LEARNED_BENCH_WIDTH, LEARNED_BENCH_INPUT, LEARNED_BENCH_N,
 //! LEARNED_BENCH_ONLY, LEARNED_BENCH_BACKEND: flex by default, or tch with `--features tch`).
