@@ -64,8 +64,14 @@ fn main() -> anyhow::Result<()> {
             true,
         )?;
         let wall = start.elapsed().as_secs_f64();
-        let (bank, _) =
-            pipeline::split_features(&data.dataset, "medium", feature, &config, &cache, true)?;
+        let (bank, _) = locbench::classical::extract::split_features(
+            &data.dataset,
+            "medium",
+            feature,
+            &config,
+            &cache,
+            true,
+        )?;
         let stage = |f: &dyn Fn(&pipeline::StageTimes) -> f64| {
             median(&run.queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN)
         };

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 
 /// The temporary sibling that [`write_atomic_with`] writes `path` through.
 pub fn temp_sibling(path: &Path) -> Result<PathBuf> {
@@ -71,4 +72,16 @@ mod tests {
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "the temporary was left behind");
     }
+}
+
+/// Writes `value` in postcard (the cache entries' compact binary format) to `path`.
+pub fn write_postcard<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let bytes = postcard::to_stdvec(value).context("encoding")?;
+    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Reads a value that [`write_postcard`] wrote.
+pub fn read_postcard<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    postcard::from_bytes(&bytes).with_context(|| format!("decoding {}", path.display()))
 }

@@ -1,9 +1,14 @@
 //! locbench: a benchmark harness for camera localization.
 //!
-//! One module per stage of the flow in DESIGN.md: `data` (formats, importers, generation),
-//! `scene` and `render` (the synthetic data), `cache` (keyed, atomic outputs), `suite`
-//! (the suite file), `report` (tables), and the `bench` CLI on top; `io` (whole-or-nothing
-//! files), `progress`, `stats`, `geometry` and `check` are the bottom layer every stage uses.
+//! One module per stage of the flow in `ARCHITECTURE.md`, from the top layer down: `run`
+//! (plans, schedules and finishes a suite's jobs; the CLI's commands), `suite` (the suite
+//! file), `report` (tables, figures, report.md and report.html), `record` (Rerun recordings),
+//! `eval` (per-query errors, statistics, results.json, comparisons), `classical` (features,
+//! vocabulary, retrieval, matching, pose methods) and `learned` (burn regressors), `data`
+//! (data sets: types, importers, generation), `render` (the rasterizer) and `scene` (the
+//! synthetic scenes), and the bottom layer every stage uses: `geometry`, `cache` (keyed,
+//! atomic outputs, and the digest of the code behind each), `io` (whole-or-nothing files),
+//! `stats`, `progress` and `check`.
 
 pub mod cache;
 pub mod check;

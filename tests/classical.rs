@@ -162,6 +162,32 @@ fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_
     swapped.frames[first_query].image = other;
     assert_ne!(key(&swapped), key(&data.dataset));
 
+    // The same images at other training poses (a user who fixed their poses): the maps are
+    // built again at the new poses, not read back from the cache.
+    let maps = || {
+        std::fs::read_dir(dir.path().join("cache/map"))
+            .unwrap()
+            .count()
+    };
+    assert_eq!(maps(), 2, "a triangulated map and one from depth");
+    let mut shifted = data.dataset.clone();
+    for f in shifted.frames.iter_mut().filter(|f| f.split == "real") {
+        f.pose.position.x += 1.0;
+    }
+    pipeline::run(
+        &shifted,
+        FeatureKind::Sift,
+        "Real",
+        &["real".into()],
+        "medium",
+        &config,
+        suite.seed,
+        &cache,
+        true,
+    )
+    .unwrap();
+    assert_eq!(maps(), 4, "both maps built again at the shifted poses");
+
     // The same images without depth: pnp gives the same poses (its map never read depth),
     // pnp-depth is refused with the image that lacks it.
     let mut no_depth = data.dataset.clone();

@@ -345,7 +345,7 @@ fn report_html_is_self_contained_with_every_cell_and_figure() {
     let dir = tempfile::tempdir().unwrap();
     let figs = figures::write_all(dir.path(), &suite_results(), &losses(), &seqs()).unwrap();
     let report = report_with(figs.clone());
-    let md = report.write(dir.path()).unwrap();
+    let md = locbench::report::write(dir.path(), &report).unwrap();
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert!(html.contains("<title>locbench report: &lt;atrium&gt; &amp; co</title>"));
@@ -393,7 +393,7 @@ fn the_same_input_gives_the_same_bytes() {
     let write = || {
         let dir = tempfile::tempdir().unwrap();
         let figs = figures::write_all(dir.path(), &suite_results(), &losses(), &seqs()).unwrap();
-        report_with(figs).write(dir.path()).unwrap();
+        locbench::report::write(dir.path(), &report_with(figs)).unwrap();
         dir
     };
     let (a, b) = (write(), write());

@@ -1,9 +1,13 @@
-//! The modules' imports read as the layers of DESIGN.md's flow (issue 18): no `crate::`
-//! path points from a module to one above it, modules of one layer form no circle, and no
-//! source file grows past 800 lines.
+//! The modules' imports read as the layers of ARCHITECTURE.md's flow: no `crate::` path
+//! points from a module to one above it, modules of one layer form no circle, the files of
+//! one folder form none either (its `mod.rs`, the folder's front door, aside), and no source
+//! file grows past 800 lines.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+
+#[path = "common/source_files.rs"]
+mod source_files;
 
 /// Top-level modules by layer, highest first (`main.rs` is above them all).
 const LAYERS: &[&[&str]] = &[
@@ -160,4 +164,78 @@ fn the_check_finds_an_import_up_and_ignores_comments() {
     let found = imports(text);
     assert_eq!(found, BTreeSet::from(["io".to_string(), "run".to_string()]));
     assert!(layer_of("run") < layer_of("eval"), "run is above eval");
+}
+
+/// A circle in `edges` (file -> files it imports), as the path around it, if there is one.
+fn circle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn walk(
+        edges: &BTreeMap<String, BTreeSet<String>>,
+        at: &str,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(i) = path.iter().position(|p| p == at) {
+            let mut c = path[i..].to_vec();
+            c.push(at.to_string());
+            return Some(c);
+        }
+        if !done.insert(at.to_string()) {
+            return None;
+        }
+        path.push(at.to_string());
+        for next in edges.get(at).into_iter().flatten() {
+            if let Some(c) = walk(edges, next, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        None
+    }
+    let mut done = BTreeSet::new();
+    edges
+        .keys()
+        .find_map(|start| walk(edges, start, &mut Vec::new(), &mut done))
+}
+
+#[test]
+fn the_files_of_one_folder_form_no_circle() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut all = Vec::new();
+    source_files::sources(&src, "", &mut all);
+    let files: BTreeSet<String> = all.iter().cloned().collect();
+    let folder = |f: &str| f.rsplit_once('/').map_or("", |(d, _)| d).to_string();
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for file in all
+        .iter()
+        .filter(|f| !f.ends_with("mod.rs") && *f != "lib.rs" && *f != "main.rs")
+    {
+        let within: BTreeSet<String> = source_files::imports(&src, file, &files)
+            .into_iter()
+            .filter(|f| f != file && folder(f) == folder(file) && !f.ends_with("mod.rs"))
+            .collect();
+        edges.insert(file.clone(), within);
+    }
+    if let Some(c) = circle(&edges) {
+        panic!(
+            "files of one folder import each other in a circle: {}",
+            c.join(" -> ")
+        );
+    }
+}
+
+#[test]
+fn the_folder_check_finds_a_circle_of_three_files() {
+    let edges: BTreeMap<String, BTreeSet<String>> = [
+        ("a.rs", &["b.rs"][..]),
+        ("b.rs", &["c.rs"][..]),
+        ("c.rs", &["a.rs"][..]),
+        ("d.rs", &["a.rs"][..]),
+    ]
+    .into_iter()
+    .map(|(f, to)| (f.to_string(), to.iter().map(|t| t.to_string()).collect()))
+    .collect();
+    assert_eq!(circle(&edges).unwrap().len(), 4);
+    let mut open = edges.clone();
+    open.get_mut("c.rs").unwrap().clear();
+    assert_eq!(circle(&open), None);
 }

@@ -530,3 +530,134 @@ fn runs_killed_at_random_points_resume_to_the_uninterrupted_results() {
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
+
+/// A stand-in for a suite's data: two small distinct images in every split the suite names,
+/// poses along a line, and seed 002's labels, enough to work out every job's inputs and key.
+fn stand_in_data(suite: &Suite, root: &Path) -> locbench::data::Dataset {
+    use locbench::data::labels::{LabelRow, write_labels};
+    use locbench::data::{Dataset, Frame};
+    use locbench::geometry::{Camera, Pose};
+    let mut splits: BTreeSet<String> = suite.sequences.iter().cloned().collect();
+    for set in &suite.training_sets {
+        for sequence in &suite.sequences {
+            splits.extend(set.splits_for(sequence));
+        }
+    }
+    let (mut frames, mut labels) = (Vec::new(), Vec::new());
+    for (s, split) in splits.iter().enumerate() {
+        for k in 0..2 {
+            let image = format!("{split}-{k}.png");
+            let shade = (16 * s + 7 * k) as u8;
+            image::RgbImage::from_pixel(8, 6, image::Rgb([shade, 255 - shade, k as u8]))
+                .save(root.join(&image))
+                .unwrap();
+            let at = nalgebra::Vector3::new(s as f64, k as f64, 1.5);
+            frames.push(Frame {
+                image: image.clone().into(),
+                split: split.clone(),
+                pose: Pose::new(at, nalgebra::UnitQuaternion::identity()),
+                depth: None,
+            });
+            labels.push(LabelRow {
+                image,
+                x: s as f64,
+                y: k as f64,
+                z: 2.0,
+                theta_deg: 10.0 * k as f64,
+            });
+        }
+    }
+    write_labels(root, &labels).unwrap();
+    Dataset {
+        name: suite.name.clone(),
+        root: root.to_path_buf(),
+        camera: Camera::pinhole(8, 6, 6.0),
+        split_cameras: Default::default(),
+        frames,
+    }
+}
+
+#[test]
+fn plan_status_and_run_take_every_job_key_of_every_committed_suite_from_one_resolution() {
+    use locbench::learned::{self, TRAIN_STAGE};
+    use locbench::run::job::{Work, resolve, status_of};
+    let dir = tempfile::tempdir().unwrap();
+    let cache = locbench::cache::Cache::new(dir.path().join("cache"));
+    let mut suites: Vec<_> = std::fs::read_dir(suite_file(""))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    suites.sort();
+    assert!(suites.len() >= 7, "{suites:?}");
+    for path in suites {
+        // King's College's folder comes from the environment: any folder does here.
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("${LOCBENCH_KINGS_COLLEGE}", dir.path().to_str().unwrap());
+        let suite = Suite::parse(&text, &path).unwrap();
+        let root = dir.path().join(&suite.name);
+        std::fs::create_dir_all(&root).unwrap();
+        let dataset = stand_in_data(&suite, &root);
+        let plan = Plan::new(&suite);
+        let works = resolve(&plan, &suite, &dataset, &cache).unwrap();
+        assert_eq!(works.len(), plan.jobs.len());
+        let name = |i: usize| format!("{}: job {:?}", suite.name, plan.jobs[i].name);
+        let mut seen = BTreeSet::new();
+        for (i, (job, work)) in plan.jobs.iter().zip(&works).enumerate() {
+            if let Some((stage, key)) = work.stage_key() {
+                assert!(
+                    seen.insert((stage, key.to_string())),
+                    "{} shares its key",
+                    name(i)
+                );
+            }
+            match (&job.kind, work) {
+                (JobKind::Data, Work::Data { .. }) | (JobKind::Report, Work::Report) => {}
+                (
+                    JobKind::Classical {
+                        feature, sequence, ..
+                    },
+                    Work::Classical { splits, key, .. },
+                ) => {
+                    let config = suite.classical.as_ref().unwrap();
+                    let run_key = locbench::classical::pipeline::run_key(
+                        &dataset, *feature, splits, sequence, config, suite.seed,
+                    );
+                    assert_eq!(*key, run_key, "{}", name(i));
+                }
+                (JobKind::Train { init, .. }, Work::Train { config, pairs, key }) => {
+                    // What the run's cache stage keys the training by.
+                    assert_eq!(*key, learned::train_key(config, pairs), "{}", name(i));
+                    match init {
+                        None => assert_eq!(config.init_from, None, "{}", name(i)),
+                        Some(j) => {
+                            let (_, start) = works[*j].stage_key().unwrap();
+                            let dir = cache.entry_path(TRAIN_STAGE, start);
+                            assert_eq!(
+                                config.init_from.as_deref(),
+                                Some(dir.to_str().unwrap()),
+                                "{} starts from its start's entry",
+                                name(i)
+                            );
+                        }
+                    }
+                }
+                (JobKind::Predict { train, .. }, Work::Predict { train_key, .. }) => {
+                    let (_, key) = works[*train].stage_key().unwrap();
+                    assert_eq!(train_key, key, "{}", name(i));
+                }
+                (kind, work) => panic!("{}: {kind:?} resolved as {work:?}", name(i)),
+            }
+        }
+        // Nothing is cached yet, and the plan says so for every job it can key.
+        let status = status_of(&works, &cache);
+        for (i, s) in status.iter().enumerate() {
+            let expected = match works[i].stage_key() {
+                Some(_) => locbench::run::plan::Status::ToRun,
+                None => locbench::run::plan::Status::Always,
+            };
+            assert_eq!(*s, expected, "{}", name(i));
+        }
+    }
+}

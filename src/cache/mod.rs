@@ -9,6 +9,8 @@
 //! `<root>/damaged/`, and built again, so that a damaged cache never stops a run. Entries of
 //! a locbench from before the checksums get theirs on first use.
 
+pub mod code;
+
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -33,6 +35,27 @@ pub fn key_of(inputs: &impl Serialize) -> String {
     let json = serde_json::to_vec(&(CACHE_FORMAT, env!("CARGO_PKG_VERSION"), inputs))
         .expect("cache inputs serialize to JSON");
     blake3::hash(&json).to_hex()[..32].to_string()
+}
+
+mod built {
+    include!(concat!(env!("OUT_DIR"), "/code_digests.rs"));
+}
+
+/// The digest of the code that module `module` (a path as `module_path!()` gives it, with or
+/// without the crate's name) runs: every source file it reaches and the versions of the
+/// crates they compute with ([`code`], computed by the build). Part of every stage's key.
+pub fn code_digest(module: &str) -> &'static str {
+    code_files(module).0
+}
+
+/// [`code_digest`] and the files behind it (paths under `src/`).
+pub fn code_files(module: &str) -> (&'static str, &'static [&'static str]) {
+    let module = module.strip_prefix("locbench::").unwrap_or(module);
+    built::MODULES
+        .iter()
+        .find(|(m, _, _)| *m == module)
+        .map(|(_, digest, files)| (*digest, *files))
+        .unwrap_or_else(|| panic!("no module {module} in the build's code digests"))
 }
 
 /// Where an entry came from.

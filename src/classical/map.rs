@@ -8,8 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use super::cv::{self, Geometry, RansacConfig};
 use super::features::Features;
+use crate::cache::{Cache, key_of};
 use crate::data::{Dataset, Frame};
 use crate::geometry::rotation_error_deg;
+use crate::io::{read_postcard, write_postcard};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -50,6 +52,51 @@ impl SparseMap {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// Cache stage of sparse maps.
+pub const MAP_STAGE: &str = "map";
+
+/// [`build`] through the cache (stage [`MAP_STAGE`]), keyed by the keys of the feature
+/// entries `features` came from, the training poses, the matching and map parameters, the
+/// camera, the depth images' contents (for a map from depth) and the code.
+#[allow(clippy::too_many_arguments)]
+pub fn build_cached(
+    cache: &Cache,
+    feature_keys: &[String],
+    dataset: &Dataset,
+    frames: &[&Frame],
+    features: &[Features],
+    ratio: f32,
+    ransac: &RansacConfig,
+    config: &MapConfig,
+    use_depth: bool,
+) -> Result<SparseMap> {
+    let depth: Vec<Option<String>> = frames
+        .iter()
+        .map(|f| {
+            f.depth
+                .as_ref()
+                .map(|d| crate::cache::content_digest(&dataset.root.join(d)))
+        })
+        .collect();
+    // The map is triangulated (or read from depth) at the training cameras' poses.
+    let poses: Vec<&crate::geometry::Pose> = frames.iter().map(|f| &f.pose).collect();
+    let key = key_of(&(
+        feature_keys,
+        poses,
+        config,
+        ratio,
+        ransac,
+        &dataset.camera,
+        use_depth.then_some(depth),
+        crate::cache::code_digest(module_path!()),
+    ));
+    let (path, _) = cache.get_or_build(MAP_STAGE, &key, |out| {
+        let m = build(dataset, frames, features, ratio, ransac, config, use_depth)?;
+        write_postcard(&out.join("map.bin"), &m)
+    })?;
+    read_postcard(&path.join("map.bin"))
 }
 
 pub fn build(

@@ -2,13 +2,15 @@
 //! features, a bag of visual words with histogram-intersection retrieval, matching with
 //! Lowe's ratio test and RANSAC, and a pose from retrieval, essential matrices or PnP.
 
+pub mod averaging;
 pub mod config;
 pub mod cv;
+pub mod database;
+pub mod extract;
 pub mod features;
 pub mod log;
 pub mod map;
 pub mod pipeline;
-pub mod pose;
-mod query_pose;
+mod pose_methods;
 pub mod surf;
 pub mod vocabulary;

@@ -3,114 +3,25 @@
 //! the top-k training images per query, match and verify them with RANSAC, and estimate a
 //! pose with each method the suite names. Failures are recorded, never dropped.
 
-use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::averaging::weighted_mean;
 pub use super::config::{ClassicalConfig, Fallback, FeatureKind, PoseMethod};
 use super::cv::{self, Geometry};
+use super::database::{Database, database};
+use super::extract::{image_digest, split_features};
 use super::features::{Features, Keypoint};
-use super::map::{self, SparseMap};
-use super::pose::weighted_mean;
-use super::query_pose::{essential_pose, pnp_pose};
-use super::vocabulary::{Vocabulary, top_k};
+use super::pose_methods::{essential_pose, pnp_pose};
+use super::vocabulary::top_k;
 use crate::cache::{Cache, key_of};
 use crate::data::{Dataset, Frame};
 use crate::geometry::{Camera, Pose, position_error, rotation_error_deg};
+use crate::io::{read_postcard, write_postcard};
 use crate::progress::progress_bar;
-
-/// Features of a list of frames, with the extraction time of each in milliseconds.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FeatureBank {
-    pub features: Vec<Features>,
-    pub extract_ms: Vec<f64>,
-}
-
-/// The hash of the code behind a cached stage, part of its key, so that a change to the
-/// extractors, k-means or the map builder recomputes instead of reusing stale outputs.
-fn source_hash(parts: &[&str]) -> String {
-    blake3::hash(parts.concat().as_bytes()).to_hex().to_string()
-}
-
-/// Features of one split, from the cache or extracted on all cores.
-pub fn split_features(
-    dataset: &Dataset,
-    split: &str,
-    kind: FeatureKind,
-    config: &ClassicalConfig,
-    cache: &Cache,
-    quiet: bool,
-) -> Result<(FeatureBank, String)> {
-    let frames: Vec<&Frame> = dataset.split(split).collect();
-    let images: Vec<String> = frames.iter().map(|f| image_digest(dataset, f)).collect();
-    let code = source_hash(&[
-        include_str!("features.rs"),
-        include_str!("surf/mod.rs"),
-        include_str!("surf/integral.rs"),
-        include_str!("surf/detector.rs"),
-        include_str!("surf/relocalize.rs"),
-        include_str!("surf/descriptor.rs"),
-        include_str!("cv/mod.rs"),
-        include_str!("cv/features.rs"),
-        include_str!("cv/matching.rs"),
-        include_str!("cv/two_view.rs"),
-        include_str!("cv/refine.rs"),
-        include_str!("cv/pnp.rs"),
-        include_str!("cv/triangulate.rs"),
-        include_str!("cv/convert.rs"),
-    ]);
-    let key = key_of(&(&images, kind, config.feature_params(kind), code));
-    let (path, _) = cache.get_or_build("features", &key, |out| {
-        let bar = progress_bar(
-            frames.len() as u64,
-            &format!("{} {split}", kind.name()),
-            quiet,
-        );
-        let extracted: Vec<(Features, f64)> = frames
-            .par_iter()
-            .map(|f| {
-                let path = dataset.image_path(f);
-                let start = Instant::now();
-                let image = image::open(&path)
-                    .with_context(|| format!("reading {}", path.display()))?
-                    .to_luma8();
-                let features = config
-                    .extract(kind, &image)
-                    .with_context(|| format!("{} features of {}", kind.name(), path.display()))?;
-                bar.inc(1);
-                Ok((features, start.elapsed().as_secs_f64() * 1e3))
-            })
-            .collect::<Result<_>>()?;
-        bar.finish_and_clear();
-        let (features, extract_ms) = extracted.into_iter().unzip();
-        write_postcard(
-            &out.join("features.bin"),
-            &FeatureBank {
-                features,
-                extract_ms,
-            },
-        )
-    })?;
-    Ok((read_postcard(&path.join("features.bin"))?, key))
-}
-
-/// An image by its content, so that a key holds wherever the data or the cache lie.
-fn image_digest(dataset: &Dataset, frame: &Frame) -> String {
-    crate::cache::content_digest(&dataset.image_path(frame))
-}
-
-pub fn write_postcard<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let bytes = postcard::to_stdvec(value).context("encoding")?;
-    std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
-}
-
-pub fn read_postcard<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
-    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    postcard::from_bytes(&bytes).with_context(|| format!("decoding {}", path.display()))
-}
 
 /// Milliseconds per stage for one query.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -179,18 +90,6 @@ impl ClassicalRun {
     }
 }
 
-/// A training database for one feature type: its frames' features, word histograms and
-/// the sparse maps that the PnP methods use (triangulated for `pnp`, from depth for
-/// `pnp-depth`).
-pub(super) struct Database<'a> {
-    pub(super) frames: Vec<&'a Frame>,
-    pub(super) features: Vec<Features>,
-    vocabulary: Vocabulary,
-    histograms: Vec<Vec<f64>>,
-    map: Option<SparseMap>,
-    depth_map: Option<SparseMap>,
-}
-
 /// The cache key of one [`run`]: the frames of its splits (image names under the data's root,
 /// contents and poses: the records name the images), the feature type, the whole
 /// configuration, the seed and the pipeline's source.
@@ -212,28 +111,7 @@ pub fn run_key(
             (name, image_digest(dataset, f), &f.pose)
         })
         .collect();
-    let code = source_hash(&[
-        include_str!("features.rs"),
-        include_str!("surf/mod.rs"),
-        include_str!("surf/integral.rs"),
-        include_str!("surf/detector.rs"),
-        include_str!("surf/relocalize.rs"),
-        include_str!("surf/descriptor.rs"),
-        include_str!("cv/mod.rs"),
-        include_str!("cv/features.rs"),
-        include_str!("cv/matching.rs"),
-        include_str!("cv/two_view.rs"),
-        include_str!("cv/refine.rs"),
-        include_str!("cv/pnp.rs"),
-        include_str!("cv/triangulate.rs"),
-        include_str!("cv/convert.rs"),
-        include_str!("vocabulary.rs"),
-        include_str!("map.rs"),
-        include_str!("pose.rs"),
-        include_str!("config.rs"),
-        include_str!("pipeline.rs"),
-        include_str!("query_pose.rs"),
-    ]);
+    let code = crate::cache::code_digest(module_path!());
     // The query's keypoints are moved into the main camera, so results depend on its camera.
     let query_camera = Some(dataset.camera_of(sequence)).filter(|c| **c != dataset.camera);
     key_of(&(
@@ -359,132 +237,6 @@ pub fn run(
             .collect(),
         training_poses: db.frames.iter().map(|f| f.pose).collect(),
         queries: records,
-    })
-}
-
-fn database<'a>(
-    dataset: &'a Dataset,
-    feature: FeatureKind,
-    splits: &[String],
-    config: &ClassicalConfig,
-    seed: u64,
-    cache: &Cache,
-    quiet: bool,
-) -> Result<Database<'a>> {
-    if config.methods.contains(&PoseMethod::PnpDepth)
-        && let Some(f) = splits
-            .iter()
-            .flat_map(|s| dataset.split(s))
-            .find(|f| f.depth.is_none())
-    {
-        anyhow::bail!(
-            "method pnp-depth needs a depth image for every training image, and {} has none (pnp triangulates its map from the images and their poses instead)",
-            f.image.display()
-        );
-    }
-    // The map and the two-view geometry take training keypoints in the main camera's pixels.
-    if let Some(split) = splits
-        .iter()
-        .find(|s| dataset.camera_of(s) != &dataset.camera)
-    {
-        anyhow::bail!(
-            "training split {split} was taken with its own camera; the classical pipeline needs its training images taken with the data set's camera (queries may have their own)"
-        );
-    }
-    let mut frames = Vec::new();
-    let mut features = Vec::new();
-    let mut keys = Vec::new();
-    for split in splits {
-        let (bank, key) = split_features(dataset, split, feature, config, cache, quiet)?;
-        frames.extend(dataset.split(split));
-        features.extend(bank.features);
-        keys.push(key);
-    }
-    let code = source_hash(&[include_str!("vocabulary.rs")]);
-    let vocab_key = key_of(&(
-        &keys,
-        config.words,
-        config.vocabulary_samples,
-        config.kmeans_iterations,
-        seed,
-        code,
-    ));
-    let (path, _) = cache.get_or_build("vocabulary", &vocab_key, |out| {
-        let refs: Vec<&Features> = features.iter().collect();
-        let v = Vocabulary::train(
-            &refs,
-            config.words,
-            config.vocabulary_samples,
-            config.kmeans_iterations,
-            seed,
-        )?;
-        write_postcard(&out.join("vocabulary.bin"), &v)
-    })?;
-    let vocabulary: Vocabulary = read_postcard(&path.join("vocabulary.bin"))?;
-    let histograms = features
-        .par_iter()
-        .map(|f| vocabulary.histogram(&f.descriptors))
-        .collect();
-    let sparse_map = |from_depth: bool| -> Result<Option<SparseMap>> {
-        let method = if from_depth {
-            PoseMethod::PnpDepth
-        } else {
-            PoseMethod::Pnp
-        };
-        if !config.methods.contains(&method) {
-            return Ok(None);
-        }
-        let code = source_hash(&[
-            include_str!("map.rs"),
-            include_str!("cv/mod.rs"),
-            include_str!("cv/features.rs"),
-            include_str!("cv/matching.rs"),
-            include_str!("cv/two_view.rs"),
-            include_str!("cv/refine.rs"),
-            include_str!("cv/pnp.rs"),
-            include_str!("cv/triangulate.rs"),
-            include_str!("cv/convert.rs"),
-        ]);
-        let depth: Vec<Option<String>> = frames
-            .iter()
-            .map(|f| {
-                f.depth
-                    .as_ref()
-                    .map(|d| crate::cache::content_digest(&dataset.root.join(d)))
-            })
-            .collect();
-        let map_key = key_of(&(
-            &keys,
-            &config.map,
-            config.ratio,
-            &config.ransac,
-            &dataset.camera,
-            from_depth.then_some(depth),
-            code,
-        ));
-        let (path, _) = cache.get_or_build("map", &map_key, |out| {
-            let m = map::build(
-                dataset,
-                &frames,
-                &features,
-                config.ratio,
-                &config.ransac,
-                &config.map,
-                from_depth,
-            )?;
-            write_postcard(&out.join("map.bin"), &m)
-        })?;
-        Ok(Some(read_postcard(&path.join("map.bin"))?))
-    };
-    let map = sparse_map(false)?;
-    let depth_map = sparse_map(true)?;
-    Ok(Database {
-        frames,
-        features,
-        vocabulary,
-        histograms,
-        map,
-        depth_map,
     })
 }
 

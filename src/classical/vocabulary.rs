@@ -12,6 +12,11 @@ use rand_xoshiro::{Xoshiro256Plus, Xoshiro256PlusPlus};
 use serde::{Deserialize, Serialize};
 
 use super::features::{Descriptors, Features};
+use crate::cache::{Cache, key_of};
+use crate::io::{read_postcard, write_postcard};
+
+/// Cache stage of vocabularies.
+pub const VOCABULARY_STAGE: &str = "vocabulary";
 
 /// Visual words: k centroids of dimension `dim`, row-major. Binary descriptors are clustered
 /// as unpacked bits (`Descriptors::row_f64`).
@@ -22,6 +27,27 @@ pub struct Vocabulary {
 }
 
 impl Vocabulary {
+    /// [`Vocabulary::train`] through the cache (stage [`VOCABULARY_STAGE`]), keyed by the
+    /// keys of the feature entries the images' features came from, the parameters, the seed
+    /// and the code.
+    pub fn train_cached(
+        cache: &Cache,
+        feature_keys: &[String],
+        images: &[&Features],
+        words: usize,
+        samples: usize,
+        max_iterations: u64,
+        seed: u64,
+    ) -> Result<Vocabulary> {
+        let code = crate::cache::code_digest(module_path!());
+        let key = key_of(&(feature_keys, words, samples, max_iterations, seed, code));
+        let (path, _) = cache.get_or_build(VOCABULARY_STAGE, &key, |out| {
+            let v = Vocabulary::train(images, words, samples, max_iterations, seed)?;
+            write_postcard(&out.join("vocabulary.bin"), &v)
+        })?;
+        read_postcard(&path.join("vocabulary.bin"))
+    }
+
     /// k-means with `words` clusters on at most `samples` descriptors drawn (seeded) from
     /// all training images' descriptors.
     pub fn train(

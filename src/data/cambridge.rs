@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use super::import::{
+use super::parse::{
     UniqueImages, check_column_count, dataset_name, image_size, parse_number, parse_numbers,
     read_text, relative_path, split_fields, unit_quaternion,
 };
@@ -28,7 +28,7 @@ const NVM_EXTENT_SLACK: f64 = 0.02;
 /// Reads a Cambridge Landmarks scene. The focal length comes from `reconstruction.nvm`
 /// when the scene has one, else from `focal` (pixels, for the images on disk).
 pub fn read(root: &Path, focal: Option<f64>) -> Result<Dataset, DataError> {
-    let lists = super::import::split_lists(root, TRAIN_FILE, TEST_FILE, "Cambridge Landmarks")?;
+    let lists = super::parse::split_lists(root, TRAIN_FILE, TEST_FILE, "Cambridge Landmarks")?;
     let mut unique = UniqueImages::new();
     let mut frames = Vec::new();
     for (file, split) in lists {

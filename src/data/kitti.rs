@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Matrix3;
 
-use super::import::{
+use super::parse::{
     check_rotation, dataset_name, image_size, parse_numbers, read_text, split_fields,
 };
 use super::{DataError, Dataset, Frame, check_files_exist};

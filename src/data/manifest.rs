@@ -15,7 +15,7 @@ use anyhow::{Context, bail};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::import::{
+use super::parse::{
     UniqueImages, check_column_count, dataset_name, parse_number, read_text, relative_path,
     unit_quaternion,
 };

@@ -10,6 +10,7 @@ pub mod import;
 pub mod kitti;
 pub mod labels;
 pub mod manifest;
+pub mod parse;
 pub mod sevenscenes;
 
 use std::collections::BTreeMap;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Matrix4};
 
-use super::import::{
+use super::parse::{
     check_rotation, dataset_name, image_size, parse_numbers, read_text, split_fields,
 };
 use super::{DataError, Dataset, Frame, check_files_exist};
@@ -36,7 +36,7 @@ const LAST_ROW_TOLERANCE: f64 = 1e-6;
 /// either list may be absent but not both. Depth maps are required for every frame unless
 /// the scene has none at all (then frames have no depth).
 pub fn read(root: &Path) -> Result<Dataset, DataError> {
-    let lists = super::import::split_lists(root, TRAIN_FILE, TEST_FILE, "7-Scenes")?;
+    let lists = super::parse::split_lists(root, TRAIN_FILE, TEST_FILE, "7-Scenes")?;
     // A sequence listed twice (in one list or both) would list its images twice.
     let mut listed: HashMap<u32, (PathBuf, usize)> = HashMap::new();
     let mut groups: Vec<(PathBuf, Vec<Frame>)> = Vec::new();

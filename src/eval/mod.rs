@@ -6,6 +6,7 @@
 //! localized queries" show how good the poses that were given are.
 
 pub mod compare;
+pub mod outcome;
 pub mod reference;
 pub mod results;
 pub mod significance;

@@ -1,5 +1,5 @@
 //! Reference predictors: two rows that need no training, against which a learned row is
-//! read (DESIGN: "References beside every learned row").
+//! read: every learned row has its references beside it.
 //!
 //! - `mean-pose` predicts the training set's mean pose for every query: a network at that
 //!   level learned nothing about the image. The mean position is the arithmetic mean; the

@@ -1,4 +1,4 @@
-//! Camera poses and the conventions of DESIGN.md: camera-to-world, OpenCV camera axes
+//! Camera poses and the conventions of ARCHITECTURE.md: camera-to-world, OpenCV camera axes
 //! (x right, y down, z forward), unit quaternions (w, x, y, z) stored with w >= 0.
 
 mod camera;

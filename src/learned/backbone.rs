@@ -32,6 +32,21 @@ pub enum BackboneKind {
 }
 
 impl BackboneKind {
+    /// Training images per second at width 0.25 and 64 x 48 on one core of the 2-core
+    /// machine (measured in the suites): the run's first guess at a training's duration, which
+    /// it corrects by what it measures.
+    pub fn training_images_per_second(self) -> f64 {
+        match self {
+            BackboneKind::Vgg16 => 28.0,
+            BackboneKind::Resnet18 => 90.0,
+            BackboneKind::Resnet34 => 50.0,
+            BackboneKind::Resnet50 => 45.0,
+            BackboneKind::Resnet50Cbam => 40.0,
+            BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => 200.0,
+            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 400.0,
+        }
+    }
+
     pub const ALL: [BackboneKind; 9] = [
         BackboneKind::Vgg16,
         BackboneKind::Squeezeposenet,

@@ -236,7 +236,7 @@ impl LearnedConfig {
             self.loss,
             self.head
         );
-        super::device_for(&self.backend)?;
+        super::device::device_for(&self.backend)?;
         Ok(())
     }
 

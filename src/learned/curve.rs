@@ -1,6 +1,6 @@
 //! A training's loss curve as the figures and the recordings draw it.
 
-use super::{EpochRecord, TrainingLog};
+use super::train::{EpochRecord, TrainingLog};
 
 /// The per-epoch losses of one learned method trained on one training set (evaluated on
 /// `sequence`, which may be empty when training does not depend on it).

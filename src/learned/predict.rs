@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
-use super::{LearnedConfig, Target, TrainedModel};
+use super::checkpoint::TrainedModel;
+use super::config::LearnedConfig;
+use super::targets::Target;
 use crate::cache::Cache;
 use crate::data::Dataset;
 use crate::geometry::Camera;
@@ -78,7 +80,7 @@ pub fn query_cameras<'a>(
 }
 
 /// The cache key of a prediction: the training's key, the test pairs, the batch size, the
-/// query and training cameras when they differ, and the source that loads models and
+/// query and training cameras when they differ, and the code that loads models and
 /// predicts.
 pub fn predict_key(
     train_key: &str,
@@ -86,12 +88,11 @@ pub fn predict_key(
     batch_size: usize,
     cameras: Option<(&Camera, &Camera)>,
 ) -> String {
-    let source = [include_str!("mod.rs"), include_str!("predict.rs")].concat();
     crate::cache::key_of(&(
         train_key,
         test,
         batch_size,
-        blake3::hash(source.as_bytes()).to_hex().as_str(),
+        crate::cache::code_digest(module_path!()),
         cameras,
     ))
 }

@@ -13,13 +13,14 @@ use rand::seq::SliceRandom;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use super::batch::{Normalization, image_batch, row_target, target_row};
+use super::checkpoint::{LOG_FILE, TrainedModel, WEIGHTS_FILE};
 use super::config::LearnedConfig;
+use super::device::device_for;
 use super::images::{self, Chw};
 use super::model::{Regressor, loss};
-use super::{
-    Normalization, Target, TrainedModel, device_for, image_batch, row_target, target_errors,
-    target_row,
-};
+use super::targets::{Target, target_errors};
+use crate::cache::{Cache, Origin};
 
 /// Options that do not change the result (not part of the config hash).
 #[derive(Debug, Clone, Default)]
@@ -227,7 +228,7 @@ pub fn train(
     let ad = device.clone().autodiff();
     let mut model = initial_model(cfg, &ad);
     if let Some(init) = &cfg.init_from {
-        let file = Path::new(init).join(super::WEIGHTS_FILE);
+        let file = Path::new(init).join(WEIGHTS_FILE);
         model = model
             .try_load_file(&file)
             .map_err(|e| anyhow::anyhow!("initializing from {}: {e:?}", file.display()))?;
@@ -420,4 +421,116 @@ pub fn train(
         device,
     };
     Ok((trained, log))
+}
+
+/// The cache key of a training run (stage `learned`): the config, the training pairs (image
+/// contents, not paths, with their targets) and the code the training runs, so that a change
+/// to the networks, the training loop or a crate they compute with retrains instead of reusing a stale checkpoint, while
+/// a change to the renderer that leaves the training images as they were (a new condition of
+/// the evaluation sequences) does not. What only says how other trainings start from this one
+/// (`init_from_set`, `fine_tune_epochs`) stays out of a training that starts from scratch, and
+/// a checkpoint of the cache that a training starts from enters by its key (its folder's
+/// name), not by where the cache lies, so that moving the cache retrains nothing.
+pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
+    let mut config = config.clone();
+    match config.init_from.as_deref().and_then(cached_training_key) {
+        Some(key) => config.init_from = Some(key),
+        None if config.init_from.is_none() => {
+            config.init_from_set = None;
+            config.fine_tune_epochs = None;
+        }
+        // A checkpoint of the user's own: its path is all that names it.
+        None => {}
+    }
+    let data: Vec<(String, &Target)> = data
+        .iter()
+        .map(|(path, target)| (crate::cache::content_digest(path), target))
+        .collect();
+    crate::cache::key_of(&(&config, data, crate::cache::code_digest(module_path!())))
+}
+
+/// Cache stage of trained regressors.
+pub const TRAIN_STAGE: &str = "learned";
+
+/// The key of a training whose cache entry `dir` is (`.../learned/<key>`), else None.
+fn cached_training_key(dir: &str) -> Option<String> {
+    let dir = Path::new(dir);
+    let stage = dir.parent()?.file_name()?;
+    let key = dir.file_name()?.to_str()?;
+    let is_key = key.len() == 32 && key.bytes().all(|b| b.is_ascii_hexdigit());
+    (stage == TRAIN_STAGE && is_key).then(|| key.to_string())
+}
+
+/// Trains through the cache (keyed by [`train_key`]); the entry holds the checkpoint and the
+/// log.
+pub fn train_cached(
+    cache: &Cache,
+    config: &LearnedConfig,
+    data: &[(PathBuf, Target)],
+    quiet: bool,
+) -> Result<(TrainedModel, TrainingLog, Origin, PathBuf)> {
+    let key = train_key(config, data);
+    let (dir, origin) = cache.get_or_build(TRAIN_STAGE, &key, |tmp| {
+        let (model, log) = train(config, data, &TrainOptions { quiet })?;
+        model.save(tmp)?;
+        std::fs::write(tmp.join(LOG_FILE), serde_json::to_vec_pretty(&log)?)?;
+        Ok(())
+    })?;
+    let model = TrainedModel::load(&dir, None)?;
+    let log: TrainingLog = serde_json::from_slice(&std::fs::read(dir.join(LOG_FILE))?)?;
+    Ok((model, log, origin, dir))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose;
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    #[test]
+    fn a_training_key_holds_what_the_training_computes_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let image = dir.path().join("0.png");
+        std::fs::write(&image, b"pixels").unwrap();
+        let pose = Pose::new(Vector3::zeros(), UnitQuaternion::identity());
+        let data = vec![(image, Target::Pose(pose))];
+        let scratch = LearnedConfig::default();
+        let key = train_key(&scratch, &data);
+        // How other trainings start from this one is not part of it.
+        let announced = LearnedConfig {
+            init_from_set: Some("Real".into()),
+            fine_tune_epochs: Some(4),
+            ..scratch.clone()
+        };
+        assert_eq!(train_key(&announced, &data), key);
+        // What it trains with is.
+        let longer = LearnedConfig {
+            epochs: scratch.epochs + 1,
+            ..scratch.clone()
+        };
+        assert_ne!(train_key(&longer, &data), key);
+        // A fine-tuning names its start by the checkpoint's key, wherever the cache lies.
+        let from = |dir: &str| LearnedConfig {
+            init_from: Some(format!("{dir}/learned/5f8ced9f7c0629339e60667c28a94535")),
+            init_from_set: Some("Real".into()),
+            ..scratch.clone()
+        };
+        let tuned = train_key(&from("/home/a/cache"), &data);
+        assert_eq!(train_key(&from("/tmp/elsewhere"), &data), tuned);
+        assert_ne!(tuned, key);
+        let other_start = LearnedConfig {
+            init_from: Some("/home/a/cache/learned/27244b38b6b801d12a645411141e5995".into()),
+            ..from("/home/a/cache")
+        };
+        assert_ne!(train_key(&other_start, &data), tuned);
+        // A checkpoint of the user's own is named by its whole path.
+        let own = |dir: &str| LearnedConfig {
+            init_from: Some(format!("{dir}/weights")),
+            ..scratch.clone()
+        };
+        assert_ne!(
+            train_key(&own("/home/a"), &data),
+            train_key(&own("/home/b"), &data)
+        );
+    }
 }

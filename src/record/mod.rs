@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 
 pub use scene::{MAP_COLOR, ScenePoints, scene_from_depth, scene_from_points};
 
-use crate::data::Dataset;
+use crate::data::{Dataset, Frame};
 use crate::eval::{Family, MethodResult, QueryResult};
 use crate::geometry::Camera;
 use crate::geometry::Pose;
@@ -125,6 +125,55 @@ pub struct RunRecording<'a> {
     /// The world's z axis points up (the synthetic scenes); sets the 3D view's up axis.
     pub z_up: bool,
     pub blueprint: BlueprintMode,
+}
+
+/// `[recording]`: whether a run writes a Rerun recording and how big its query images are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordingSpec {
+    pub enabled: bool,
+    /// Query images go into the recording downscaled to this width (pixels); 0: no images.
+    pub image_width: u32,
+    /// Scene points sampled from the training images' depth (when the data has depth).
+    pub scene_points: usize,
+    /// "active" (the designed layout opens) or "default" (a layout the user arranged in the
+    /// viewer for this app wins).
+    pub blueprint: BlueprintMode,
+}
+
+impl Default for RecordingSpec {
+    fn default() -> Self {
+        RecordingSpec {
+            enabled: true,
+            image_width: 160,
+            scene_points: 50_000,
+            blueprint: BlueprintMode::Active,
+        }
+    }
+}
+
+/// Writes `<out>/<name>.rrd` as `spec` asks: `rec` with the scene drawn from the depth of a
+/// few dozen of the training frames (when the data has depth).
+pub fn write_run(
+    out: &Path,
+    spec: &RecordingSpec,
+    seed: u64,
+    training_frames: &[&Frame],
+    rec: RunRecording,
+) -> Result<RecordingSummary> {
+    // A few dozen frames spread over the path are enough to show the scene's layout.
+    let step = (training_frames.len() / 40).max(1);
+    let sampled: Vec<&Frame> = training_frames.iter().step_by(step).copied().collect();
+    let scene = scene_from_depth(rec.dataset, &sampled, spec.scene_points, seed)?;
+    write(
+        &out.join(format!("{}.rrd", rec.suite)),
+        &RunRecording {
+            scene: scene.as_ref(),
+            image_width: (spec.image_width > 0).then_some(spec.image_width),
+            blueprint: spec.blueprint,
+            ..rec
+        },
+    )
 }
 
 /// What [`write`] wrote.

@@ -1,14 +1,8 @@
-//! `report.md` and `report.html`: a run's paper tables, the classical-against-learned
-//! summary and the figures, each table also written as `<name>.csv` and `<name>.tex` beside
-//! them, all through a temporary file and a rename.
+//! The report as a document: a run's paper tables, the classical-against-learned summary and
+//! the figures, and its Markdown (`report.md`); [`crate::report::write`] writes it with its
+//! HTML page and each table as CSV and LaTeX.
 
-use std::path::{Path, PathBuf};
-
-use anyhow::Result;
-
-use crate::io::write_atomic;
 use crate::report::figures::Figure;
-use crate::report::html;
 use crate::report::table::Table;
 
 /// One table of the report: a heading, the file stem of its CSV and LaTeX copies
@@ -18,6 +12,8 @@ pub struct Section {
     pub title: String,
     pub file: String,
     pub table: Table,
+    /// Also printed on the console at the end of a run.
+    pub headline: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -44,7 +40,21 @@ impl Report {
             title: title.into(),
             file: file.into(),
             table,
+            headline: false,
         });
+    }
+
+    /// [`Report::add`] for a table the console also shows at the end of a run.
+    pub fn add_headline(
+        &mut self,
+        title: impl Into<String>,
+        file: impl Into<String>,
+        table: Table,
+    ) {
+        self.add(title, file, table);
+        if let Some(s) = self.sections.last_mut() {
+            s.headline = true;
+        }
     }
 
     pub fn to_markdown(&self) -> String {
@@ -72,25 +82,5 @@ impl Report {
             );
         }
         s
-    }
-
-    /// Writes every table's CSV and LaTeX, then `report.html` (with the figures, whose files
-    /// must be in `dir` already) and `report.md` (last, so that it only names files that are
-    /// complete), into `dir`; returns the path of `report.md`.
-    pub fn write(&self, dir: &Path) -> Result<PathBuf> {
-        for sec in &self.sections {
-            write_atomic(
-                &dir.join(format!("{}.csv", sec.file)),
-                sec.table.to_csv().as_bytes(),
-            )?;
-            write_atomic(
-                &dir.join(format!("{}.tex", sec.file)),
-                sec.table.to_latex().as_bytes(),
-            )?;
-        }
-        html::write(dir, self, &self.figures)?;
-        let path = dir.join("report.md");
-        write_atomic(&path, self.to_markdown().as_bytes())?;
-        Ok(path)
     }
 }

@@ -63,7 +63,7 @@ pub fn print_plan(suite: &Suite, cache: &Cache) -> Result<()> {
         Some(key) if !cache.contains(STAGE, &key) => None,
         _ => Some(prepare(suite, cache, true)?),
     };
-    let status = plan.status(suite, data.as_ref(), cache)?;
+    let status = super::job::status(&plan, suite, data.as_ref(), cache)?;
     println!("plan of {} ({} jobs):", suite.name, plan.jobs.len());
     for (i, (job, s)) in plan.jobs.iter().zip(&status).enumerate() {
         let deps: Vec<String> = job.deps.iter().map(|d| d.to_string()).collect();
@@ -130,10 +130,8 @@ pub fn report_and_compare(
 ) -> Result<i32> {
     let done = finish::finish(suite, data, outcome, out)?;
     print!("{}", done.console);
-    for sec in done.report.sections.iter().skip(1) {
-        if ["table2", "tableI", "references", "summary"].contains(&sec.file.as_str()) {
-            println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
-        }
+    for sec in done.report.sections.iter().filter(|s| s.headline) {
+        println!("\n{}\n\n{}", sec.title, sec.table.to_markdown());
     }
     for w in crate::report::references::warnings(&done.results.methods) {
         println!("{w}");

@@ -4,15 +4,13 @@
 //! order of the list is a valid order to run them in.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Result;
 
-use crate::cache::Cache;
-use crate::classical::pipeline::{self, FeatureKind};
+use crate::classical::pipeline::FeatureKind;
 use crate::data::Dataset;
-use crate::learned::{self, LearnedConfig, Target};
-use crate::run::prepare::{self, PreparedData};
+use crate::learned::{self, Target};
 use crate::suite::Suite;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -227,117 +225,4 @@ pub fn labels(
             .collect(),
         false => Default::default(),
     })
-}
-
-/// Each job's cache stage and key.
-#[derive(Debug, Clone)]
-pub struct Keys {
-    pub stage_key: Vec<Option<(&'static str, String)>>,
-}
-
-/// The config a training runs with: the suite's regressor `learned` for `repeat`, and when it
-/// starts from another training's checkpoint `init`, fine-tuned from there.
-pub fn train_config(
-    suite: &Suite,
-    learned: usize,
-    repeat: usize,
-    init: Option<&Path>,
-) -> LearnedConfig {
-    let config = suite.learned[learned].repeat(repeat);
-    match init {
-        None => config,
-        Some(dir) => LearnedConfig {
-            init_from: Some(dir.to_string_lossy().into_owned()),
-            ..config.fine_tuned()
-        },
-    }
-}
-
-impl Plan {
-    /// Every job's key, from the prepared data.
-    pub fn keys(&self, suite: &Suite, dataset: &Dataset, cache: &Cache) -> Result<Keys> {
-        let labels = labels(suite, dataset)?;
-        let mut stage_key: Vec<Option<(&'static str, String)>> =
-            Vec::with_capacity(self.jobs.len());
-        for job in &self.jobs {
-            let sk = match &job.kind {
-                JobKind::Data => prepare::data_key(suite).map(|k| (prepare::STAGE, k)),
-                JobKind::Classical {
-                    feature,
-                    set,
-                    sequence,
-                } => {
-                    let splits = suite.splits_of(set, sequence).unwrap_or_default();
-                    let config = suite.classical.as_ref().expect("classical job");
-                    let key =
-                        pipeline::run_key(dataset, *feature, &splits, sequence, config, suite.seed);
-                    Some((pipeline::RUN_STAGE, key))
-                }
-                JobKind::Train {
-                    learned: li,
-                    splits,
-                    init,
-                    repeat,
-                    ..
-                } => {
-                    let init_dir = init.map(|i| {
-                        let (stage, key) = stage_key[i].clone().expect("train key");
-                        cache.entry_path(stage, &key)
-                    });
-                    let config = train_config(suite, *li, *repeat, init_dir.as_deref());
-                    let pairs = learned::pairs(&config, dataset, &labels, splits)?;
-                    Some((learned::TRAIN_STAGE, learned::train_key(&config, &pairs)))
-                }
-                JobKind::Predict {
-                    learned: li,
-                    set,
-                    sequence,
-                    train,
-                    ..
-                } => {
-                    let l = &suite.learned[*li];
-                    let (_, train_key) = stage_key[*train].clone().expect("train key");
-                    let test = learned::pairs(l, dataset, &labels, std::slice::from_ref(sequence))?;
-                    let splits = suite.splits_of(set, sequence).unwrap_or_default();
-                    let cameras = learned::query_cameras(dataset, &splits, sequence);
-                    let key = learned::predict_key(&train_key, &test, l.batch_size, cameras);
-                    Some((learned::PREDICT_STAGE, key))
-                }
-                JobKind::Report => None,
-            };
-            stage_key.push(sk);
-        }
-        Ok(Keys { stage_key })
-    }
-
-    /// What is cached already. Without the data (generated and not yet there), only the data
-    /// job's status is known.
-    pub fn status(
-        &self,
-        suite: &Suite,
-        data: Option<&PreparedData>,
-        cache: &Cache,
-    ) -> Result<Vec<Status>> {
-        let Some(data) = data else {
-            let mut s = vec![Status::AfterData; self.jobs.len()];
-            s[0] = Status::ToRun;
-            *s.last_mut().expect("report") = Status::Always;
-            return Ok(s);
-        };
-        Ok(self.keys(suite, &data.dataset, cache)?.status(cache))
-    }
-}
-
-impl Keys {
-    /// Each job's status: whether its entry is in the cache.
-    pub fn status(&self, cache: &Cache) -> Vec<Status> {
-        self.stage_key
-            .iter()
-            .map(|k| match k {
-                Some((stage, key)) if cache.contains(stage, key) => Status::Cached,
-                Some(_) => Status::ToRun,
-                None => Status::Always,
-            })
-            .collect()
-    }
 }

@@ -5,12 +5,11 @@ use std::collections::BTreeSet;
 
 use anyhow::{Context, Result};
 
-use crate::cache::{Cache, Origin, key_of};
-use crate::data::generate::render_frames;
+use crate::cache::{Cache, Origin};
+use crate::data::generate::{atrium, quadrotor};
 use crate::data::import::{ImportOptions, import};
 use crate::data::{Dataset, manifest};
 use crate::render::Mode;
-use crate::scene;
 use crate::suite::{DataSpec, Suite};
 
 pub struct PreparedData {
@@ -24,61 +23,11 @@ pub struct PreparedData {
 /// Cache stage name of generated data sets.
 pub const STAGE: &str = "data";
 
-/// The generators' own source: part of every data key, so that a change to the scenes, the
-/// renderer or the trajectories renders the data again instead of reusing stale images. The
-/// quadrotor scene builds on the atrium's scene code, so its key holds every file; the
-/// atrium's leaves out the quadrotor-only ones (flag false), so that work on seed 002's data
-/// does not render the atrium again.
-const GENERATOR_SOURCE: [(&str, bool); 34] = [
-    (include_str!("../scene/mod.rs"), true),
-    (include_str!("../scene/atrium/mod.rs"), true),
-    (include_str!("../scene/atrium/build.rs"), true),
-    (include_str!("../scene/atrium/day.rs"), true),
-    (include_str!("../scene/atrium/facades/mod.rs"), true),
-    (include_str!("../scene/atrium/facades/openings.rs"), true),
-    (include_str!("../scene/atrium/facades/painter.rs"), true),
-    (include_str!("../scene/atrium/facades/style.rs"), true),
-    (include_str!("../scene/atrium/furniture.rs"), true),
-    (include_str!("../scene/atrium/ground.rs"), true),
-    (include_str!("../scene/atrium/layout.rs"), true),
-    (include_str!("../scene/atrium/people.rs"), true),
-    (include_str!("../scene/quadrotor/mod.rs"), false),
-    (include_str!("../scene/quadrotor/textures.rs"), false),
-    (include_str!("../scene/quadrotor/views.rs"), false),
-    (include_str!("../scene/texture/mod.rs"), true),
-    (include_str!("../scene/texture/canvas.rs"), true),
-    (include_str!("../scene/texture/colour.rs"), true),
-    (include_str!("../scene/texture/decor.rs"), true),
-    (include_str!("../scene/texture/glyphs.rs"), true),
-    (include_str!("../scene/texture/materials.rs"), true),
-    (include_str!("../scene/texture/noise.rs"), true),
-    (include_str!("../render/mod.rs"), true),
-    (include_str!("../render/conditions.rs"), true),
-    (include_str!("../render/distort.rs"), true),
-    (include_str!("../render/post.rs"), true),
-    (include_str!("../render/shadow.rs"), true),
-    (include_str!("../render/texture.rs"), true),
-    (include_str!("../data/generate/mod.rs"), true),
-    (include_str!("../data/generate/atrium.rs"), true),
-    (include_str!("../data/generate/quadrotor.rs"), false),
-    (include_str!("../data/manifest.rs"), true),
-    (include_str!("../data/labels.rs"), false),
-    (include_str!("../geometry/camera.rs"), true),
-];
-
 /// The cache key of a suite's generated data (None for imported data).
 pub fn data_key(suite: &Suite) -> Option<String> {
-    let source = |atrium: bool| {
-        let files: String = GENERATOR_SOURCE
-            .iter()
-            .filter(|(_, for_atrium)| *for_atrium || !atrium)
-            .map(|(text, _)| *text)
-            .collect();
-        blake3::hash(files.as_bytes()).to_hex().to_string()
-    };
     match &suite.data {
-        DataSpec::Atrium(c) => Some(key_of(&("atrium", c, suite.seed, source(true)))),
-        DataSpec::Quadrotor(c) => Some(key_of(&("quadrotor", c, suite.seed, source(false)))),
+        DataSpec::Atrium(c) => Some(atrium::key(c, suite.seed)),
+        DataSpec::Quadrotor(c) => Some(quadrotor::key(c, suite.seed)),
         DataSpec::Import(_) => None,
     }
 }
@@ -106,21 +55,7 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
         DataSpec::Atrium(config) => {
             let key = data_key(suite).expect("generated");
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
-                let scene = scene::atrium::build(seed);
-                let (frames, captures) = config.plan(&scene, seed);
-                let dataset = render_frames(
-                    name,
-                    &scene,
-                    &captures,
-                    &config.camera(),
-                    &config.split_cameras(),
-                    &config.jpeg(),
-                    &frames,
-                    out,
-                    quiet,
-                )?;
-                manifest::write_index(&dataset, out).context("writing the manifest")?;
-                Ok(())
+                atrium::generate(config, name, seed, out, quiet)
             })?;
             let rendered = config
                 .splits()
@@ -133,23 +68,7 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
         DataSpec::Quadrotor(config) => {
             let key = data_key(suite).expect("generated");
             let (path, origin) = cache.get_or_build(STAGE, &key, |out| {
-                let scene = scene::quadrotor::build(seed, config.cuboid);
-                let (frames, labels): (Vec<_>, Vec<_>) =
-                    config.plan(&scene, seed).into_iter().unzip();
-                let dataset = render_frames(
-                    name,
-                    &scene,
-                    &[Default::default()],
-                    &config.camera(),
-                    &Default::default(),
-                    &Default::default(),
-                    &frames,
-                    out,
-                    quiet,
-                )?;
-                crate::data::labels::write_labels(out, &labels)?;
-                manifest::write_index(&dataset, out).context("writing the manifest")?;
-                Ok(())
+                quadrotor::generate(config, name, seed, out, quiet)
             })?;
             (path, origin, BTreeSet::new())
         }

@@ -13,7 +13,7 @@ use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
 use crate::data::import::Format;
 use crate::eval::compare::Tolerances;
 use crate::learned::LearnedConfig;
-use crate::record::BlueprintMode;
+use crate::record::RecordingSpec;
 use crate::report::setting::Deviation;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -60,31 +60,6 @@ pub struct RandomSplit {
     pub train_fraction: f64,
 }
 
-/// `[recording]`: whether a run writes a Rerun recording and how big its query images are.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RecordingSpec {
-    pub enabled: bool,
-    /// Query images go into the recording downscaled to this width (pixels); 0: no images.
-    pub image_width: u32,
-    /// Scene points sampled from the training images' depth (when the data has depth).
-    pub scene_points: usize,
-    /// "active" (the designed layout opens) or "default" (a layout the user arranged in the
-    /// viewer for this app wins).
-    pub blueprint: BlueprintMode,
-}
-
-impl Default for RecordingSpec {
-    fn default() -> Self {
-        RecordingSpec {
-            enabled: true,
-            image_width: 160,
-            scene_points: 50_000,
-            blueprint: BlueprintMode::Active,
-        }
-    }
-}
-
 /// Where a suite's data comes from: one table under `[data]`, `[data.atrium]`,
 /// `[data.quadrotor]` or `[data.import]` (an externally tagged enum, so that toml keeps the
 /// line and column of errors inside it).
@@ -128,6 +103,48 @@ impl TrainingSet {
 }
 
 impl Suite {
+    /// (training set, sequence) where the set is the training part of a random split and the
+    /// sequence its test part (seed 002 tests each data set on its own held-out fifth).
+    pub fn tested_on_own_part(&self) -> Vec<(String, String)> {
+        self.training_sets
+            .iter()
+            .filter_map(|t| {
+                let [train] = t.splits.as_slice() else {
+                    return None;
+                };
+                self.random_splits
+                    .iter()
+                    .find(|r| &r.train == train && self.sequences.contains(&r.test))
+                    .map(|r| (t.name.clone(), r.test.clone()))
+            })
+            .collect()
+    }
+
+    /// (in order, shuffled): each regressor trained with `shuffle = false`, with the first
+    /// shuffled regressor of the same backbone, head and input that trains on its sets.
+    pub fn in_order_pairs(&self) -> Vec<(String, String)> {
+        let trains_on = |l: &LearnedConfig, set: &String| {
+            l.training_sets.is_empty() || l.training_sets.contains(set)
+        };
+        self.learned
+            .iter()
+            .filter(|a| !a.shuffle)
+            .filter_map(|a| {
+                let sets: Vec<&String> = match a.training_sets.is_empty() {
+                    true => self.training_sets.iter().map(|t| &t.name).collect(),
+                    false => a.training_sets.iter().collect(),
+                };
+                self.learned
+                    .iter()
+                    .find(|b| {
+                        b.shuffle
+                            && (b.backbone, b.head, b.input) == (a.backbone, a.head, a.input)
+                            && sets.iter().all(|t| trains_on(b, t))
+                    })
+                    .map(|b| (a.name.clone(), b.name.clone()))
+            })
+            .collect()
+    }
     /// Trains every learned regressor `n` times when given (`bench run --repeats`).
     pub fn set_repeats(&mut self, n: Option<usize>) -> anyhow::Result<()> {
         let Some(n) = n else { return Ok(()) };
@@ -375,5 +392,51 @@ fn located(e: &toml::de::Error, text: &str) -> String {
         (Some(t), Some(k)) => format!("line {line}, column {column}: field {t}.{k}: {message}"),
         (None, Some(k)) => format!("line {line}, column {column}: field {k}: {message}"),
         _ => format!("line {line}, column {column}: {message}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn quadrotor() -> Suite {
+        Suite::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/quadrotor.toml"))
+            .expect("suites/quadrotor.toml loads")
+    }
+
+    #[test]
+    fn table_i_tests_each_data_set_on_its_own_held_out_part() {
+        let columns = quadrotor().tested_on_own_part();
+        let named: Vec<(&str, &str)> = columns
+            .iter()
+            .map(|(t, s)| (t.as_str(), s.as_str()))
+            .collect();
+        // Flights is tested on flights-test, which is no random split's test part: it has
+        // its own table.
+        assert_eq!(
+            named,
+            [
+                ("No Rotation", "norot-test"),
+                ("Rotation", "rot-test"),
+                ("Domain Randomization", "randomized-test"),
+            ]
+        );
+    }
+
+    #[test]
+    fn the_sequence_test_pairs_the_in_order_regressor_with_its_shuffled_twin() {
+        let mut suite = quadrotor();
+        assert_eq!(
+            suite.in_order_pairs(),
+            [("squeezenet-in-order".to_string(), "squeezenet".to_string())]
+        );
+        // A twin of another input size is no twin.
+        for l in &mut suite.learned {
+            if l.name == "squeezenet" {
+                l.input = [64, 36];
+            }
+        }
+        assert!(suite.in_order_pairs().is_empty());
     }
 }

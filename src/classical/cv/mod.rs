@@ -18,7 +18,7 @@
 //! outputs whatever the run or thread (the tests check this); no `setRNGSeed` is needed.
 
 mod convert;
-mod features;
+mod detectors;
 mod matching;
 mod pnp;
 mod refine;
@@ -29,7 +29,7 @@ use anyhow::{Context, Result};
 use opencv::core;
 
 pub use convert::{gray_to_mat, keypoint_from_cv};
-pub use features::{OrbConfig, SiftConfig, orb, sift};
+pub use detectors::{OrbConfig, SiftConfig, orb, sift};
 pub use matching::{Match, match_ratio};
 pub use pnp::{PnpConfig, pnp_ransac};
 pub use triangulate::triangulate;

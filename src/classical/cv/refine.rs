@@ -3,8 +3,18 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::two_view::Geometry;
 use crate::geometry::Camera;
+use serde::{Deserialize, Serialize};
+
+/// The two-view model that RANSAC fits and the refinement polishes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Geometry {
+    /// Uncalibrated: x2^T F x1 = 0 in pixels (cv::findFundamentalMat, FM_RANSAC).
+    Fundamental,
+    /// Calibrated: cv::findEssentialMat with the camera matrix (5-point, RANSAC).
+    Essential,
+}
 
 /// Most refinement rounds after RANSAC.
 const REFINE_ROUNDS: usize = 5;

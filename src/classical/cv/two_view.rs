@@ -11,17 +11,9 @@ use super::convert::{
     camera_matrix, mask_to_flags, mat_from_matrix3, mat_from_rows, matrix3_from_mat, undistorted,
     vector3_from_mat,
 };
+pub use super::refine::Geometry;
 use super::refine::refine;
 use crate::geometry::Camera;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Geometry {
-    /// Uncalibrated: x2^T F x1 = 0 in pixels (cv::findFundamentalMat, FM_RANSAC).
-    Fundamental,
-    /// Calibrated: cv::findEssentialMat with the camera matrix (5-point, RANSAC).
-    Essential,
-}
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -527,6 +527,41 @@ fn low_sequence(count: usize, seed: u64) -> Vec<Pose> {
         .collect()
 }
 
+/// The cache key of the atrium data set of `config` and `seed`: both, and the code that
+/// renders it (the scene, the renderer, the trajectories and the writers).
+pub fn key(config: &AtriumConfig, seed: u64) -> String {
+    crate::cache::key_of(&(
+        "atrium",
+        config,
+        seed,
+        crate::cache::code_digest(module_path!()),
+    ))
+}
+
+/// Renders the atrium data set of `config` and `seed` into `out`, with its manifest.
+pub fn generate(
+    config: &AtriumConfig,
+    name: &str,
+    seed: u64,
+    out: &std::path::Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let scene = atrium::build(seed);
+    let (frames, captures) = config.plan(&scene, seed);
+    let dataset = super::render_frames(
+        name,
+        &scene,
+        &captures,
+        &config.camera(),
+        &config.split_cameras(),
+        &config.jpeg(),
+        &frames,
+        out,
+        quiet,
+    )?;
+    crate::data::manifest::write_index(&dataset, out).context("writing the manifest")
+}
 #[cfg(test)]
 mod tests {
     use super::*;

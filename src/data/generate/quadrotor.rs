@@ -134,3 +134,41 @@ impl QuadrotorConfig {
         out
     }
 }
+
+/// The cache key of seed 002's data set of `config` and `seed`: both, and the code that
+/// renders it.
+pub fn key(config: &QuadrotorConfig, seed: u64) -> String {
+    crate::cache::key_of(&(
+        "quadrotor",
+        config,
+        seed,
+        crate::cache::code_digest(module_path!()),
+    ))
+}
+
+/// Renders seed 002's data set of `config` and `seed` into `out`, with its manifest and
+/// `labels.csv`.
+pub fn generate(
+    config: &QuadrotorConfig,
+    name: &str,
+    seed: u64,
+    out: &std::path::Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let scene = quadrotor::build(seed, config.cuboid);
+    let (frames, labels): (Vec<_>, Vec<_>) = config.plan(&scene, seed).into_iter().unzip();
+    let dataset = super::render_frames(
+        name,
+        &scene,
+        &[Default::default()],
+        &config.camera(),
+        &Default::default(),
+        &Default::default(),
+        &frames,
+        out,
+        quiet,
+    )?;
+    crate::data::labels::write_labels(out, &labels)?;
+    crate::data::manifest::write_index(&dataset, out).context("writing the manifest")
+}

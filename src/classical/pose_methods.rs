@@ -3,11 +3,12 @@
 use anyhow::Result;
 use nalgebra::Vector3;
 
+use super::averaging::{average_rotation, intersect_rays};
+use super::config::ClassicalConfig;
 use super::cv;
+use super::database::Database;
 use super::features::Features;
 use super::map::SparseMap;
-use super::pipeline::{ClassicalConfig, Database};
-use super::pose::{average_rotation, intersect_rays};
 use crate::geometry::Pose;
 
 /// The query's rotation from each retrieved image's essential matrix, its centre as the
