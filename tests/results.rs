@@ -270,6 +270,44 @@ fn results_round_trip_through_json_with_infinite_values() {
     assert!(format!("{e:#}").contains("not comparable"), "{e:#}");
 }
 
+#[test]
+fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre() {
+    // Errors with all their digits, as an older locbench wrote them.
+    let errors: Vec<Option<(f64, f64)>> = (0..40)
+        .map(|i| Some((0.123456789 * (i + 1) as f64, 1.0 / 3.0 + i as f64)))
+        .collect();
+    let r = results(
+        "abc",
+        vec![row("pnp/SIFT", Family::Classical, "medium", &errors)],
+    );
+    let e = r.methods[0].errors.as_ref().unwrap();
+    assert_eq!(e.position_m[0], 0.123);
+    assert_eq!(e.rotation_deg[1], 1.333);
+    let json = r.to_json();
+    // 40 queries, two lists of errors, each on one line; the whole file a few dozen lines.
+    assert!(
+        json.contains("\"position_m\": [0.123,0.247,0.37,"),
+        "{json}"
+    );
+    assert!(json.lines().count() < 40, "{json}");
+    assert_eq!(Results::from_json(&json).unwrap(), r);
+    // An older, pretty-printed file with unrounded errors reads as today's, so that a
+    // baseline accepted before compares identical to a rerun now.
+    let mut old: serde_json::Value = serde_json::from_str(&json).unwrap();
+    old["methods"][0]["errors"]["position_m"][0] = serde_json::json!(0.123456789);
+    let old = serde_json::to_string_pretty(&old).unwrap();
+    assert!(old.lines().count() > 100);
+    assert_eq!(Results::from_json(&old).unwrap(), r);
+    // A statistic reads back to the bit (serde_json's float_roundtrip).
+    let mut exact = r.clone();
+    exact.methods[0].all.median_position_m = 3.215754239291559;
+    let back = Results::from_json(&exact.to_json()).unwrap();
+    assert_eq!(
+        back.methods[0].all.median_position_m.to_bits(),
+        3.215754239291559f64.to_bits()
+    );
+}
+
 /// Table 3's figures travel in results.json, and `bench compare` catches fewer inliers (beyond
 /// 5%, at least half an inlier) as a regression and shows moved matches as a change; the
 /// figures of two pose methods of one feature type count once.
@@ -616,6 +654,20 @@ fn accept_copies_results_to_the_baselines() {
     assert_eq!(code, 0, "{out}{err}");
     let copied = std::fs::read_to_string(baselines.join("smoke.json")).unwrap();
     assert_eq!(copied, std::fs::read_to_string(&r).unwrap());
+    // A file of an older locbench is accepted in today's layout, with the same contents.
+    let old = dir.path().join("old.json");
+    let pretty = serde_json::to_string_pretty(&sample("abc")).unwrap();
+    std::fs::write(&old, &pretty).unwrap();
+    let (code, out, err) = bench(&[
+        "accept",
+        old.to_str().unwrap(),
+        "--baselines",
+        baselines.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    let copied = std::fs::read_to_string(baselines.join("smoke.json")).unwrap();
+    assert!(copied.lines().count() < pretty.lines().count() / 2);
+    assert_eq!(Results::from_json(&copied).unwrap(), sample("abc"));
     // Not a results file: refused.
     let junk = dir.path().join("junk.json");
     std::fs::write(&junk, "{}").unwrap();

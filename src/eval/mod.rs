@@ -286,24 +286,54 @@ pub struct MeanPoseRatio {
 }
 
 /// Per-query errors of a row, in query order, and a hash of the query names so that two
-/// runs are only paired query by query when they evaluated the same queries.
+/// runs are only paired query by query when they evaluated the same queries. The errors are
+/// kept to 1 / [`QUERY_ERROR_SCALE`] (made so and read so, older files included), far below any
+/// tolerance, so that a baseline stays small and a rerun from the cache reads back identical.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QueryErrors {
     pub queries_hash: String,
-    #[serde(with = "json_f64::vec")]
+    #[serde(
+        serialize_with = "json_f64::vec::serialize",
+        deserialize_with = "rounded_errors"
+    )]
     pub position_m: Vec<f64>,
-    #[serde(with = "json_f64::vec")]
+    #[serde(
+        serialize_with = "json_f64::vec::serialize",
+        deserialize_with = "rounded_errors"
+    )]
     pub rotation_deg: Vec<f64>,
+}
+
+/// Stored per-query errors are multiples of one part in this: 1 mm and 0.001 degrees, ten
+/// times finer than the smallest tolerance (`bench compare`'s 0.01 m and 0.1 degrees).
+pub const QUERY_ERROR_SCALE: f64 = 1e3;
+
+/// `v` to a multiple of 1 / [`QUERY_ERROR_SCALE`] (infinities and NaN as they are); divided
+/// by the exact scale, so that the value prints as its few decimals.
+pub fn round_error(v: f64) -> f64 {
+    match v.is_finite() {
+        true => (v * QUERY_ERROR_SCALE).round() / QUERY_ERROR_SCALE,
+        false => v,
+    }
+}
+
+fn rounded_errors<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(json_f64::vec::deserialize(d)?
+        .into_iter()
+        .map(round_error)
+        .collect())
 }
 
 impl QueryErrors {
     pub fn of(queries: &[QueryResult]) -> Self {
         let names: Vec<&str> = queries.iter().map(|q| q.query.as_str()).collect();
+        let rounded =
+            |f: fn(&QueryResult) -> f64| queries.iter().map(|q| round_error(f(q))).collect();
         QueryErrors {
             queries_hash: blake3::hash(names.join("\n").as_bytes()).to_hex()[..16].to_string(),
-            position_m: queries.iter().map(|q| q.position_error_m).collect(),
-            rotation_deg: queries.iter().map(|q| q.rotation_error_deg).collect(),
+            position_m: rounded(|q| q.position_error_m),
+            rotation_deg: rounded(|q| q.rotation_error_deg),
         }
     }
 

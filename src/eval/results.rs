@@ -235,8 +235,14 @@ impl Results {
         }
     }
 
+    /// The file's text: one key a line, but every list of numbers and every object of plain
+    /// values on one line, so that a baseline is a few hundred lines and a diff of two reads.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("results serialize")
+        let value = serde_json::to_value(self).expect("results serialize");
+        let mut out = String::new();
+        write_compact(&value, 0, &mut out);
+        out.push('\n');
+        out
     }
 
     /// Parses a results file, refusing another format version with a message that says so.
@@ -359,4 +365,73 @@ pub fn write_run(
     let results = Results::new(suite, list);
     let path = results.write(dir)?;
     Ok((path, results))
+}
+
+/// Whether `v` is written on one line: a scalar, a list of scalars, or an object of scalars.
+fn is_flat(v: &serde_json::Value) -> bool {
+    use serde_json::Value;
+    let scalar = |v: &Value| !matches!(v, Value::Array(_) | Value::Object(_));
+    match v {
+        Value::Array(a) => a.iter().all(scalar),
+        Value::Object(o) => o.values().all(scalar),
+        _ => true,
+    }
+}
+
+/// JSON with two-space indents, flat values on one line (see [`Results::to_json`]).
+fn write_compact(v: &serde_json::Value, depth: usize, out: &mut String) {
+    use serde_json::Value;
+    if is_flat(v) {
+        let text = serde_json::to_string(v).expect("JSON values serialize");
+        // An object reads better with a space after each separator; a list of numbers (the
+        // per-query errors, most of a file) stays as compact as serde_json writes it.
+        match v.is_object() {
+            true => out.push_str(&spaced(&text)),
+            false => out.push_str(&text),
+        }
+        return;
+    }
+    let indent = |d: usize| "  ".repeat(d);
+    match v {
+        Value::Array(items) => {
+            out.push_str("[\n");
+            for (i, item) in items.iter().enumerate() {
+                out.push_str(&indent(depth + 1));
+                write_compact(item, depth + 1, out);
+                out.push_str(if i + 1 < items.len() { ",\n" } else { "\n" });
+            }
+            out.push_str(&indent(depth));
+            out.push(']');
+        }
+        Value::Object(fields) => {
+            out.push_str("{\n");
+            for (i, (key, item)) in fields.iter().enumerate() {
+                out.push_str(&indent(depth + 1));
+                out.push_str(&serde_json::to_string(key).expect("keys serialize"));
+                out.push_str(": ");
+                write_compact(item, depth + 1, out);
+                out.push_str(if i + 1 < fields.len() { ",\n" } else { "\n" });
+            }
+            out.push_str(&indent(depth));
+            out.push('}');
+        }
+        _ => unreachable!("scalars are flat"),
+    }
+}
+
+/// `text` (compact JSON) with a space after every `,` and `:` outside strings.
+fn spaced(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + text.len() / 8);
+    let (mut in_string, mut escaped) = (false, false);
+    for c in text.chars() {
+        out.push(c);
+        match c {
+            _ if escaped => escaped = false,
+            '\\' if in_string => escaped = true,
+            '"' => in_string = !in_string,
+            ',' | ':' if !in_string => out.push(' '),
+            _ => {}
+        }
+    }
+    out
 }

@@ -212,7 +212,8 @@ pub fn accept(path: &Path, baselines: &Path) -> Result<PathBuf> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let r = Results::from_json(&text).with_context(|| format!("reading {}", path.display()))?;
     let to = baselines.join(format!("{}.json", r.suite));
-    crate::io::write_atomic(&to, text.as_bytes())?;
+    // Written anew, so that a file of an older locbench is accepted in today's layout.
+    crate::io::write_atomic(&to, r.to_json().as_bytes())?;
     Ok(to)
 }
 
