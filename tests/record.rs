@@ -620,4 +620,24 @@ fn the_first_look_shows_the_best_method_of_each_family_per_sequence() {
         ]
     );
     assert_eq!(best("low"), [("posenet".to_string(), Family::Learned)]);
+    // An oracle is never the best of its family, even when it is best: it comes last, its own.
+    let mut with_oracle = methods.clone();
+    let mut oracle = with_oracle[0].clone();
+    oracle.0.method = "pnp-depth/SIFT".into();
+    oracle.0.oracle = true;
+    oracle.0.all.median_position_m = 0.001;
+    with_oracle.push(oracle);
+    let best: Vec<(String, bool)> =
+        record::best_of_each_family(with_oracle.iter().map(|(m, _)| m), "medium")
+            .into_iter()
+            .map(|m| (m.method.clone(), m.oracle))
+            .collect();
+    assert_eq!(
+        best,
+        [
+            ("pnp/SIFT".to_string(), false),
+            ("vgg16".to_string(), false),
+            ("pnp-depth/SIFT".to_string(), true)
+        ]
+    );
 }

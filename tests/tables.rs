@@ -377,6 +377,43 @@ fn the_summary_puts_the_best_of_each_family_side_by_side() {
     assert_eq!(t.rows[1][1].text, "–");
 }
 
+#[test]
+fn no_summary_names_an_oracle_the_best_classical_method_and_its_best_has_its_own_row() {
+    let mut oracle = result(
+        "pnp-depth/SIFT",
+        Family::Classical,
+        "Real",
+        "medium",
+        0.01,
+        0.2,
+    );
+    oracle.oracle = true;
+    let r = vec![
+        oracle,
+        result("pnp/SIFT", Family::Classical, "Real", "medium", 0.07, 0.9),
+        result("vgg16", Family::Learned, "Real", "medium", 3.65, 9.4),
+    ];
+    let t = summary::build(&r, &names(&["medium"]));
+    let rows: Vec<Vec<&str>> = t
+        .rows
+        .iter()
+        .map(|row| row.iter().map(|c| c.text.as_str()).collect())
+        .collect();
+    assert_eq!(rows[0][1], "pnp/SIFT (Real)", "{rows:?}");
+    assert_eq!(rows[0][4], "vgg16 (Real)");
+    assert_eq!(rows[1][0], "medium, oracle");
+    assert_eq!(rows[1][1], "pnp-depth/SIFT (oracle) (Real)");
+    assert_eq!(rows[1][2], "0.01 m, 0.20°");
+    assert!(t.note.as_ref().unwrap().contains("oracle"));
+    // The accuracy table marks it too.
+    let accuracy = locbench::report::accuracy::to_markdown(&r);
+    assert!(
+        accuracy.contains("| pnp-depth/SIFT (oracle) | Real |"),
+        "{accuracy}"
+    );
+    assert!(accuracy.contains("| pnp/SIFT | Real |"), "{accuracy}");
+}
+
 /// `bench run` on a tiny imported manifest scene (textured images, ORB retrieval) writes
 /// report.md with Table 2, and the CSV and LaTeX copies of every table.
 #[test]

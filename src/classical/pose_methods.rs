@@ -85,7 +85,7 @@ pub(super) fn pnp_pose(
     let pixels: Vec<[f64; 2]> = best.keys().map(|&q| features.pixel(q)).collect();
     Ok(
         match cv::pnp_ransac(&world, &pixels, camera, &config.pnp)? {
-            Some((pose, inliers)) if well_conditioned(&pose, &world, &inliers) => {
+            Some((pose, inliers)) if well_conditioned(&pose, &world, &inliers, camera) => {
                 (Some(pose), inliers.len())
             }
             _ => (None, 0),
@@ -93,46 +93,216 @@ pub(super) fn pnp_pose(
     )
 }
 
-/// The smallest spread of a PnP solution's inliers, as seen from its camera: the RMS distance
-/// of the points from their centroid over the camera's distance to it (0.1 is about 6
-/// degrees). Below it the inliers sit nearly on one ray, the solution slides along it, and
-/// RANSAC can return a camera thousands of kilometres away (seen on the atrium with ORB).
-const MIN_INLIER_SPREAD: f64 = 0.1;
+/// The largest position uncertainty a PnP solution may have, as a share of its distance to
+/// its inliers: the standard deviation of the camera centre along its worst direction, from
+/// the reprojection Jacobian at one pixel of noise per inlier. Beyond it the inliers do not
+/// pin the camera down along some direction (they sit nearly on one ray, or too few and too
+/// close together in the image), and RANSAC can return a camera thousands of kilometres away
+/// (seen on the atrium with ORB). Measured in pixels, not angles, it holds for every lens: a
+/// telephoto's small field of view spreads its points over as many pixels as a wide lens.
+const MAX_POSITION_UNCERTAINTY: f64 = 0.1;
 
-fn well_conditioned(pose: &Pose, world: &[[f64; 3]], inliers: &[usize]) -> bool {
-    let points: Vec<nalgebra::Vector3<f64>> = inliers
+/// Whether a PnP solution is pinned down by its inliers: every inlier in front of the camera,
+/// and the camera centre's uncertainty within [`MAX_POSITION_UNCERTAINTY`] of its distance.
+fn well_conditioned(
+    pose: &Pose,
+    world: &[[f64; 3]],
+    inliers: &[usize],
+    camera: &crate::geometry::Camera,
+) -> bool {
+    position_uncertainty(pose, world, inliers, camera)
+        .is_some_and(|(sigma, distance)| sigma <= MAX_POSITION_UNCERTAINTY * distance)
+}
+
+/// The camera centre's largest standard deviation (metres, one pixel of noise per inlier)
+/// and its distance to the inliers' centroid; None when an inlier lies behind the camera or
+/// the inliers leave the pose unconstrained.
+fn position_uncertainty(
+    pose: &Pose,
+    world: &[[f64; 3]],
+    inliers: &[usize],
+    camera: &crate::geometry::Camera,
+) -> Option<(f64, f64)> {
+    use nalgebra::{Matrix2x3, Matrix3, Matrix3x6, Matrix6};
+    // World to camera: x_c = R X + t. A small motion x_c -> x_c + w x x_c + dt moves the
+    // centre c = -R^T t by -R^T dt, so its covariance is the dt block of the pose's, turned.
+    let r = pose.rotation.inverse().to_rotation_matrix();
+    let t = -(r * pose.position);
+    let mut information = Matrix6::<f64>::zeros();
+    let mut centroid = Vector3::zeros();
+    for &i in inliers {
+        let x = Vector3::from(world[i]);
+        centroid += x;
+        let xc = r * x + t;
+        if xc.z <= 0.0 {
+            return None;
+        }
+        let z = xc.z;
+        let projection = Matrix2x3::new(
+            camera.fx / z,
+            0.0,
+            -camera.fx * xc.x / (z * z),
+            0.0,
+            camera.fy / z,
+            -camera.fy * xc.y / (z * z),
+        );
+        let mut motion = Matrix3x6::<f64>::zeros();
+        motion
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(-xc.cross_matrix()));
+        motion
+            .fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
+        let j = projection * motion;
+        information += j.transpose() * j;
+    }
+    let covariance = information.try_inverse()?;
+    let translation: Matrix3<f64> = covariance.fixed_view::<3, 3>(3, 3).into_owned();
+    let largest = translation
+        .symmetric_eigenvalues()
         .iter()
-        .map(|&i| nalgebra::Vector3::from(world[i]))
-        .collect();
-    let n = points.len().max(1) as f64;
-    let centroid = points.iter().sum::<nalgebra::Vector3<f64>>() / n;
-    let rms = (points
-        .iter()
-        .map(|p| (p - centroid).norm_squared())
-        .sum::<f64>()
-        / n)
-        .sqrt();
-    let distance = (pose.position - centroid).norm();
-    rms >= MIN_INLIER_SPREAD * distance
+        .fold(0.0_f64, |m, &v| m.max(v));
+    let distance = (pose.position - centroid / inliers.len().max(1) as f64).norm();
+    (largest.is_finite()).then(|| (largest.max(0.0).sqrt(), distance))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::classical::features::{Descriptors, Keypoint};
+    use crate::geometry::{Camera, position_error};
     use nalgebra::{UnitQuaternion, Vector3};
+    use rand::{Rng, SeedableRng};
+
+    /// The seed of the old check: RMS spread over distance under 0.1 was refused.
+    fn old_check(pose: &Pose, world: &[[f64; 3]]) -> bool {
+        let n = world.len() as f64;
+        let centroid = world
+            .iter()
+            .map(|p| Vector3::from(*p))
+            .sum::<Vector3<f64>>()
+            / n;
+        let rms = (world
+            .iter()
+            .map(|p| (Vector3::from(*p) - centroid).norm_squared())
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        rms >= 0.1 * (pose.position - centroid).norm()
+    }
+
+    /// PnP through [`pnp_pose`] for a camera at `truth` that sees `world` (one training
+    /// image holds every point), its keypoints the exact projections plus `noise_px`.
+    fn localize(world: &[[f64; 3]], truth: &Pose, camera: &Camera, noise_px: f64) -> Option<Pose> {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let r = truth.rotation.inverse();
+        let keypoints: Vec<Keypoint> = world
+            .iter()
+            .map(|p| {
+                let c = r * (Vector3::from(*p) - truth.position);
+                let mut jitter = || noise_px * (rng.r#gen::<f64>() - 0.5) * 2.0;
+                Keypoint {
+                    x: (camera.fx * c.x / c.z + camera.cx + jitter()) as f32,
+                    y: (camera.fy * c.y / c.z + camera.cy + jitter()) as f32,
+                    size: 8.0,
+                    angle: -1.0,
+                    response: 1.0,
+                    octave: 0,
+                }
+            })
+            .collect();
+        let n = keypoints.len();
+        let features = Features {
+            keypoints,
+            descriptors: Descriptors::Float {
+                dim: 1,
+                data: vec![0.0; n],
+            },
+        };
+        let map = SparseMap {
+            points: vec![world.iter().map(|p| Some(*p)).collect()],
+        };
+        let matches: Vec<cv::Match> = (0..n)
+            .map(|k| cv::Match {
+                query: k,
+                train: k,
+                distance: 0.0,
+            })
+            .collect();
+        let config = ClassicalConfig::default();
+        pnp_pose(&map, &features, &[(0, 1.0)], &[matches], camera, &config)
+            .unwrap()
+            .0
+    }
+
+    /// Points on a slightly uneven wall (z in [depth, depth + relief]) across x, y in
+    /// [-half, half], camera at the origin looking down z.
+    fn wall(n: usize, half: f64, depth: f64, relief: f64) -> Vec<[f64; 3]> {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        (0..n)
+            .map(|_| {
+                [
+                    rng.gen_range(-half..half),
+                    rng.gen_range(-half..half),
+                    depth + rng.gen_range(0.0..relief),
+                ]
+            })
+            .collect()
+    }
 
     #[test]
-    fn a_pnp_camera_far_beyond_its_inliers_spread_is_refused() {
-        // A 3 x 3 grid of points 1 m apart on a wall 5 m ahead: RMS spread sqrt(4/3) m.
+    fn a_narrow_lens_localizes_within_a_centimetre_where_the_old_spread_check_refused() {
+        // A 10 degree field of view on 640 pixels, a few hundred points of an object 1 m
+        // away that fills the view.
+        let focal = 320.0 / (5.0_f64).to_radians().tan();
+        let camera = Camera::pinhole(640, 480, focal);
+        let world = wall(300, 0.08, 1.0, 0.05);
+        let truth = Pose::new(Vector3::new(0.002, -0.003, 0.0), UnitQuaternion::identity());
+        assert!(
+            !old_check(&truth, &world),
+            "the old check refused this camera"
+        );
+        let pose = localize(&world, &truth, &camera, 0.5).expect("localized");
+        let error = position_error(&pose, &truth);
+        assert!(error < 0.01, "{error} m from the truth");
+    }
+
+    #[test]
+    fn a_camera_moving_back_from_a_wall_localizes_past_where_the_old_check_refused() {
+        let camera = Camera::pinhole(640, 480, 500.0);
+        let world = wall(200, 2.0, 0.0, 0.3);
+        for distance in [5.0, 12.0, 20.0, 40.0] {
+            let truth = Pose::new(
+                Vector3::new(0.1, 0.2, -distance),
+                UnitQuaternion::identity(),
+            );
+            let pose = localize(&world, &truth, &camera, 0.5)
+                .unwrap_or_else(|| panic!("not localized at {distance} m"));
+            let error = position_error(&pose, &truth);
+            assert!(error < 0.02 * distance, "{error} m off at {distance} m");
+            assert_eq!(
+                old_check(&truth, &world),
+                distance < 16.0,
+                "at {distance} m"
+            );
+        }
+    }
+
+    #[test]
+    fn a_camera_far_beyond_what_its_inliers_constrain_or_behind_them_is_refused() {
+        // A 3 x 3 grid of points 1 m apart on a wall 5 m ahead, as in the atrium's ORB case.
+        let camera = Camera::pinhole(640, 480, 500.0);
         let world: Vec<[f64; 3]> = (0..9)
             .map(|i| [(i % 3) as f64 - 1.0, (i / 3) as f64 - 1.0, 5.0])
             .collect();
         let all: Vec<usize> = (0..9).collect();
         let at = |z: f64| Pose::new(Vector3::new(0.0, 0.0, z), UnitQuaternion::identity());
-        assert!(well_conditioned(&at(0.0), &world, &all));
-        // 1.155 / 0.1 = 11.55 m is the farthest a camera may be from their centroid.
-        assert!(well_conditioned(&at(5.0 - 11.4), &world, &all));
-        assert!(!well_conditioned(&at(5.0 - 11.7), &world, &all));
-        assert!(!well_conditioned(&at(-1.3e7), &world, &all));
+        assert!(well_conditioned(&at(0.0), &world, &all, &camera));
+        // The solution RANSAC returned there: 13,000 km back along the optical axis.
+        assert!(!well_conditioned(&at(-1.3e7), &world, &all, &camera));
+        // Past the points, which then lie behind the camera.
+        assert!(!well_conditioned(&at(6.0), &world, &all, &camera));
+        // Too few points to constrain six degrees of freedom.
+        assert!(!well_conditioned(&at(0.0), &world, &all[..2], &camera));
     }
 }

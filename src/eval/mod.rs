@@ -236,6 +236,10 @@ pub struct MethodResult {
     /// pose methods of one feature type, training set and sequence).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub matching: Option<MatchingCounts>,
+    /// The method reads what a user does not have (pnp-depth on rendered, exact depth): it
+    /// is tracked and compared as any other, but never named the best of its family.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub oracle: bool,
 }
 
 /// Ratio-test matches and RANSAC inliers between each query and its retrieved training
@@ -427,6 +431,14 @@ impl RepeatSpread {
 }
 
 impl MethodResult {
+    /// The method's name, with "(oracle)" after an oracle's: what tables and titles show.
+    pub fn label(&self) -> String {
+        match self.oracle {
+            true => format!("{} (oracle)", self.method),
+            false => self.method.clone(),
+        }
+    }
+
     /// Statistics of `queries` through [`summarize`].
     pub fn new(
         method: String,
@@ -463,6 +475,7 @@ impl MethodResult {
             repeat_spread: None,
             mean_pose_ratio: None,
             matching: None,
+            oracle: false,
         }
     }
 

@@ -47,6 +47,8 @@ pub type Evaluated = Vec<(MethodResult, Vec<QueryResult>)>;
 pub struct Protocol<'a> {
     /// The classical pose methods each classical run gives a row to.
     pub methods: &'a [PoseMethod],
+    /// Those of them that read what a user lacks on this data (pnp-depth on rendered depth).
+    pub oracles: &'a [PoseMethod],
     /// The regressors (their names, losses and lambda); the first one's targets are the
     /// reference predictors'.
     pub regressors: &'a [LearnedConfig],
@@ -87,6 +89,7 @@ pub fn evaluate(protocol: &Protocol, dataset: &Dataset, outcome: &Outcome) -> Re
             );
             r.inference_ms_per_image = (!run.queries.is_empty()).then_some(ms);
             r.matching = Some(MatchingCounts::of(run));
+            r.oracle = protocol.oracles.contains(&method);
             evaluated.push((r, queries));
         }
     }

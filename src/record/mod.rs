@@ -430,27 +430,32 @@ fn load_image(dataset: &Dataset, relative: &Path, w: u32, h: u32) -> Result<Vec<
 }
 
 /// The classical and the learned method with the lowest median position error (over all
-/// queries) on `sequence`, in that order; a family without a method on it is left out.
-/// With dozens of methods (the atrium has 60 per sequence), every path together buries the
-/// ground truth: these are what a reviewer compares first.
+/// queries) on `sequence`, oracles left out, then the best oracle (a method that reads what
+/// users lack), in that order; a family without a method on it is left out. With dozens of
+/// methods (the atrium has 60 per sequence), every path together buries the ground truth:
+/// these are what a reviewer compares first.
 pub fn best_of_each_family<'m>(
     methods: impl Iterator<Item = &'m MethodResult> + Clone,
     sequence: &str,
 ) -> Vec<&'m MethodResult> {
-    [Family::Classical, Family::Learned]
-        .into_iter()
-        .filter_map(|family| {
-            methods
-                .clone()
-                .filter(|m| m.sequence == sequence && m.family == family)
-                .min_by(|a, b| a.all.median_position_m.total_cmp(&b.all.median_position_m))
-        })
-        .collect()
+    [
+        (Family::Classical, false),
+        (Family::Learned, false),
+        (Family::Classical, true),
+    ]
+    .into_iter()
+    .filter_map(|(family, oracle)| {
+        methods
+            .clone()
+            .filter(|m| m.sequence == sequence && m.family == family && m.oracle == oracle)
+            .min_by(|a, b| a.all.median_position_m.total_cmp(&b.all.median_position_m))
+    })
+    .collect()
 }
 
 /// One tab per sequence: a 3D view of the ground truth, the training path and the best
-/// method of each family beside the query image above the position and rotation errors of
-/// every method. Then a tab with every method's path, and one of losses (shown when the time
+/// method of each family (and the best oracle) beside the query image above their position
+/// and rotation errors, with mean-pose's as the floor. Then a tab with every method's path, and one of losses (shown when the time
 /// panel is on `epoch`).
 fn blueprint(rec: &RunRecording) -> Blueprint {
     let recorded = || {
@@ -475,13 +480,37 @@ fn blueprint(rec: &RunRecording) -> Blueprint {
                 contents.push(format!("+ /{p}/**"));
                 contents.push(format!("- /{}", error_lines_path(&p)));
             }
-            let names: Vec<String> = best
+            let named = |m: &&MethodResult| format!("{} ({})", m.method, m.training_set);
+            let mut title = format!("paths {s}: ground truth");
+            let best_of: Vec<String> = best.iter().filter(|m| !m.oracle).map(named).collect();
+            if !best_of.is_empty() {
+                title += &format!(", best {}", best_of.join(", "));
+            }
+            if let Some(oracle) = best.iter().find(|m| m.oracle) {
+                title += &format!("; oracle {}", named(oracle));
+            }
+            // The error plots hold what the 3D view shows, over mean-pose (grey) on the
+            // training set of the best learned method (or of the first shown) as the floor.
+            let floor_set = best
                 .iter()
-                .map(|m| format!("{} ({})", m.method, m.training_set))
-                .collect();
-            let title = match names.is_empty() {
-                true => format!("paths {s}: ground truth"),
-                false => format!("paths {s}: ground truth, best {}", names.join(", ")),
+                .find(|m| m.family == Family::Learned)
+                .or(best.first())
+                .map(|m| m.training_set.as_str());
+            let floor = recorded().find(|m| {
+                m.sequence == *s
+                    && m.method == crate::eval::reference::MEAN_POSE
+                    && floor_set.is_none_or(|t| m.training_set == t)
+            });
+            let plotted: Vec<&MethodResult> = best.iter().copied().chain(floor).collect();
+            let plot = |name: String, path: fn(&str, &str, &str) -> String, axis: &str| {
+                TimeSeriesView::new(name)
+                    .with_origin(format!("{errors}/{axis}").as_str())
+                    .with_contents(
+                        plotted
+                            .iter()
+                            .map(|m| format!("+ /{}/**", path(&m.method, &m.training_set, s)))
+                            .collect::<Vec<_>>(),
+                    )
             };
             Horizontal::new([
                 Spatial3DView::new(title)
@@ -492,12 +521,18 @@ fn blueprint(rec: &RunRecording) -> Blueprint {
                     Spatial2DView::new(format!("query {s}"))
                         .with_origin(camera_path(&gt_path(s)).as_str())
                         .into(),
-                    TimeSeriesView::new(format!("position error {s} (m)"))
-                        .with_origin(format!("{errors}/position_m").as_str())
-                        .into(),
-                    TimeSeriesView::new(format!("rotation error {s} (deg)"))
-                        .with_origin(format!("{errors}/rotation_deg").as_str())
-                        .into(),
+                    plot(
+                        format!("position error {s} (m)"),
+                        position_error_path,
+                        "position_m",
+                    )
+                    .into(),
+                    plot(
+                        format!("rotation error {s} (deg)"),
+                        rotation_error_path,
+                        "rotation_deg",
+                    )
+                    .into(),
                 ])
                 .into(),
             ])
@@ -510,11 +545,27 @@ fn blueprint(rec: &RunRecording) -> Blueprint {
     // panel) are left out of the first look.
     let mut all = vec!["+ $origin/**".to_string()];
     all.extend(recorded().map(|m| format!("- /{}", error_lines_path(&path_of(m)))));
+    // ... and every method's errors, one plot per sequence.
+    let plots: Vec<ContainerLike> = rec
+        .sequences
+        .iter()
+        .map(|s| {
+            TimeSeriesView::new(format!("position error {s} (m), every method"))
+                .with_origin(format!("{}/position_m", errors_path(s)).as_str())
+                .into()
+        })
+        .collect();
     tabs.push(
-        Spatial3DView::new("all methods")
-            .with_origin("world")
-            .with_contents(all)
-            .into(),
+        Horizontal::new([
+            Spatial3DView::new("all methods")
+                .with_origin("world")
+                .with_contents(all)
+                .into(),
+            Vertical::new(plots).into(),
+        ])
+        .with_column_shares([1.2, 1.0])
+        .with_name("all methods")
+        .into(),
     );
     if !rec.losses.is_empty() {
         tabs.push(

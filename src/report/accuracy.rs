@@ -44,7 +44,7 @@ pub fn to_markdown(results: &[MethodResult]) -> String {
         write!(
             s,
             "| {} | {} | {} | {}/{} | {} | {} | {} | {} |",
-            r.method,
+            r.label(),
             r.training_set,
             r.sequence,
             r.localized,

@@ -108,7 +108,11 @@ pub fn build(
         .flat_map(|s| methods.iter().map(move |m| (m, s)))
         .collect();
     let mut header = vec!["training set".to_string()];
-    header.extend(columns.iter().map(|(m, s)| format!("{m} ({s})")));
+    let is_oracle = |m: &str| results.iter().any(|r| r.method == m && r.oracle);
+    header.extend(columns.iter().map(|(m, s)| match is_oracle(m) {
+        true => format!("{m} (oracle) ({s})"),
+        false => format!("{m} ({s})"),
+    }));
     let mut t = Table::new(header);
     // Reference predictors' columns are yardsticks: no best set, no improvement.
     let is_reference = |m: &str| {

@@ -10,6 +10,7 @@ use anyhow::Result;
 use super::Outcome;
 use super::plan::labels;
 use crate::classical;
+use crate::classical::pipeline::PoseMethod;
 use crate::data::Frame;
 use crate::eval::MethodResult;
 use crate::eval::outcome::{Protocol, evaluate};
@@ -74,6 +75,11 @@ pub fn finish(
     };
     let protocol = Protocol {
         methods: suite.classical.as_ref().map_or(&no_methods, |c| &c.methods),
+        // Rendered depth is exact: a map read from it is an oracle no user has.
+        oracles: match suite.data {
+            DataSpec::Import(_) => &[],
+            _ => &[PoseMethod::PnpDepth],
+        },
         regressors: &suite.learned,
         reference_sets: reference_sets
             .into_iter()

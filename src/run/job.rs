@@ -53,6 +53,8 @@ pub enum Work {
         /// The query camera and the training camera, when they differ.
         cameras: Option<(Camera, Camera)>,
         train_key: String,
+        /// The network's estimated forward time per image (for the estimate only).
+        seconds_per_image: f64,
         key: String,
     },
     Report,
@@ -148,6 +150,8 @@ pub fn resolve(plan: &Plan, suite: &Suite, dataset: &Dataset, cache: &Cache) -> 
                     test,
                     cameras,
                     train_key: train_key.clone(),
+                    // A forward pass costs about a third of a training step.
+                    seconds_per_image: training_seconds_per_image(l) / 3.0,
                     key,
                 }
             }
@@ -186,6 +190,14 @@ pub fn status_of(works: &[Work], cache: &Cache) -> Vec<Status> {
             None => Status::Always,
         })
         .collect()
+}
+
+/// A training step's estimated seconds per image: the backbone's rate at width 0.25 and
+/// 64 x 48, scaled by the network's size.
+fn training_seconds_per_image(config: &LearnedConfig) -> f64 {
+    let size =
+        (config.input[0] * config.input[1]) as f64 / (64.0 * 48.0) * (config.width / 0.25).powi(2);
+    size / config.backbone.training_images_per_second()
 }
 
 /// Where the checkpoint of a training job lies in the cache.
@@ -235,12 +247,13 @@ impl Work {
                 pixels * (database + count(std::slice::from_ref(sequence)) * per_query)
             }
             Work::Train { config, pairs, .. } => {
-                let size = (config.input[0] * config.input[1]) as f64 / (64.0 * 48.0)
-                    * (config.width / 0.25).powi(2);
-                pairs.len() as f64 * config.epochs as f64 * size
-                    / config.backbone.training_images_per_second()
+                pairs.len() as f64 * config.epochs as f64 * training_seconds_per_image(config)
             }
-            Work::Predict { test, .. } => 0.5 + test.len() as f64 * 0.005,
+            Work::Predict {
+                test,
+                seconds_per_image,
+                ..
+            } => 0.05 + test.len() as f64 * seconds_per_image,
             Work::Data { .. } | Work::Report => 1.0,
         }
     }
