@@ -640,4 +640,13 @@ fn the_first_look_shows_the_best_method_of_each_family_per_sequence() {
             ("pnp-depth/SIFT".to_string(), true)
         ]
     );
+    // The first look's error plots: those three over mean-pose, not every method.
+    let plotted: Vec<String> = record::first_look(with_oracle.iter().map(|(m, _)| m), "medium")
+        .into_iter()
+        .map(|m| m.method.clone())
+        .collect();
+    assert_eq!(
+        plotted,
+        ["pnp/SIFT", "vgg16", "pnp-depth/SIFT", "mean-pose"]
+    );
 }

@@ -271,7 +271,8 @@ fn results_round_trip_through_json_with_infinite_values() {
 }
 
 #[test]
-fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre() {
+fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre_and_a_hundredth_of_a_degree()
+ {
     // Errors with all their digits, as an older locbench wrote them.
     let errors: Vec<Option<(f64, f64)>> = (0..40)
         .map(|i| Some((0.123456789 * (i + 1) as f64, 1.0 / 3.0 + i as f64)))
@@ -282,7 +283,7 @@ fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre()
     );
     let e = r.methods[0].errors.as_ref().unwrap();
     assert_eq!(e.position_m[0], 0.123);
-    assert_eq!(e.rotation_deg[1], 1.333);
+    assert_eq!(e.rotation_deg[1], 1.33);
     let json = r.to_json();
     // 40 queries, two lists of errors, each on one line; the whole file a few dozen lines.
     assert!(
@@ -290,6 +291,9 @@ fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre()
         "{json}"
     );
     assert!(json.lines().count() < 40, "{json}");
+    // Every query localized: the statistics over localized ones are those over all, and
+    // left out of the file.
+    assert!(!json.contains("localized_only"), "{json}");
     assert_eq!(Results::from_json(&json).unwrap(), r);
     // An older, pretty-printed file with unrounded errors reads as today's, so that a
     // baseline accepted before compares identical to a rerun now.

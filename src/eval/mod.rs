@@ -291,53 +291,67 @@ pub struct MeanPoseRatio {
 
 /// Per-query errors of a row, in query order, and a hash of the query names so that two
 /// runs are only paired query by query when they evaluated the same queries. The errors are
-/// kept to 1 / [`QUERY_ERROR_SCALE`] (made so and read so, older files included), far below any
-/// tolerance, so that a baseline stays small and a rerun from the cache reads back identical.
+/// kept to [`POSITION_STEP_M`] and [`ROTATION_STEP_DEG`] (made so and read so, older files
+/// included), ten times finer than the smallest tolerances (`bench compare`'s 0.01 m and 0.1
+/// degrees), so that a baseline stays small and a rerun from the cache reads back identical.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QueryErrors {
     pub queries_hash: String,
     #[serde(
         serialize_with = "json_f64::vec::serialize",
-        deserialize_with = "rounded_errors"
+        deserialize_with = "positions_read"
     )]
     pub position_m: Vec<f64>,
     #[serde(
         serialize_with = "json_f64::vec::serialize",
-        deserialize_with = "rounded_errors"
+        deserialize_with = "rotations_read"
     )]
     pub rotation_deg: Vec<f64>,
 }
 
-/// Stored per-query errors are multiples of one part in this: 1 mm and 0.001 degrees, ten
-/// times finer than the smallest tolerance (`bench compare`'s 0.01 m and 0.1 degrees).
-pub const QUERY_ERROR_SCALE: f64 = 1e3;
+/// The resolution of stored per-query position errors: 1 mm.
+pub const POSITION_STEP_M: f64 = 1e-3;
+/// The resolution of stored per-query rotation errors: 0.01 degrees.
+pub const ROTATION_STEP_DEG: f64 = 1e-2;
 
-/// `v` to a multiple of 1 / [`QUERY_ERROR_SCALE`] (infinities and NaN as they are); divided
-/// by the exact scale, so that the value prints as its few decimals.
-pub fn round_error(v: f64) -> f64 {
+/// `v` to a multiple of `step` (a power of ten; infinities and NaN as they are), divided by
+/// the exact inverse, so that the value prints as its few decimals.
+pub fn round_to(v: f64, step: f64) -> f64 {
+    let per_unit = step.recip().round();
     match v.is_finite() {
-        true => (v * QUERY_ERROR_SCALE).round() / QUERY_ERROR_SCALE,
+        true => (v * per_unit).round() / per_unit,
         false => v,
     }
 }
 
-fn rounded_errors<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    Ok(json_f64::vec::deserialize(d)?
-        .into_iter()
-        .map(round_error)
+fn positions_read<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v = json_f64::vec::deserialize(d)?;
+    Ok(v.into_iter()
+        .map(|x| round_to(x, POSITION_STEP_M))
+        .collect())
+}
+
+fn rotations_read<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v = json_f64::vec::deserialize(d)?;
+    Ok(v.into_iter()
+        .map(|x| round_to(x, ROTATION_STEP_DEG))
         .collect())
 }
 
 impl QueryErrors {
     pub fn of(queries: &[QueryResult]) -> Self {
         let names: Vec<&str> = queries.iter().map(|q| q.query.as_str()).collect();
-        let rounded =
-            |f: fn(&QueryResult) -> f64| queries.iter().map(|q| round_error(f(q))).collect();
         QueryErrors {
             queries_hash: blake3::hash(names.join("\n").as_bytes()).to_hex()[..16].to_string(),
-            position_m: rounded(|q| q.position_error_m),
-            rotation_deg: rounded(|q| q.rotation_error_deg),
+            position_m: queries
+                .iter()
+                .map(|q| round_to(q.position_error_m, POSITION_STEP_M))
+                .collect(),
+            rotation_deg: queries
+                .iter()
+                .map(|q| round_to(q.rotation_error_deg, ROTATION_STEP_DEG))
+                .collect(),
         }
     }
 

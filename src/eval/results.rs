@@ -36,14 +36,19 @@
 //!       "repeat_spread": { "repeats": 3, "median_position_m": { "mean": 8.4, "sd": 1.0 }, … },
 //!       "mean_pose_ratio": { "position": 0.55, "rotation": 0.15, "not_learned": false },
 //!       // classical rows: seed 001's Table 3 figures of the run (see eval::MatchingCounts)
-//!       "matching": { "matches_max": 412, "matches_avg": 150.2, "inliers_max": 96, "inliers_avg": 40.1 }
+//!       "matching": { "matches_max": 412, "matches_avg": 150.2, "inliers_max": 96, "inliers_avg": 40.1 },
+//!       // a method that reads what users lack (pnp-depth on rendered depth); absent: false
+//!       "oracle": true
 //!     }
 //!   ]
 //! }
 //! ```
 //!
 //! Fields added since the first format-1 files (`errors`, `repeats`, `repeat_spread`,
-//! `mean_pose_ratio`, `matching`, `simd`, `threads`) are optional, so older files still read.
+//! `mean_pose_ratio`, `matching`, `oracle`, `simd`, `threads`) are optional, so older files
+//! still read. `localized_only` is left out where every query was localized (it equals
+//! `all` then). Per-query errors are kept to 1 mm and 0.01 degrees, and read so from older
+//! files too. Lists of numbers and objects of plain values are written on one line.
 //!
 //! Errors are metres and degrees. JSON has no infinity: an infinite statistic (a failed query
 //! counts as an infinite error, so a mean over all queries with one failure is infinite) is
@@ -238,7 +243,14 @@ impl Results {
     /// The file's text: one key a line, but every list of numbers and every object of plain
     /// values on one line, so that a baseline is a few hundred lines and a diff of two reads.
     pub fn to_json(&self) -> String {
-        let value = serde_json::to_value(self).expect("results serialize");
+        let mut value = serde_json::to_value(self).expect("results serialize");
+        // Where every query was localized, the statistics over localized queries are those
+        // over all: left out, and read back as a copy (`from_json`).
+        for m in value["methods"].as_array_mut().into_iter().flatten() {
+            if m["localized"] == m["queries"] && m["localized_only"] == m["all"] {
+                m.as_object_mut().map(|o| o.remove("localized_only"));
+            }
+        }
         let mut out = String::new();
         write_compact(&value, 0, &mut out);
         out.push('\n');
@@ -247,7 +259,7 @@ impl Results {
 
     /// Parses a results file, refusing another format version with a message that says so.
     pub fn from_json(text: &str) -> Result<Self> {
-        let value: serde_json::Value = serde_json::from_str(text).context("not JSON")?;
+        let mut value: serde_json::Value = serde_json::from_str(text).context("not JSON")?;
         match value.get("format").and_then(|f| f.as_u64()) {
             Some(f) if f == FORMAT as u64 => {}
             Some(f) => {
@@ -257,6 +269,13 @@ impl Results {
                 .into());
             }
             None => bail!("no \"format\" field: not a locbench results.json"),
+        }
+        for m in value["methods"].as_array_mut().into_iter().flatten() {
+            if m.get("localized_only").is_none()
+                && let Some(all) = m.get("all").cloned()
+            {
+                m["localized_only"] = all;
+            }
         }
         serde_json::from_value(value).context("not a locbench results.json (format 1)")
     }

@@ -27,6 +27,7 @@
 //! Names become path parts through [`path_part`]: `/` becomes `-` (`pnp/SIFT` ->
 //! `pnp-SIFT`), any character outside `[A-Za-z0-9._-]` becomes `_`.
 
+mod blueprint;
 pub mod read;
 pub mod scene;
 
@@ -36,11 +37,6 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
-use rerun::blueprint::components::PanelState;
-use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView, Tabs,
-    TimePanel, TimeSeriesView, Vertical,
-};
 use rerun::components::{PinholeProjection, Radius};
 use rerun::{
     Clear, EncodedImage, LineStrips3D, MediaType, Pinhole, Points3D, Quaternion, RecordingStream,
@@ -48,6 +44,7 @@ use rerun::{
 };
 use serde::{Deserialize, Serialize};
 
+pub use blueprint::{best_of_each_family, first_look};
 pub use scene::{MAP_COLOR, ScenePoints, scene_from_depth, scene_from_points};
 
 use crate::data::{Dataset, Frame};
@@ -86,6 +83,8 @@ pub const LEARNED_PALETTE: [[u8; 3]; 6] = [
 ];
 /// Reference predictors: greys (they are yardsticks, not methods).
 pub const REFERENCE_PALETTE: [[u8; 3]; 2] = [[128, 128, 128], [190, 190, 190]];
+/// Oracles (methods that read what users lack): violet, apart from both families.
+pub const ORACLE_COLOR: [u8; 3] = [150, 70, 200];
 /// Error lines: green at or below this many metres ...
 pub const ERROR_GOOD_M: f64 = 0.1;
 /// ... red at or above this many, yellow at their geometric mean (1 m), on a log scale.
@@ -429,156 +428,6 @@ fn load_image(dataset: &Dataset, relative: &Path, w: u32, h: u32) -> Result<Vec<
     Ok(png)
 }
 
-/// The classical and the learned method with the lowest median position error (over all
-/// queries) on `sequence`, oracles left out, then the best oracle (a method that reads what
-/// users lack), in that order; a family without a method on it is left out. With dozens of
-/// methods (the atrium has 60 per sequence), every path together buries the ground truth:
-/// these are what a reviewer compares first.
-pub fn best_of_each_family<'m>(
-    methods: impl Iterator<Item = &'m MethodResult> + Clone,
-    sequence: &str,
-) -> Vec<&'m MethodResult> {
-    [
-        (Family::Classical, false),
-        (Family::Learned, false),
-        (Family::Classical, true),
-    ]
-    .into_iter()
-    .filter_map(|(family, oracle)| {
-        methods
-            .clone()
-            .filter(|m| m.sequence == sequence && m.family == family && m.oracle == oracle)
-            .min_by(|a, b| a.all.median_position_m.total_cmp(&b.all.median_position_m))
-    })
-    .collect()
-}
-
-/// One tab per sequence: a 3D view of the ground truth, the training path and the best
-/// method of each family (and the best oracle) beside the query image above their position
-/// and rotation errors, with mean-pose's as the floor. Then a tab with every method's path, and one of losses (shown when the time
-/// panel is on `epoch`).
-fn blueprint(rec: &RunRecording) -> Blueprint {
-    let recorded = || {
-        rec.methods
-            .iter()
-            .map(|(m, _)| m)
-            .filter(|m| rec.sequences.contains(&m.sequence))
-    };
-    let path_of = |m: &MethodResult| method_path(&m.method, &m.training_set, &m.sequence);
-    let mut tabs: Vec<ContainerLike> = rec
-        .sequences
-        .iter()
-        .map(|s| {
-            let errors = errors_path(s);
-            let best = best_of_each_family(recorded(), s);
-            let mut contents = vec![
-                format!("+ /{}/**", gt_path(s)),
-                "+ /world/train/**".to_string(),
-            ];
-            for m in &best {
-                let p = path_of(m);
-                contents.push(format!("+ /{p}/**"));
-                contents.push(format!("- /{}", error_lines_path(&p)));
-            }
-            let named = |m: &&MethodResult| format!("{} ({})", m.method, m.training_set);
-            let mut title = format!("paths {s}: ground truth");
-            let best_of: Vec<String> = best.iter().filter(|m| !m.oracle).map(named).collect();
-            if !best_of.is_empty() {
-                title += &format!(", best {}", best_of.join(", "));
-            }
-            if let Some(oracle) = best.iter().find(|m| m.oracle) {
-                title += &format!("; oracle {}", named(oracle));
-            }
-            // The error plots hold what the 3D view shows, over mean-pose (grey) on the
-            // training set of the best learned method (or of the first shown) as the floor.
-            let floor_set = best
-                .iter()
-                .find(|m| m.family == Family::Learned)
-                .or(best.first())
-                .map(|m| m.training_set.as_str());
-            let floor = recorded().find(|m| {
-                m.sequence == *s
-                    && m.method == crate::eval::reference::MEAN_POSE
-                    && floor_set.is_none_or(|t| m.training_set == t)
-            });
-            let plotted: Vec<&MethodResult> = best.iter().copied().chain(floor).collect();
-            let plot = |name: String, path: fn(&str, &str, &str) -> String, axis: &str| {
-                TimeSeriesView::new(name)
-                    .with_origin(format!("{errors}/{axis}").as_str())
-                    .with_contents(
-                        plotted
-                            .iter()
-                            .map(|m| format!("+ /{}/**", path(&m.method, &m.training_set, s)))
-                            .collect::<Vec<_>>(),
-                    )
-            };
-            Horizontal::new([
-                Spatial3DView::new(title)
-                    .with_origin("world")
-                    .with_contents(contents)
-                    .into(),
-                Vertical::new([
-                    Spatial2DView::new(format!("query {s}"))
-                        .with_origin(camera_path(&gt_path(s)).as_str())
-                        .into(),
-                    plot(
-                        format!("position error {s} (m)"),
-                        position_error_path,
-                        "position_m",
-                    )
-                    .into(),
-                    plot(
-                        format!("rotation error {s} (deg)"),
-                        rotation_error_path,
-                        "rotation_deg",
-                    )
-                    .into(),
-                ])
-                .into(),
-            ])
-            .with_column_shares([1.2, 1.0])
-            .with_name(s.as_str())
-            .into()
-        })
-        .collect();
-    // Every path; the error lines (still in the file, one click away in the blueprint
-    // panel) are left out of the first look.
-    let mut all = vec!["+ $origin/**".to_string()];
-    all.extend(recorded().map(|m| format!("- /{}", error_lines_path(&path_of(m)))));
-    // ... and every method's errors, one plot per sequence.
-    let plots: Vec<ContainerLike> = rec
-        .sequences
-        .iter()
-        .map(|s| {
-            TimeSeriesView::new(format!("position error {s} (m), every method"))
-                .with_origin(format!("{}/position_m", errors_path(s)).as_str())
-                .into()
-        })
-        .collect();
-    tabs.push(
-        Horizontal::new([
-            Spatial3DView::new("all methods")
-                .with_origin("world")
-                .with_contents(all)
-                .into(),
-            Vertical::new(plots).into(),
-        ])
-        .with_column_shares([1.2, 1.0])
-        .with_name("all methods")
-        .into(),
-    );
-    if !rec.losses.is_empty() {
-        tabs.push(
-            TimeSeriesView::new("loss (epoch timeline)")
-                .with_origin("loss")
-                .into(),
-        );
-    }
-    Blueprint::new(Tabs::new(tabs))
-        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-        .with_time_panel(TimePanel::new().with_timeline(FRAME))
-}
-
 fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
     let ds = rec.dataset;
 
@@ -602,8 +451,8 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
     // Active, not only the default: a viewer keeps the layout it made itself for an app it
     // has seen unless the file says to show this one.
     let builder = match rec.blueprint {
-        BlueprintMode::Active => builder.with_blueprint(blueprint(rec)),
-        BlueprintMode::Default => builder.with_default_blueprint(blueprint(rec)),
+        BlueprintMode::Active => builder.with_blueprint(blueprint::blueprint(rec)),
+        BlueprintMode::Default => builder.with_default_blueprint(blueprint::blueprint(rec)),
     };
     let stream = builder
         .save(tmp)
@@ -688,7 +537,10 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
         lg.stream.reset_time();
 
         for (m, queries) in rec.methods.iter().filter(|(m, _)| &m.sequence == seq) {
-            let color = method_color(&m.method, m.family);
+            let color = match m.oracle {
+                true => ORACLE_COLOR,
+                false => method_color(&m.method, m.family),
+            };
             let traj = method_path(&m.method, &m.training_set, seq);
             // Queries by their frame index (their list position when not in the split).
             let mut ordered: Vec<(usize, &QueryResult)> = queries
@@ -727,7 +579,7 @@ fn write_to(tmp: &Path, rec: &RunRecording) -> Result<RecordingSummary> {
 
             let pos_path = position_error_path(&m.method, &m.training_set, seq);
             let rot_path = rotation_error_path(&m.method, &m.training_set, seq);
-            let series = format!("{} ({})", m.method, m.training_set);
+            let series = format!("{} ({})", m.label(), m.training_set);
             for p in [&pos_path, &rot_path] {
                 lg.log_static(
                     p,
