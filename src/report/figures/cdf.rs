@@ -78,7 +78,7 @@ pub fn cumulative_curves(
             .map(|(r, q)| {
                 let errors: Vec<f64> = q.iter().map(|q| q.position_error_m).collect();
                 (
-                    format!("{} ({})", r.method, r.training_set),
+                    format!("{} ({})", r.label(), r.training_set),
                     cdf_steps(&errors, x_max),
                 )
             })

@@ -65,7 +65,7 @@ pub fn figure6(
         let mut panels = Vec::new();
         for (r, queries) in &runs {
             let mut panel = TopPanel {
-                title: format!("{} ({})", r.method, r.training_set),
+                title: format!("{} ({})", r.label(), r.training_set),
                 ground_truth: Vec::new(),
                 estimates: Vec::new(),
             };
