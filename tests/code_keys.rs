@@ -65,18 +65,33 @@ const NOT_CACHED: &[(&str, &str)] = &[
     ("lib.rs", "module declarations only"),
 ];
 
-/// Whether a folder's front door only declares and re-exports (no code of its own).
+/// Whether a folder's front door only declares and re-exports (no code of its own): every
+/// line a comment, a `mod` or `use` line, or the rest of a multi-line `use` (names, paths,
+/// braces and commas only).
 fn only_declares(file: &str) -> bool {
     let text = std::fs::read_to_string(root().join("src").join(file)).unwrap();
+    let items = [
+        "struct",
+        "enum",
+        "fn",
+        "impl",
+        "const",
+        "static",
+        "type",
+        "trait",
+        "macro_rules",
+    ];
     text.lines().map(str::trim).all(|l| {
-        l.is_empty()
-            || l.starts_with("//")
-            || l.starts_with("pub mod ")
-            || l.starts_with("mod ")
-            || l.starts_with("pub use ")
-            || l.starts_with("use ")
-            || !l.contains(['(', '=', '{']) // the rest of a multi-line `pub use`
-            || l.ends_with("};") && !l.contains('(')
+        let declaration = ["pub mod ", "mod ", "pub use ", "use ", "//", "#!["]
+            .iter()
+            .any(|p| l.starts_with(p));
+        let rest_of_a_use = l
+            .chars()
+            .all(|c| c.is_alphanumeric() || "_:,{}; *".contains(c))
+            && !l
+                .split_whitespace()
+                .any(|w| items.contains(&w) || w == "pub");
+        l.is_empty() || declaration || rest_of_a_use
     })
 }
 
