@@ -14,14 +14,12 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// One module's code: its file, every file it reaches (itself included), the crates those
-/// files name with all they depend on (`name version`), and the digest of them all.
+/// One module's code: every file it reaches (itself included), and the digest of them all
+/// with the crates those files name and all they depend on.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ModuleCode {
     pub module: String,
-    pub file: String,
     pub files: Vec<String>,
-    pub crates: Vec<String>,
     pub digest: String,
 }
 
@@ -168,9 +166,7 @@ pub fn analyse(
             module.clone(),
             ModuleCode {
                 module: module.clone(),
-                file: file.to_string(),
                 files: seen.into_iter().collect(),
-                crates: crates.into_iter().collect(),
                 digest: hasher.finalize().to_hex()[..32].to_string(),
             },
         );
