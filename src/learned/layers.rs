@@ -10,6 +10,8 @@ use burn::nn::{BatchNorm, BatchNormConfig, Initializer, Linear, LinearConfig, Pa
 use burn::tensor::module::adaptive_avg_pool2d;
 use burn::tensor::{Device, Tensor, activation};
 
+use super::kernels::{Activation, conv_norm_act};
+
 thread_local! {
     static FLOPS: Cell<Option<u64>> = const { Cell::new(None) };
 }
@@ -36,6 +38,9 @@ fn add_flops(n: u64) {
 pub fn scaled(channels: usize, width: f64, min: usize) -> usize {
     ((channels as f64 * width).round() as usize).max(min)
 }
+
+/// The negative slope of every leaky ReLU.
+const LEAKY_SLOPE: f32 = 0.1;
 
 /// The activation after a convolution. Stored as a plain code in modules.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,12 +71,22 @@ impl Act {
             _ => Act::None,
         }
     }
+    /// The same activation as the flex kernels take it; `None` for those they lack.
+    fn kernel(self) -> Option<Activation> {
+        match self {
+            Act::None => Some(Activation::Identity),
+            Act::Relu => Some(Activation::Relu),
+            Act::Relu6 => Some(Activation::Relu6),
+            Act::Leaky => Some(Activation::Leaky(LEAKY_SLOPE)),
+            Act::Gelu => None,
+        }
+    }
     pub fn apply<const D: usize>(self, x: Tensor<D>) -> Tensor<D> {
         match self {
             Act::None => x,
             Act::Relu => activation::relu(x),
             Act::Relu6 => activation::relu6(x),
-            Act::Leaky => activation::leaky_relu(x, 0.1),
+            Act::Leaky => activation::leaky_relu(x, LEAKY_SLOPE as f64),
             Act::Gelu => activation::gelu(x),
         }
     }
@@ -162,16 +177,21 @@ impl ConvSpec {
 }
 
 impl ConvBn {
+    /// On flex with autodiff (training), the project's own kernels; burn's modules elsewhere.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let y = self.conv.forward(x);
+        let act = Act::from_code(self.act);
+        let y = conv_norm_act(&self.conv, self.bn.as_ref(), act.kernel(), &x).unwrap_or_else(|| {
+            let y = self.conv.forward(x);
+            let y = match &self.bn {
+                Some(bn) => bn.forward(y),
+                None => y,
+            };
+            act.apply(y)
+        });
         let [b, cout, h, w] = y.dims();
         let [_, cin_g, kh, kw] = self.conv.weight.dims();
         add_flops(2 * (b * cout * h * w * cin_g * kh * kw) as u64);
-        let y = match &self.bn {
-            Some(bn) => bn.forward(y),
-            None => y,
-        };
-        Act::from_code(self.act).apply(y)
+        y
     }
 }
 

@@ -8,8 +8,8 @@
 //! [`Target`]s (or [`Pose`](crate::geometry::Pose)s) with the time per image. The two cached
 //! stages are [`train`] (key [`train_key`]) and [`predict`] (key [`predict_key`]).
 //!
-//! The files, down the flow: `config` (a `[[learned]]` entry), `layers` and `backbone` (the
-//! networks' blocks and backbones), `model` (backbone, head and loss), `images` (loading and
+//! The files, down the flow: `config` (a `[[learned]]` entry), `kernels` (the project's own
+//! training kernels on flex), `layers` and `backbone` (the networks' blocks and backbones), `model` (backbone, head and loss), `images` (loading and
 //! augmentation), `targets` (what is regressed, and errors), `batch` (the network's tensor
 //! layout), `device` (backends), `checkpoint` (a trained model on disk), `train` (the loop and
 //! its cache stage), `inference` (batched prediction), `predict` (its cache stage), `curve`
@@ -23,6 +23,7 @@ pub mod curve;
 pub mod device;
 pub mod images;
 pub mod inference;
+pub mod kernels;
 pub mod layers;
 pub mod model;
 pub mod predict;

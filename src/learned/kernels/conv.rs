@@ -1,0 +1,357 @@
+//! 2-D convolution on contiguous f32 NCHW buffers, forward and both gradients, as im2col and
+//! one matrix product per image (burn-flex computes the weight gradient as a convolution with
+//! the output gradient for its kernel: one thin product per input channel). A 1 x 1 kernel
+//! with stride 1 reads the input as its own column matrix; a depthwise kernel runs direct.
+//!
+//! Work splits over images (or, for the weight gradient, fixed chunks of images whose partial
+//! sums are added in order), so every figure is the same whatever the thread count.
+
+use rayon::prelude::*;
+
+use super::gemm::{View, matmul};
+
+/// Columns the weight gradient's product gathers at once: small planes are batched over
+/// images so that the product's inner dimension stays long.
+const WEIGHT_GRAD_COLUMNS: usize = 1024;
+
+/// The shapes and options of one convolution. Padding is (before, after) per axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConvGeometry {
+    pub batch: usize,
+    pub cin: usize,
+    pub input: [usize; 2],
+    pub cout: usize,
+    pub kernel: [usize; 2],
+    pub stride: [usize; 2],
+    pub padding: [(usize, usize); 2],
+    pub dilation: [usize; 2],
+    pub groups: usize,
+    pub output: [usize; 2],
+}
+
+impl ConvGeometry {
+    /// From the input's `[n, c, h, w]` and the weight's `[cout, cin / groups, kh, kw]`.
+    pub fn new(
+        x: [usize; 4],
+        w: [usize; 4],
+        stride: [usize; 2],
+        padding: [(usize, usize); 2],
+        dilation: [usize; 2],
+        groups: usize,
+    ) -> Self {
+        let out = |i: usize| {
+            let span = dilation[i] * (w[2 + i] - 1) + 1;
+            (x[2 + i] + padding[i].0 + padding[i].1 - span) / stride[i] + 1
+        };
+        ConvGeometry {
+            batch: x[0],
+            cin: x[1],
+            input: [x[2], x[3]],
+            cout: w[0],
+            kernel: [w[2], w[3]],
+            stride,
+            padding,
+            dilation,
+            groups,
+            output: [out(0), out(1)],
+        }
+    }
+    fn cin_per_group(&self) -> usize {
+        self.cin / self.groups
+    }
+    fn cout_per_group(&self) -> usize {
+        self.cout / self.groups
+    }
+    fn taps(&self) -> usize {
+        self.kernel[0] * self.kernel[1]
+    }
+    /// Rows of one group's column matrix: its input channels times the kernel's taps.
+    fn rows(&self) -> usize {
+        self.cin_per_group() * self.taps()
+    }
+    fn plane_in(&self) -> usize {
+        self.input[0] * self.input[1]
+    }
+    fn plane_out(&self) -> usize {
+        self.output[0] * self.output[1]
+    }
+    pub fn input_len(&self) -> usize {
+        self.batch * self.cin * self.plane_in()
+    }
+    pub fn output_len(&self) -> usize {
+        self.batch * self.cout * self.plane_out()
+    }
+    pub fn weight_len(&self) -> usize {
+        self.cout * self.rows()
+    }
+    /// The input is its own column matrix.
+    fn pointwise(&self) -> bool {
+        self.kernel == [1, 1] && self.stride == [1, 1] && self.output == self.input
+    }
+    fn depthwise(&self) -> bool {
+        self.groups > 1 && self.cin_per_group() == 1 && self.cout_per_group() == 1
+    }
+    /// The output positions along `axis` whose tap `t` lands inside the input, and the input
+    /// index of each: `first..end`, input = `o * stride + t * dilation - before`.
+    fn valid(&self, axis: usize, t: usize) -> (usize, usize) {
+        let (s, offset) = (self.stride[axis], t * self.dilation[axis]);
+        let before = self.padding[axis].0;
+        let first = before.saturating_sub(offset).div_ceil(s);
+        let limit = self.input[axis] + before;
+        let end = if limit > offset {
+            (limit - offset).div_ceil(s)
+        } else {
+            0
+        };
+        (first.min(self.output[axis]), end.min(self.output[axis]))
+    }
+    fn source(&self, axis: usize, o: usize, t: usize) -> usize {
+        o * self.stride[axis] + t * self.dilation[axis] - self.padding[axis].0
+    }
+}
+
+/// Fills rows `channels * taps` of a column matrix (row stride `ld`, this image's columns from
+/// `col0`) from one image's channels `first..first + count`.
+fn im2col(
+    g: &ConvGeometry,
+    image: &[f32],
+    first: usize,
+    count: usize,
+    cols: &mut [f32],
+    ld: usize,
+    col0: usize,
+) {
+    let ([h, w], [oh, ow], [kh, kw]) = (g.input, g.output, g.kernel);
+    for (r, row) in cols.chunks_mut(ld).take(count * kh * kw).enumerate() {
+        let (ci, ky, kx) = (first + r / (kh * kw), (r / kw) % kh, r % kw);
+        let src = &image[ci * h * w..(ci + 1) * h * w];
+        let dst = &mut row[col0..col0 + oh * ow];
+        let (y0, y1) = g.valid(0, ky);
+        let (x0, x1) = g.valid(1, kx);
+        dst[..y0 * ow].fill(0.0);
+        dst[y1.max(y0) * ow..].fill(0.0);
+        for oy in y0..y1 {
+            let line = &src[g.source(0, oy, ky) * w..][..w];
+            let out = &mut dst[oy * ow..(oy + 1) * ow];
+            out[..x0].fill(0.0);
+            out[x1.max(x0)..].fill(0.0);
+            if g.stride[1] == 1 && x1 > x0 {
+                let start = g.source(1, x0, kx);
+                out[x0..x1].copy_from_slice(&line[start..start + x1 - x0]);
+            } else {
+                for ox in x0..x1 {
+                    out[ox] = line[g.source(1, ox, kx)];
+                }
+            }
+        }
+    }
+}
+
+/// Adds a column matrix's rows (the gradient of `im2col`'s output) back onto the image.
+fn col2im(g: &ConvGeometry, cols: &[f32], ld: usize, first: usize, count: usize, image: &mut [f32]) {
+    let ([h, w], ow, [kh, kw]) = (g.input, g.output[1], g.kernel);
+    for (r, row) in cols.chunks(ld).take(count * kh * kw).enumerate() {
+        let (ci, ky, kx) = (first + r / (kh * kw), (r / kw) % kh, r % kw);
+        let dst = &mut image[ci * h * w..(ci + 1) * h * w];
+        let (y0, y1) = g.valid(0, ky);
+        let (x0, x1) = g.valid(1, kx);
+        for oy in y0..y1 {
+            let line = &mut dst[g.source(0, oy, ky) * w..][..w];
+            let src = &row[oy * ow..(oy + 1) * ow];
+            for ox in x0..x1 {
+                line[g.source(1, ox, kx)] += src[ox];
+            }
+        }
+    }
+}
+
+/// The convolution of `x` `[n, cin, h, w]` with `w` `[cout, cin / groups, kh, kw]`, no bias.
+pub fn forward(g: &ConvGeometry, x: &[f32], w: &[f32]) -> Vec<f32> {
+    assert_eq!((x.len(), w.len()), (g.input_len(), g.weight_len()));
+    let mut y = vec![0.0; g.output_len()];
+    if g.depthwise() {
+        depthwise_forward(g, x, w, &mut y);
+        return y;
+    }
+    let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
+    let cols_len = if g.pointwise() { 0 } else { rows * plane };
+    y.par_chunks_mut(g.cout * plane)
+        .zip(x.par_chunks(g.cin * g.plane_in()))
+        .for_each_init(
+            || vec![0.0; cols_len],
+            |cols, (out, image)| {
+                for group in 0..g.groups {
+                    let first = group * g.cin_per_group();
+                    let b = if g.pointwise() {
+                        &image[first * plane..(first + g.cin_per_group()) * plane]
+                    } else {
+                        im2col(g, image, first, g.cin_per_group(), cols, plane, 0);
+                        &cols[..]
+                    };
+                    matmul(
+                        cpg,
+                        plane,
+                        rows,
+                        &mut out[group * cpg * plane..],
+                        plane,
+                        false,
+                        View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows),
+                        View::rows(b, plane),
+                    );
+                }
+            },
+        );
+    y
+}
+
+/// The gradient with respect to the input, given the output's gradient `dy`.
+pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
+    assert_eq!((dy.len(), w.len()), (g.output_len(), g.weight_len()));
+    let mut dx = vec![0.0; g.input_len()];
+    if g.depthwise() {
+        depthwise_input_grad(g, w, dy, &mut dx);
+        return dx;
+    }
+    let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
+    let cols_len = if g.pointwise() { 0 } else { rows * plane };
+    dx.par_chunks_mut(g.cin * g.plane_in())
+        .zip(dy.par_chunks(g.cout * plane))
+        .for_each_init(
+            || vec![0.0; cols_len],
+            |cols, (image, grad)| {
+                for group in 0..g.groups {
+                    let first = group * g.cin_per_group();
+                    // W_g^T [rows, cout_g] x dY_g [cout_g, plane].
+                    let wt = View::transposed(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
+                    let dyg = View::rows(&grad[group * cpg * plane..(group + 1) * cpg * plane], plane);
+                    if g.pointwise() {
+                        let dst = &mut image[first * plane..(first + g.cin_per_group()) * plane];
+                        matmul(rows, plane, cpg, dst, plane, false, wt, dyg);
+                    } else {
+                        matmul(rows, plane, cpg, cols, plane, false, wt, dyg);
+                        col2im(g, cols, plane, first, g.cin_per_group(), image);
+                    }
+                }
+            },
+        );
+    dx
+}
+
+/// The gradient with respect to the weight, `[cout, cin / groups, kh, kw]`.
+pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
+    assert_eq!((x.len(), dy.len()), (g.input_len(), g.output_len()));
+    if g.depthwise() {
+        return depthwise_weight_grad(g, x, dy);
+    }
+    let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
+    let per_chunk = WEIGHT_GRAD_COLUMNS.div_ceil(plane).clamp(1, g.batch.max(1));
+    let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
+    let partials: Vec<Vec<f32>> = (0..g.batch.div_ceil(per_chunk))
+        .into_par_iter()
+        .map(|chunk| {
+            let images = chunk * per_chunk..((chunk + 1) * per_chunk).min(g.batch);
+            let k = images.len() * plane;
+            // This chunk's column matrix [cin * taps, k] and output gradient [cout, k].
+            let mut cols = vec![0.0; g.cin * g.taps() * k];
+            let mut grad = vec![0.0; g.cout * k];
+            for (j, n) in images.enumerate() {
+                let image = &x[n * image_in..(n + 1) * image_in];
+                im2col(g, image, 0, g.cin, &mut cols, k, j * plane);
+                for (c, row) in grad.chunks_mut(k).enumerate() {
+                    let src = &dy[n * image_out + c * plane..][..plane];
+                    row[j * plane..(j + 1) * plane].copy_from_slice(src);
+                }
+            }
+            let mut dw = vec![0.0; g.weight_len()];
+            for group in 0..g.groups {
+                // dY_g [cout_g, k] x cols_g^T [k, rows].
+                matmul(
+                    cpg,
+                    rows,
+                    k,
+                    &mut dw[group * cpg * rows..],
+                    rows,
+                    false,
+                    View::rows(&grad[group * cpg * k..(group + 1) * cpg * k], k),
+                    View::transposed(&cols[group * rows * k..(group + 1) * rows * k], k),
+                );
+            }
+            dw
+        })
+        .collect();
+    sum_in_order(partials)
+}
+
+fn sum_in_order(mut partials: Vec<Vec<f32>>) -> Vec<f32> {
+    let mut total = partials.remove(0);
+    for p in partials {
+        total.iter_mut().zip(p).for_each(|(t, v)| *t += v);
+    }
+    total
+}
+
+/// Calls `f(ky, kx, oy, x0, x1)` for every tap and every output row it reaches, with the
+/// output columns `x0..x1` it reaches on that row.
+fn each_tap(g: &ConvGeometry, mut f: impl FnMut(usize, usize, usize, usize, usize)) {
+    for ky in 0..g.kernel[0] {
+        let (y0, y1) = g.valid(0, ky);
+        for kx in 0..g.kernel[1] {
+            let (x0, x1) = g.valid(1, kx);
+            for oy in y0..y1 {
+                f(ky, kx, oy, x0, x1);
+            }
+        }
+    }
+}
+
+fn depthwise_forward(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
+    let (pin, pout, ow, iw, taps) = (g.plane_in(), g.plane_out(), g.output[1], g.input[1], g.taps());
+    y.par_chunks_mut(pout).enumerate().for_each(|(i, out)| {
+        let c = i % g.cout;
+        let src = &x[i * pin..(i + 1) * pin];
+        let kernel = &w[c * taps..(c + 1) * taps];
+        each_tap(g, |ky, kx, oy, x0, x1| {
+            let weight = kernel[ky * g.kernel[1] + kx];
+            let line = &src[g.source(0, oy, ky) * iw..][..iw];
+            for ox in x0..x1 {
+                out[oy * ow + ox] += weight * line[g.source(1, ox, kx)];
+            }
+        });
+    });
+}
+
+fn depthwise_input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
+    let (pin, pout, ow, iw, taps) = (g.plane_in(), g.plane_out(), g.output[1], g.input[1], g.taps());
+    dx.par_chunks_mut(pin).enumerate().for_each(|(i, image)| {
+        let c = i % g.cin;
+        let grad = &dy[i * pout..(i + 1) * pout];
+        let kernel = &w[c * taps..(c + 1) * taps];
+        each_tap(g, |ky, kx, oy, x0, x1| {
+            let weight = kernel[ky * g.kernel[1] + kx];
+            let line = &mut image[g.source(0, oy, ky) * iw..][..iw];
+            for ox in x0..x1 {
+                line[g.source(1, ox, kx)] += weight * grad[oy * ow + ox];
+            }
+        });
+    });
+}
+
+fn depthwise_weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
+    let (pin, pout, ow, iw, taps) = (g.plane_in(), g.plane_out(), g.output[1], g.input[1], g.taps());
+    let mut dw = vec![0.0; g.weight_len()];
+    dw.par_chunks_mut(taps).enumerate().for_each(|(c, kernel)| {
+        for n in 0..g.batch {
+            let i = n * g.cin + c;
+            let (src, grad) = (&x[i * pin..(i + 1) * pin], &dy[i * pout..(i + 1) * pout]);
+            each_tap(g, |ky, kx, oy, x0, x1| {
+                let line = &src[g.source(0, oy, ky) * iw..][..iw];
+                let mut sum = 0.0;
+                for ox in x0..x1 {
+                    sum += grad[oy * ow + ox] * line[g.source(1, ox, kx)];
+                }
+                kernel[ky * g.kernel[1] + kx] += sum;
+            });
+        }
+    });
+    dw
+}
