@@ -3,8 +3,8 @@
 //! ReLU6 or leaky ReLU. burn composes batch norm out of about ten passes forward and fifteen
 //! backward, and a leaky ReLU out of three recorded ops.
 //!
-//! Sums run per plane in parallel, then per channel over the images in order, in f64, so
-//! the figures do not depend on the thread count.
+//! Sums run per channel in parallel, over the images in order, in f32 lanes then f64, so the
+//! figures do not depend on the thread count.
 
 use rayon::prelude::*;
 
@@ -15,38 +15,6 @@ pub enum Activation {
     Relu,
     Relu6,
     Leaky(f32),
-}
-
-impl Activation {
-    fn apply(self, z: f32) -> f32 {
-        match self {
-            Activation::Identity => z,
-            Activation::Relu => z.max(0.0),
-            Activation::Relu6 => z.clamp(0.0, 6.0),
-            Activation::Leaky(slope) => {
-                if z >= 0.0 {
-                    z
-                } else {
-                    slope * z
-                }
-            }
-        }
-    }
-    /// The derivative at `z`, as burn's own ops take it at the kinks.
-    fn slope(self, z: f32) -> f32 {
-        match self {
-            Activation::Identity => 1.0,
-            Activation::Relu => (z > 0.0) as u8 as f32,
-            Activation::Relu6 => (z > 0.0 && z < 6.0) as u8 as f32,
-            Activation::Leaky(slope) => {
-                if z >= 0.0 {
-                    1.0
-                } else {
-                    slope
-                }
-            }
-        }
-    }
 }
 
 /// `[n, c, h * w]` of a buffer.
@@ -74,54 +42,83 @@ pub struct Statistics {
     pub variance: Vec<f32>,
 }
 
-/// Per-channel sums of `f(channel, index in plane, value)` over every plane, the images
-/// added in order.
-fn channel_sums<const K: usize>(
-    p: Planes,
-    x: &[f32],
-    f: impl Fn(usize, usize, f32) -> [f64; K] + Sync,
-) -> Vec<[f64; K]> {
-    let per_plane: Vec<[f64; K]> = x
-        .par_chunks(p.plane)
-        .enumerate()
-        .map(|(i, plane)| {
-            let c = i % p.channels;
-            let mut sum = [0.0; K];
-            for (j, &v) in plane.iter().enumerate() {
-                let terms = f(c, i * p.plane + j, v);
-                for k in 0..K {
-                    sum[k] += terms[k];
-                }
-            }
-            sum
-        })
-        .collect();
-    let mut totals = vec![[0.0; K]; p.channels];
-    for (i, s) in per_plane.iter().enumerate() {
-        let t = &mut totals[i % p.channels];
-        for k in 0..K {
-            t[k] += s[k];
+/// Elements a parallel task takes at least: small planes are grouped.
+const MIN_TASK: usize = 1 << 14;
+
+/// `sum(f(a[i], b[i]))` in eight f32 lanes, so that it vectorizes, then f64.
+#[inline(always)]
+fn lane_sum(a: &[f32], b: &[f32], f: impl Fn(f32, f32) -> f32) -> f64 {
+    let mut lanes = [0.0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..8 {
+            lanes[l] += f(x[l], y[l]);
         }
     }
-    totals
+    let tail: f64 = ra.iter().zip(rb).map(|(&x, &y)| f(x, y) as f64).sum();
+    lanes.iter().map(|&v| v as f64).sum::<f64>() + tail
 }
 
-/// `y = act(scale[c] * x + shift[c])`.
-fn affine_act(p: Planes, x: &[f32], scale: &[f32], shift: &[f32], act: Activation) -> Vec<f32> {
-    let mut y = vec![0.0; p.len()];
-    y.par_chunks_mut(p.plane)
+/// Per-channel `sum(f(c, a[i], b[i]))` over the channel's planes, the images in order.
+fn channel_sums(
+    p: Planes,
+    a: &[f32],
+    b: &[f32],
+    f: impl Fn(usize, f32, f32) -> f32 + Sync,
+) -> Vec<f64> {
+    (0..p.channels)
+        .into_par_iter()
+        .with_min_len((MIN_TASK / (p.batch * p.plane).max(1)).max(1))
+        .map(|c| {
+            (0..p.batch)
+                .map(|n| {
+                    let at = (n * p.channels + c) * p.plane..(n * p.channels + c + 1) * p.plane;
+                    lane_sum(&a[at.clone()], &b[at], |x, y| f(c, x, y))
+                })
+                .sum()
+        })
+        .collect()
+}
+
+/// `out[i] = f(c, out[i], x[i])` over every plane `(n, c)`.
+fn each_plane(p: Planes, out: &mut [f32], x: &[f32], f: impl Fn(usize, &mut [f32], &[f32]) + Sync) {
+    out.par_chunks_mut(p.plane)
         .zip(x.par_chunks(p.plane))
+        .with_min_len((MIN_TASK / p.plane.max(1)).max(1))
         .enumerate()
-        .for_each(|(i, (out, src))| {
-            let (a, b) = (scale[i % p.channels], shift[i % p.channels]);
-            for (o, &v) in out.iter_mut().zip(src) {
-                *o = act.apply(a * v + b);
-            }
-        });
-    y
+        .for_each(|(plane, (dst, src))| f(plane % p.channels, dst, src));
 }
 
-/// The scale and shift that batch norm with these statistics applies.
+/// `out = act(a * x + b)`, the activation chosen outside the loop so that it vectorizes.
+fn affine(act: Activation, out: &mut [f32], x: &[f32], a: f32, b: f32) {
+    let pairs = out.iter_mut().zip(x);
+    match act {
+        Activation::Identity => pairs.for_each(|(o, &v)| *o = a * v + b),
+        Activation::Relu => pairs.for_each(|(o, &v)| *o = (a * v + b).max(0.0)),
+        Activation::Relu6 => pairs.for_each(|(o, &v)| *o = (a * v + b).clamp(0.0, 6.0)),
+        Activation::Leaky(s) => pairs.for_each(|(o, &v)| {
+            let z = a * v + b;
+            *o = if z >= 0.0 { z } else { s * z }
+        }),
+    }
+}
+
+/// `grad = grad * act'(a * x + b)`, in place.
+fn gate(act: Activation, grad: &mut [f32], x: &[f32], a: f32, b: f32) {
+    let pairs = grad.iter_mut().zip(x);
+    match act {
+        Activation::Identity => {}
+        Activation::Relu => pairs.for_each(|(g, &v)| *g = if a * v + b > 0.0 { *g } else { 0.0 }),
+        Activation::Relu6 => pairs.for_each(|(g, &v)| {
+            let z = a * v + b;
+            *g = if z > 0.0 && z < 6.0 { *g } else { 0.0 }
+        }),
+        Activation::Leaky(s) => pairs.for_each(|(g, &v)| *g *= if a * v + b >= 0.0 { 1.0 } else { s }),
+    }
+}
+
+/// The scale and shift that batch norm with these statistics applies, and 1 / std.
 fn normalizing(stats: &Statistics, gamma: &[f32], beta: &[f32], epsilon: f64) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
     let inv_std: Vec<f32> = stats
         .variance
@@ -149,23 +146,23 @@ pub fn batch_norm_forward(
 ) -> (Vec<f32>, Statistics) {
     assert_eq!(x.len(), p.len());
     let n = p.samples();
-    let mean: Vec<f64> = channel_sums(p, x, |_, _, v| [v as f64])
+    let mean: Vec<f32> = channel_sums(p, x, x, |_, v, _| v)
         .iter()
-        .map(|s| s[0] / n)
+        .map(|s| (s / n) as f32)
         .collect();
-    let variance: Vec<f32> = channel_sums(p, x, |c, _, v| [(v as f64 - mean[c]).powi(2)])
+    let variance: Vec<f32> = channel_sums(p, x, x, |c, v, _| (v - mean[c]) * (v - mean[c]))
         .iter()
-        .map(|s| (s[0] / n) as f32)
+        .map(|s| (s / n) as f32)
         .collect();
-    let stats = Statistics {
-        mean: mean.iter().map(|&m| m as f32).collect(),
-        variance,
-    };
+    let stats = Statistics { mean, variance };
     let (_, scale, shift) = normalizing(&stats, gamma, beta, epsilon);
-    (affine_act(p, x, &scale, &shift, act), stats)
+    let mut y = vec![0.0; p.len()];
+    each_plane(p, &mut y, x, |c, out, src| affine(act, out, src, scale[c], shift[c]));
+    (y, stats)
 }
 
 /// Gradients of [`batch_norm_forward`] with respect to `x`, `gamma` and `beta`.
+#[allow(clippy::too_many_arguments)]
 pub fn batch_norm_backward(
     p: Planes,
     x: &[f32],
@@ -178,39 +175,31 @@ pub fn batch_norm_backward(
 ) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
     assert_eq!((x.len(), dy.len()), (p.len(), p.len()));
     let (inv_std, scale, shift) = normalizing(stats, gamma, beta, epsilon);
-    let local = |c: usize, i: usize, v: f32| {
-        let g = dy[i] * act.slope(scale[c] * v + shift[c]);
-        (g, (v - stats.mean[c]) * inv_std[c])
-    };
-    let sums = channel_sums(p, x, |c, i, v| {
-        let (g, xhat) = local(c, i, v);
-        [g as f64, (g * xhat) as f64]
-    });
-    let n = p.samples();
-    let dbeta: Vec<f32> = sums.iter().map(|s| s[0] as f32).collect();
-    let dgamma: Vec<f32> = sums.iter().map(|s| s[1] as f32).collect();
-    let (mean_g, mean_gx): (Vec<f32>, Vec<f32>) = sums
+    // g = dy * act'(z), the gradient at the normalized and shifted value.
+    let mut dx = dy.to_vec();
+    each_plane(p, &mut dx, x, |c, g, src| gate(act, g, src, scale[c], shift[c]));
+    let mean = &stats.mean;
+    let dbeta: Vec<f32> = channel_sums(p, &dx, x, |_, g, _| g).iter().map(|&s| s as f32).collect();
+    let dgamma: Vec<f32> = channel_sums(p, &dx, x, |c, g, v| g * (v - mean[c]) * inv_std[c])
         .iter()
-        .map(|s| ((s[0] / n) as f32, (s[1] / n) as f32))
-        .unzip();
-    let mut dx = vec![0.0; p.len()];
-    dx.par_chunks_mut(p.plane)
-        .enumerate()
-        .for_each(|(plane, out)| {
-            let c = plane % p.channels;
-            for (j, o) in out.iter_mut().enumerate() {
-                let i = plane * p.plane + j;
-                let (g, xhat) = local(c, i, x[i]);
-                *o = scale[c] * (g - mean_g[c] - xhat * mean_gx[c]);
-            }
-        });
+        .map(|&s| s as f32)
+        .collect();
+    let n = p.samples() as f32;
+    each_plane(p, &mut dx, x, |c, g, src| {
+        let (mg, mgx, s, m, k) = (dbeta[c] / n, dgamma[c] / n, inv_std[c], mean[c], scale[c]);
+        g.iter_mut()
+            .zip(src)
+            .for_each(|(d, &v)| *d = k * (*d - mg - (v - m) * s * mgx));
+    });
     (dx, dgamma, dbeta)
 }
 
 /// `act(x + bias[c])`.
 pub fn bias_forward(p: Planes, x: &[f32], bias: &[f32], act: Activation) -> Vec<f32> {
     assert_eq!(x.len(), p.len());
-    affine_act(p, x, &vec![1.0; p.channels], bias, act)
+    let mut y = vec![0.0; p.len()];
+    each_plane(p, &mut y, x, |c, out, src| affine(act, out, src, 1.0, bias[c]));
+    y
 }
 
 /// Gradients of [`bias_forward`] with respect to `x` and `bias`.
@@ -222,19 +211,8 @@ pub fn bias_backward(
     dy: &[f32],
 ) -> (Vec<f32>, Vec<f32>) {
     assert_eq!((x.len(), dy.len()), (p.len(), p.len()));
-    let mut dx = vec![0.0; p.len()];
-    dx.par_chunks_mut(p.plane)
-        .zip(x.par_chunks(p.plane).zip(dy.par_chunks(p.plane)))
-        .enumerate()
-        .for_each(|(i, (out, (src, grad)))| {
-            let b = bias[i % p.channels];
-            for ((o, &v), &d) in out.iter_mut().zip(src).zip(grad) {
-                *o = d * act.slope(v + b);
-            }
-        });
-    let dbias = channel_sums(p, &dx, |_, _, v| [v as f64])
-        .iter()
-        .map(|s| s[0] as f32)
-        .collect();
+    let mut dx = dy.to_vec();
+    each_plane(p, &mut dx, x, |c, g, src| gate(act, g, src, 1.0, bias[c]));
+    let dbias = channel_sums(p, &dx, &dx, |_, g, _| g).iter().map(|&s| s as f32).collect();
     (dx, dbias)
 }

@@ -158,8 +158,14 @@ fn col2im(g: &ConvGeometry, cols: &[f32], ld: usize, first: usize, count: usize,
         for oy in y0..y1 {
             let line = &mut dst[g.source(0, oy, ky) * w..][..w];
             let src = &row[oy * ow..(oy + 1) * ow];
-            for ox in x0..x1 {
-                line[g.source(1, ox, kx)] += src[ox];
+            if g.stride[1] == 1 && x1 > x0 {
+                let start = g.source(1, x0, kx);
+                let span = &mut line[start..start + x1 - x0];
+                span.iter_mut().zip(&src[x0..x1]).for_each(|(d, v)| *d += v);
+            } else {
+                for ox in x0..x1 {
+                    line[g.source(1, ox, kx)] += src[ox];
+                }
             }
         }
     }
@@ -238,56 +244,85 @@ pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
 }
 
 /// The gradient with respect to the weight, `[cout, cin / groups, kh, kw]`.
+///
+/// Images go in chunks (a number fixed by the plane's size), each one product per group
+/// over the chunk's columns. Several chunks run in parallel and their partial gradients are
+/// added in order; a single chunk splits its product into fixed row blocks instead. Either
+/// way the sums do not depend on the thread count.
 pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
     assert_eq!((x.len(), dy.len()), (g.input_len(), g.output_len()));
     if g.depthwise() {
         return depthwise_weight_grad(g, x, dy);
     }
-    let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
-    let per_chunk = WEIGHT_GRAD_COLUMNS.div_ceil(plane).clamp(1, g.batch.max(1));
-    let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
-    let partials: Vec<Vec<f32>> = (0..g.batch.div_ceil(per_chunk))
+    let per_chunk = WEIGHT_GRAD_COLUMNS.div_ceil(g.plane_out()).clamp(1, g.batch.max(1));
+    let chunks: Vec<_> = (0..g.batch)
+        .step_by(per_chunk)
+        .map(|first| first..(first + per_chunk).min(g.batch))
+        .collect();
+    if chunks.len() == 1 {
+        let (cols, grad) = gather(g, x, dy, chunks[0].clone());
+        let mut dw = vec![0.0; g.weight_len()];
+        dw.par_chunks_mut(WEIGHT_GRAD_ROW_BLOCK * g.rows())
+            .enumerate()
+            .for_each(|(b, out)| weight_product(g, &cols, &grad, b * WEIGHT_GRAD_ROW_BLOCK, out));
+        return dw;
+    }
+    let partials: Vec<Vec<f32>> = chunks
         .into_par_iter()
-        .map(|chunk| {
-            let images = chunk * per_chunk..((chunk + 1) * per_chunk).min(g.batch);
-            let k = images.len() * plane;
-            // This chunk's column matrix [cin * taps, k] and output gradient [cout, k].
-            let mut cols = vec![0.0; g.cin * g.taps() * k];
-            let mut grad = vec![0.0; g.cout * k];
-            for (j, n) in images.enumerate() {
-                let image = &x[n * image_in..(n + 1) * image_in];
-                im2col(g, image, 0, g.cin, &mut cols, k, j * plane);
-                for (c, row) in grad.chunks_mut(k).enumerate() {
-                    let src = &dy[n * image_out + c * plane..][..plane];
-                    row[j * plane..(j + 1) * plane].copy_from_slice(src);
-                }
-            }
+        .map(|images| {
+            let (cols, grad) = gather(g, x, dy, images);
             let mut dw = vec![0.0; g.weight_len()];
-            for group in 0..g.groups {
-                // dY_g [cout_g, k] x cols_g^T [k, rows].
-                matmul(
-                    cpg,
-                    rows,
-                    k,
-                    &mut dw[group * cpg * rows..],
-                    rows,
-                    false,
-                    View::rows(&grad[group * cpg * k..(group + 1) * cpg * k], k),
-                    View::transposed(&cols[group * rows * k..(group + 1) * rows * k], k),
-                );
-            }
+            weight_product(g, &cols, &grad, 0, &mut dw);
             dw
         })
         .collect();
-    sum_in_order(partials)
+    let mut partials = partials.into_iter();
+    let mut dw = partials.next().unwrap();
+    for p in partials {
+        dw.iter_mut().zip(p).for_each(|(t, v)| *t += v);
+    }
+    dw
 }
 
-fn sum_in_order(mut partials: Vec<Vec<f32>>) -> Vec<f32> {
-    let mut total = partials.remove(0);
-    for p in partials {
-        total.iter_mut().zip(p).for_each(|(t, v)| *t += v);
+/// Output rows of the weight gradient per parallel block when one chunk holds every image.
+const WEIGHT_GRAD_ROW_BLOCK: usize = 32;
+
+/// A chunk of images as the column matrix `[cin * taps, k]` and the output gradient
+/// `[cout, k]`, `k` = images times output plane.
+fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: std::ops::Range<usize>) -> (Vec<f32>, Vec<f32>) {
+    let plane = g.plane_out();
+    let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
+    let k = images.len() * plane;
+    let mut cols = vec![0.0; g.cin * g.taps() * k];
+    let mut grad = vec![0.0; g.cout * k];
+    for (j, n) in images.enumerate() {
+        im2col(g, &x[n * image_in..(n + 1) * image_in], 0, g.cin, &mut cols, k, j * plane);
+        for (c, row) in grad.chunks_mut(k).enumerate() {
+            row[j * plane..(j + 1) * plane].copy_from_slice(&dy[n * image_out + c * plane..][..plane]);
+        }
     }
-    total
+    (cols, grad)
+}
+
+/// Rows `first..` of the weight gradient (as many as `out` holds) from one chunk: per group,
+/// dY_g `[rows of the group, k]` times cols_g^T `[k, cin / groups * taps]`.
+fn weight_product(g: &ConvGeometry, cols: &[f32], grad: &[f32], first: usize, out: &mut [f32]) {
+    let (rows, cpg) = (g.rows(), g.cout_per_group());
+    let k = grad.len() / g.cout;
+    let last = first + out.len() / rows;
+    for group in first / cpg..last.div_ceil(cpg) {
+        let (lo, hi) = ((group * cpg).max(first), ((group + 1) * cpg).min(last));
+        matmul(
+            hi - lo,
+            rows,
+            k,
+            &mut out[(lo - first) * rows..(hi - first) * rows],
+            rows,
+            false,
+            View::rows(&grad[lo * k..hi * k], k),
+            View::transposed(&cols[group * rows * k..(group + 1) * rows * k], k),
+        );
+    }
 }
 
 /// Calls `f(ky, kx, oy, x0, x1)` for every tap and every output row it reaches, with the
