@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::gemm::{View, matmul};
+use super::gemm::{View, matmul, matmul_transposed};
 
 /// Columns the weight gradient's product gathers at once: small planes are batched over
 /// images so that the product's inner dimension stays long.
@@ -288,40 +288,56 @@ pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
 const WEIGHT_GRAD_ROW_BLOCK: usize = 32;
 
 /// A chunk of images as the column matrix `[cin * taps, k]` and the output gradient
-/// `[cout, k]`, `k` = images times output plane.
+/// transposed, `[k, cout]`, `k` = images times output plane.
 fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: std::ops::Range<usize>) -> (Vec<f32>, Vec<f32>) {
     let plane = g.plane_out();
     let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
     let k = images.len() * plane;
     let mut cols = vec![0.0; g.cin * g.taps() * k];
-    let mut grad = vec![0.0; g.cout * k];
+    let mut grad_t = vec![0.0; k * g.cout];
     for (j, n) in images.enumerate() {
         im2col(g, &x[n * image_in..(n + 1) * image_in], 0, g.cin, &mut cols, k, j * plane);
-        for (c, row) in grad.chunks_mut(k).enumerate() {
-            row[j * plane..(j + 1) * plane].copy_from_slice(&dy[n * image_out + c * plane..][..plane]);
+        let image = &dy[n * image_out..(n + 1) * image_out];
+        for (p, row) in grad_t[j * plane * g.cout..(j + 1) * plane * g.cout]
+            .chunks_mut(g.cout)
+            .enumerate()
+        {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = image[c * plane + p];
+            }
         }
     }
-    (cols, grad)
+    (cols, grad_t)
 }
 
 /// Rows `first..` of the weight gradient (as many as `out` holds) from one chunk: per group,
-/// dY_g `[rows of the group, k]` times cols_g^T `[k, cin / groups * taps]`.
-fn weight_product(g: &ConvGeometry, cols: &[f32], grad: &[f32], first: usize, out: &mut [f32]) {
+/// dY_g `[rows of the group, k]` times cols_g^T `[k, cin / groups * taps]`, computed as its
+/// transpose (see `gemm::matmul`) and turned back.
+fn weight_product(g: &ConvGeometry, cols: &[f32], grad_t: &[f32], first: usize, out: &mut [f32]) {
     let (rows, cpg) = (g.rows(), g.cout_per_group());
-    let k = grad.len() / g.cout;
+    let k = grad_t.len() / g.cout;
     let last = first + out.len() / rows;
+    let mut transposed = vec![0.0; rows * (last - first)];
     for group in first / cpg..last.div_ceil(cpg) {
         let (lo, hi) = ((group * cpg).max(first), ((group + 1) * cpg).min(last));
-        matmul(
-            hi - lo,
+        let m = hi - lo;
+        // Element (co, r) at transposed[r * m + co] of this group's block.
+        let block = &mut transposed[(lo - first) * rows..(hi - first) * rows];
+        matmul_transposed(
+            m,
             rows,
             k,
-            &mut out[(lo - first) * rows..(hi - first) * rows],
-            rows,
+            block,
+            m,
             false,
-            View::rows(&grad[lo * k..hi * k], k),
+            View { data: &grad_t[lo..], row: 1, col: g.cout },
             View::transposed(&cols[group * rows * k..(group + 1) * rows * k], k),
         );
+        for (co, dst) in out[(lo - first) * rows..(hi - first) * rows].chunks_mut(rows).enumerate() {
+            for (r, v) in dst.iter_mut().enumerate() {
+                *v = block[r * m + co];
+            }
+        }
     }
 }
 

@@ -23,9 +23,14 @@ impl<'a> View<'a> {
     }
 }
 
-/// `dst[m x n]` (row-major, row stride `ldd`) = `a[m x k] * b[k x n]`, added to what `dst`
-/// holds when `accumulate`. Single-threaded: callers parallelize over images, so that every
-/// sum runs in the same order whatever the thread count.
+/// `dst[m x n]` = `a[m x k] * b[k x n]`, added to what `dst` holds when `accumulate`; `dst`
+/// is row-major with row stride `ldd`. Single-threaded: callers parallelize over images or
+/// fixed blocks, so that every sum runs in the same order whatever the thread count.
+///
+/// The `gemm` crate is fast when the operand on the destination's contiguous side is
+/// contiguous along that side too; a `b` contiguous along `k` (a transposed row-major matrix)
+/// with a long `k` runs ten times slower. [`matmul_transposed`] writes the other way round.
+#[allow(clippy::too_many_arguments)]
 pub fn matmul(
     m: usize,
     n: usize,
@@ -36,15 +41,47 @@ pub fn matmul(
     a: View,
     b: View,
 ) {
+    product(m, n, k, dst, (ldd, 1), accumulate, a, b)
+}
+
+/// As [`matmul`], but `dst` holds the product's transpose: element (i, j) at `dst[j * ldd + i]`.
+#[allow(clippy::too_many_arguments)]
+pub fn matmul_transposed(
+    m: usize,
+    n: usize,
+    k: usize,
+    dst: &mut [f32],
+    ldd: usize,
+    accumulate: bool,
+    a: View,
+    b: View,
+) {
+    product(m, n, k, dst, (1, ldd), accumulate, a, b)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn product(
+    m: usize,
+    n: usize,
+    k: usize,
+    dst: &mut [f32],
+    (dst_row, dst_col): (usize, usize),
+    accumulate: bool,
+    a: View,
+    b: View,
+) {
     if m == 0 || n == 0 {
         return;
     }
-    assert!(m == 0 || (m - 1) * ldd + n <= dst.len(), "gemm: destination too short");
+    let out = View { data: dst, row: dst_row, col: dst_col };
+    assert!(out.reaches(m, n), "gemm: destination too short");
     assert!(a.reaches(m, k) && b.reaches(k, n), "gemm: operand too short");
     if k == 0 {
         if !accumulate {
-            for row in dst.chunks_mut(ldd).take(m) {
-                row[..n].fill(0.0);
+            for i in 0..m {
+                for j in 0..n {
+                    dst[i * dst_row + j * dst_col] = 0.0;
+                }
             }
         }
         return;
@@ -56,8 +93,8 @@ pub fn matmul(
             n,
             k,
             dst.as_mut_ptr(),
-            1,
-            ldd as isize,
+            dst_col as isize,
+            dst_row as isize,
             accumulate,
             a.data.as_ptr(),
             a.col as isize,
@@ -86,10 +123,13 @@ mod tests {
         let bt: Vec<f32> = (0..n * k).map(|i| (i as f32 * 0.11).cos()).collect(); // [n, k]
         let mut dst = vec![1.0; m * n];
         matmul(m, n, k, &mut dst, n, true, View::rows(&a, k), View::transposed(&bt, k));
+        let mut dst_t = vec![0.0; m * n];
+        matmul_transposed(m, n, k, &mut dst_t, m, false, View::rows(&a, k), View::transposed(&bt, k));
         for i in 0..m {
             for j in 0..n {
-                let want = 1.0 + (0..k).map(|p| a[i * k + p] * bt[j * k + p]).sum::<f32>();
-                assert!((dst[i * n + j] - want).abs() < 1e-5, "({i}, {j})");
+                let want = (0..k).map(|p| a[i * k + p] * bt[j * k + p]).sum::<f32>();
+                assert!((dst[i * n + j] - 1.0 - want).abs() < 1e-5, "({i}, {j})");
+                assert!((dst_t[j * m + i] - want).abs() < 1e-5, "transposed ({i}, {j})");
             }
         }
     }
