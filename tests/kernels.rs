@@ -32,6 +32,8 @@ const CASES: &[Case] = &[
     Case { name: "depthwise", batch: 2, cin: 5, cout: 5, k: 3, stride: 1, groups: 5, side: [7, 6] },
     Case { name: "depthwise 5x5 stride 2", batch: 2, cin: 4, cout: 4, k: 5, stride: 2, groups: 4, side: [9, 10] },
     Case { name: "images in chunks", batch: 5, cin: 3, cout: 4, k: 3, stride: 1, groups: 1, side: [20, 20] },
+    Case { name: "one product per image", batch: 2, cin: 3, cout: 4, k: 3, stride: 1, groups: 1, side: [33, 34] },
+    Case { name: "1x1, one product per image", batch: 2, cin: 4, cout: 6, k: 1, stride: 1, groups: 1, side: [32, 33] },
     Case { name: "batch of 1", batch: 1, cin: 3, cout: 4, k: 3, stride: 1, groups: 1, side: [5, 5] },
 ];
 

@@ -6,13 +6,15 @@
 //! Work splits over images (or, for the weight gradient, fixed chunks of images whose partial
 //! sums are added in order), so every figure is the same whatever the thread count.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
 use super::gemm::{View, matmul, matmul_transposed};
 
-/// Columns the weight gradient's product gathers at once: small planes are batched over
-/// images so that the product's inner dimension stays long.
-const WEIGHT_GRAD_COLUMNS: usize = 1024;
+/// Columns a product gathers at once: small planes are batched over images so that the
+/// product's long side stays long (a plane of 4 x 4 alone fills a third of gemm's kernel).
+const PRODUCT_COLUMNS: usize = 1024;
 
 /// The shapes and options of one convolution. Padding is (before, after) per axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,6 +90,20 @@ impl ConvGeometry {
     fn pointwise(&self) -> bool {
         self.kernel == [1, 1] && self.stride == [1, 1] && self.output == self.input
     }
+    /// At most half the batch, so that there are two products to share among the threads.
+    fn images_per_product(&self) -> usize {
+        PRODUCT_COLUMNS
+            .div_ceil(self.plane_out())
+            .min(self.batch.div_ceil(2))
+            .max(1)
+    }
+    fn chunks(&self) -> Vec<Range<usize>> {
+        let per = self.images_per_product();
+        (0..self.batch)
+            .step_by(per)
+            .map(|first| first..(first + per).min(self.batch))
+            .collect()
+    }
     fn depthwise(&self) -> bool {
         self.groups > 1 && self.cin_per_group() == 1 && self.cout_per_group() == 1
     }
@@ -148,7 +164,15 @@ fn im2col(
 }
 
 /// Adds a column matrix's rows (the gradient of `im2col`'s output) back onto the image.
-fn col2im(g: &ConvGeometry, cols: &[f32], ld: usize, first: usize, count: usize, image: &mut [f32]) {
+fn col2im(
+    g: &ConvGeometry,
+    cols: &[f32],
+    ld: usize,
+    col0: usize,
+    first: usize,
+    count: usize,
+    image: &mut [f32],
+) {
     let ([h, w], ow, [kh, kw]) = (g.input, g.output[1], g.kernel);
     for (r, row) in cols.chunks(ld).take(count * kh * kw).enumerate() {
         let (ci, ky, kx) = (first + r / (kh * kw), (r / kw) % kh, r % kw);
@@ -157,7 +181,7 @@ fn col2im(g: &ConvGeometry, cols: &[f32], ld: usize, first: usize, count: usize,
         let (x0, x1) = g.valid(1, kx);
         for oy in y0..y1 {
             let line = &mut dst[g.source(0, oy, ky) * w..][..w];
-            let src = &row[oy * ow..(oy + 1) * ow];
+            let src = &row[col0 + oy * ow..col0 + (oy + 1) * ow];
             if g.stride[1] == 1 && x1 > x0 {
                 let start = g.source(1, x0, kx);
                 let span = &mut line[start..start + x1 - x0];
@@ -177,6 +201,10 @@ pub fn forward(g: &ConvGeometry, x: &[f32], w: &[f32]) -> Vec<f32> {
     let mut y = vec![0.0; g.output_len()];
     if g.depthwise() {
         depthwise_forward(g, x, w, &mut y);
+        return y;
+    }
+    if g.images_per_product() > 1 {
+        forward_batched(g, x, w, &mut y);
         return y;
     }
     let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
@@ -218,6 +246,10 @@ pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
         depthwise_input_grad(g, w, dy, &mut dx);
         return dx;
     }
+    if g.images_per_product() > 1 {
+        input_grad_batched(g, w, dy, &mut dx);
+        return dx;
+    }
     let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
     let cols_len = if g.pointwise() { 0 } else { rows * plane };
     dx.par_chunks_mut(g.cin * g.plane_in())
@@ -235,12 +267,78 @@ pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
                         matmul(rows, plane, cpg, dst, plane, false, wt, dyg);
                     } else {
                         matmul(rows, plane, cpg, cols, plane, false, wt, dyg);
-                        col2im(g, cols, plane, first, g.cin_per_group(), image);
+                        col2im(g, cols, plane, 0, first, g.cin_per_group(), image);
                     }
                 }
             },
         );
     dx
+}
+
+/// `work` on each chunk of images, the chunks in parallel.
+fn chunked<T: Send>(g: &ConvGeometry, work: impl Fn(Range<usize>) -> T + Sync) -> Vec<(Range<usize>, T)> {
+    g.chunks().into_par_iter().map(|c| (c.clone(), work(c))).collect()
+}
+
+fn forward_batched(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
+    let (rows, plane, cpg, cin_g) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group());
+    let image_in = g.cin * g.plane_in();
+    let outputs = chunked(g, |images| {
+        let k = images.len() * plane;
+        // [cout, k]: each group's product over this chunk's columns.
+        let mut out = vec![0.0; g.cout * k];
+        let mut cols = vec![0.0; rows * k];
+        for group in 0..g.groups {
+            for (j, n) in images.clone().enumerate() {
+                let image = &x[n * image_in..(n + 1) * image_in];
+                im2col(g, image, group * cin_g, cin_g, &mut cols, k, j * plane);
+            }
+            let weights = View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
+            let dst = &mut out[group * cpg * k..(group + 1) * cpg * k];
+            matmul(cpg, k, rows, dst, k, false, weights, View::rows(&cols, k));
+        }
+        out
+    });
+    let image_out = g.cout * plane;
+    for (images, out) in outputs {
+        let k = images.len() * plane;
+        for (j, n) in images.enumerate() {
+            for (c, dst) in y[n * image_out..(n + 1) * image_out].chunks_mut(plane).enumerate() {
+                dst.copy_from_slice(&out[c * k + j * plane..][..plane]);
+            }
+        }
+    }
+}
+
+fn input_grad_batched(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
+    let (rows, plane, cpg, cin_g) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group());
+    let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
+    let images_grads = chunked(g, |images| {
+        let k = images.len() * plane;
+        // This chunk's output gradient [cout, k].
+        let mut grad = vec![0.0; g.cout * k];
+        for (j, n) in images.clone().enumerate() {
+            for (c, row) in grad.chunks_mut(k).enumerate() {
+                row[j * plane..(j + 1) * plane].copy_from_slice(&dy[n * image_out + c * plane..][..plane]);
+            }
+        }
+        let mut grads = vec![0.0; images.len() * image_in];
+        let mut cols = vec![0.0; rows * k];
+        for group in 0..g.groups {
+            // W_g^T [rows, cout_g] x dY_g [cout_g, k].
+            let wt = View::transposed(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
+            let dyg = View::rows(&grad[group * cpg * k..(group + 1) * cpg * k], k);
+            matmul(rows, k, cpg, &mut cols, k, false, wt, dyg);
+            for (j, image) in grads.chunks_mut(image_in).enumerate() {
+                col2im(g, &cols, k, j * plane, group * cin_g, cin_g, image);
+            }
+        }
+        grads
+    });
+    for (images, grads) in images_grads {
+        let first = images.start;
+        dx[first * image_in..images.end * image_in].copy_from_slice(&grads);
+    }
 }
 
 /// The gradient with respect to the weight, `[cout, cin / groups, kh, kw]`.
@@ -254,11 +352,7 @@ pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
     if g.depthwise() {
         return depthwise_weight_grad(g, x, dy);
     }
-    let per_chunk = WEIGHT_GRAD_COLUMNS.div_ceil(g.plane_out()).clamp(1, g.batch.max(1));
-    let chunks: Vec<_> = (0..g.batch)
-        .step_by(per_chunk)
-        .map(|first| first..(first + per_chunk).min(g.batch))
-        .collect();
+    let chunks = g.chunks();
     if chunks.len() == 1 {
         let (cols, grad) = gather(g, x, dy, chunks[0].clone());
         let mut dw = vec![0.0; g.weight_len()];
@@ -289,7 +383,7 @@ const WEIGHT_GRAD_ROW_BLOCK: usize = 32;
 
 /// A chunk of images as the column matrix `[cin * taps, k]` and the output gradient
 /// transposed, `[k, cout]`, `k` = images times output plane.
-fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: std::ops::Range<usize>) -> (Vec<f32>, Vec<f32>) {
+fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: Range<usize>) -> (Vec<f32>, Vec<f32>) {
     let plane = g.plane_out();
     let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
     let k = images.len() * plane;
