@@ -112,6 +112,10 @@ fn main() {
             flops * i / 1e9
         );
     }
+    if only.is_some() {
+        return;
+    }
+    side_by_side(&base, &data);
     println!("\nbackends, squeezeposenet at width {width}, {side}x{side}:");
     let backends: &[&str] = if cfg!(feature = "tch") {
         &["flex", "ndarray", "tch"]
@@ -136,4 +140,56 @@ fn main() {
             flops * i / 1e9
         );
     }
+}
+
+/// Two trainings (VGG16 and ResNet18): one after the other on every thread, side by side
+/// sharing the thread pool (how a suite's two workers run them), and side by side on one
+/// thread each. Prints the wall time of each arrangement, so the scheduler's choice can be
+/// checked on this machine.
+fn side_by_side(base: &LearnedConfig, data: &[(PathBuf, Target)]) {
+    let configs: Vec<LearnedConfig> = [BackboneKind::Vgg16, BackboneKind::Resnet18]
+        .into_iter()
+        .map(|kind| LearnedConfig {
+            backbone: kind,
+            name: kind.name().into(),
+            ..base.clone()
+        })
+        .collect();
+    let train_one = |cfg: &LearnedConfig| {
+        train(cfg, data, &TrainOptions { quiet: true }).unwrap();
+    };
+    let timed = |f: &dyn Fn()| {
+        let t = std::time::Instant::now();
+        f();
+        t.elapsed().as_secs_f64()
+    };
+    let pools: Vec<rayon::ThreadPool> = (0..2)
+        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap())
+        .collect();
+    let (mut after, mut shared, mut own) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..3 {
+        after.push(timed(&|| configs.iter().for_each(train_one)));
+        shared.push(timed(&|| {
+            std::thread::scope(|s| {
+                for cfg in &configs {
+                    s.spawn(|| train_one(cfg));
+                }
+            })
+        }));
+        own.push(timed(&|| {
+            std::thread::scope(|s| {
+                for (cfg, pool) in configs.iter().zip(&pools) {
+                    s.spawn(|| pool.install(|| train_one(cfg)));
+                }
+            })
+        }));
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!("\ntwo trainings (vgg16, resnet18), seconds, median of 3:");
+    println!("one after the other, {} threads each   {:>7.2}", rayon::current_num_threads(), median(after));
+    println!("side by side, sharing the pool         {:>7.2}", median(shared));
+    println!("side by side, one thread each          {:>7.2}", median(own));
 }

@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
 """locbench's learned bench against PyTorch on the CPU, side by side in one run.
 
-Runs `cargo bench --bench learned` (training images per second of every backbone), then trains
-the same networks in PyTorch with the same settings (width, square input, batch 8, Adam, the
-static loss, a GELU head, the same thread count) and prints, per backbone, both figures and
-their ratio (locbench / PyTorch; 1.0 or more means locbench is at least as fast).
+For each backbone in turn, runs `cargo bench --bench learned` on that backbone alone (training
+images per second), then trains the same network in PyTorch with the same settings (width,
+square input, batch 8, Adam, the static loss, a GELU head, the same thread count), and repeats
+the round ROUNDS times (3 by default), so that both sides of each ratio see the same load on a
+shared machine. Prints, per backbone, the median of each side and their ratio (locbench /
+PyTorch; 1.0 or more means locbench is at least as fast).
 
 PyTorch is not a dependency of locbench: whoever runs this installs it (`pip install torch`).
 
@@ -30,6 +32,7 @@ SIDE = int(os.environ.get("LEARNED_BENCH_INPUT", "64"))
 N = int(os.environ.get("LEARNED_BENCH_N", "32"))
 THREADS = int(os.environ.get("RAYON_NUM_THREADS", str(os.cpu_count())))
 BACKEND = os.environ.get("LEARNED_BENCH_BACKEND", "flex")
+ROUNDS = int(os.environ.get("ROUNDS", "3"))
 BATCH = 8
 
 
@@ -240,9 +243,9 @@ def torch_train_images_per_second(name, epochs=3):
     return statistics.median(per_epoch[1:])
 
 
-def locbench_train_images_per_second():
+def locbench_train_images_per_second(name):
     env = dict(os.environ, LEARNED_BENCH_WIDTH=str(WIDTH), LEARNED_BENCH_INPUT=str(SIDE),
-               LEARNED_BENCH_N=str(N), LEARNED_BENCH_BACKEND=BACKEND)
+               LEARNED_BENCH_N=str(N), LEARNED_BENCH_BACKEND=BACKEND, LEARNED_BENCH_ONLY=name)
     command = ["cargo", "bench", "--bench", "learned"]
     if BACKEND == "tch":
         command += ["--features", "tch"]
@@ -251,28 +254,30 @@ def locbench_train_images_per_second():
         lib = os.path.join(os.path.dirname(torch.__file__), "lib")
         env["LD_LIBRARY_PATH"] = os.pathsep.join(filter(None, [lib, env.get("LD_LIBRARY_PATH")]))
     out = subprocess.run(command, env=env, check=True, capture_output=True, text=True).stdout
-    print(out)
-    figures = {}
     for line in out.splitlines():
         m = re.match(r"^(\S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s", line)
-        if m and m.group(1) in BACKBONES:
-            figures[m.group(1)] = float(m.group(3))
-    return figures
+        if m and m.group(1) == name:
+            return float(m.group(3))
+    raise RuntimeError(f"no figure for {name} in:\n{out}")
 
 
 def main():
     torch.set_num_threads(THREADS)
-    ours = locbench_train_images_per_second()
     print(f"PyTorch {torch.__version__}: width {WIDTH}, input {SIDE}x{SIDE}, {N} images, "
-          f"batch {BATCH}, {THREADS} threads")
-    print(f"locbench on {BACKEND}")
+          f"batch {BATCH}, {THREADS} threads; locbench on {BACKEND}; medians of {ROUNDS} rounds")
+    ours = {name: [] for name in BACKBONES}
+    theirs = {name: [] for name in BACKBONES}
+    for _ in range(ROUNDS):
+        for name in BACKBONES:
+            ours[name].append(locbench_train_images_per_second(name))
+            theirs[name].append(torch_train_images_per_second(name))
     print(f"{'backbone':<16} {'locbench/s':>11} {'pytorch/s':>10} {'ratio':>7}")
     worst = None
-    for name, rate in ours.items():
-        theirs = torch_train_images_per_second(name)
-        ratio = rate / theirs
+    for name in BACKBONES:
+        rate, other = statistics.median(ours[name]), statistics.median(theirs[name])
+        ratio = rate / other
         worst = ratio if worst is None else min(worst, ratio)
-        print(f"{name:<16} {rate:>11.1f} {theirs:>10.1f} {ratio:>7.2f}")
+        print(f"{name:<16} {rate:>11.1f} {other:>10.1f} {ratio:>7.2f}")
     print(f"slowest ratio {worst:.2f} (target: 1.0 or more for every backbone)")
     return 0
 
