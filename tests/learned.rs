@@ -704,3 +704,39 @@ fn shadow_augmentation_scales_half_planes_darker_and_brighter() {
         "darker {darker}, brighter {brighter}, untouched {untouched}"
     );
 }
+
+#[test]
+fn the_flex_kernels_train_to_the_loss_burns_own_ops_reach() {
+    // The same small ResNet18 trained on flex (the project's kernels) and on ndarray (burn's
+    // own convolution and batch norm), three seeds each: the final training losses agree
+    // within the spread that the seeds give.
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic(dir.path(), 24);
+    let losses = |backend: &str| -> Vec<f64> {
+        (1..=3)
+            .map(|seed| {
+                let cfg = LearnedConfig {
+                    backend: backend.into(),
+                    epochs: 6,
+                    lr_decay_epochs: vec![],
+                    seed,
+                    ..small_config()
+                };
+                let (_, log) = train(&cfg, &data, &TrainOptions { quiet: true }).unwrap();
+                log.epochs.last().unwrap().train_loss
+            })
+            .collect()
+    };
+    let (flex, burn) = (losses("flex"), losses("ndarray"));
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let spread = |v: &[f64]| {
+        let m = mean(v);
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    };
+    let noise = spread(&flex).max(spread(&burn));
+    eprintln!("final losses: flex {flex:?}, burn's ops on ndarray {burn:?}; seed spread {noise:.4}");
+    assert!(
+        (mean(&flex) - mean(&burn)).abs() <= 3.0 * noise,
+        "flex {flex:?} against burn's ops {burn:?}"
+    );
+}
