@@ -1,7 +1,9 @@
 //! Throughput of the learned regressors at a small suite size on this machine: training and
 //! inference images per second and analytic FLOPs per image (convolutions and dense layers,
 //! 2 per multiply-add; training counted as 3x the forward pass), so GFLOP/s shows. Then one
-//! small network on flex and ndarray (and tch, when built with it) side by side.
+//! small network on flex and ndarray (and tch, when built with it) side by side. On flex,
+//! each backbone also trains on burn's own modules right after (the speed before the
+//! project's kernels, learned/kernels, with today's build of gemm).
 //!
 //! `cargo bench --bench learned` (env: LEARNED_BENCH_WIDTH, LEARNED_BENCH_INPUT, LEARNED_BENCH_N,
 //! LEARNED_BENCH_ONLY, LEARNED_BENCH_BACKEND: flex by default, or tch with `--features tch`).
@@ -10,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use burn::tensor::{Device, Tensor};
 use locbench::learned::backbone::BackboneKind;
+use locbench::learned::kernels::use_burns_own_ops;
 use locbench::learned::layers::count_flops;
 use locbench::learned::{
     HeadKind, LearnedConfig, LossKind, Regressor, Target, TrainOptions, train,
@@ -86,8 +89,8 @@ fn main() {
         rayon::current_num_threads()
     );
     println!(
-        "{:<16} {:>10} {:>10} {:>10} {:>12} {:>12}",
-        "backbone", "MFLOP/img", "train/s", "infer/s", "train GF/s", "infer GF/s"
+        "{:<16} {:>10} {:>10} {:>10} {:>12} {:>12} {:>14}",
+        "backbone", "MFLOP/img", "train/s", "infer/s", "train GF/s", "infer GF/s", "burn ops train/s"
     );
     // LEARNED_BENCH_ONLY=vgg16 (a backbone name) times that one alone, e.g. under a profiler.
     let only = std::env::var("LEARNED_BENCH_ONLY").ok();
@@ -102,14 +105,22 @@ fn main() {
         };
         let flops = forward_flops(&cfg) as f64;
         let (t, i) = run(&cfg, &data);
+        // The same training on burn's own modules (before the project's kernels), right after.
+        let burn = (backend == "flex").then(|| {
+            use_burns_own_ops(true);
+            let (t, _) = run(&cfg, &data);
+            use_burns_own_ops(false);
+            format!("{t:>16.2}")
+        });
         println!(
-            "{:<16} {:>10.1} {:>10.2} {:>10.2} {:>12.2} {:>12.2}",
+            "{:<16} {:>10.1} {:>10.2} {:>10.2} {:>12.2} {:>12.2} {}",
             kind.name(),
             flops / 1e6,
             t,
             i,
             3.0 * flops * t / 1e9,
-            flops * i / 1e9
+            flops * i / 1e9,
+            burn.unwrap_or_default()
         );
     }
     if only.is_some() {

@@ -12,6 +12,8 @@ PyTorch is not a dependency of locbench: whoever runs this installs it (`pip ins
 
     python3 benches/learned_torch.py            # width 0.25, 64 x 64, 2 threads
     LEARNED_BENCH_WIDTH=0.5 python3 benches/learned_torch.py
+    LEARNED_BENCH_WIDTH=1 LEARNED_BENCH_INPUT=224 LEARNED_BENCH_N=16 \
+        LEARNED_BENCH_ONLY=vgg16,resnet50 python3 benches/learned_torch.py   # the papers' scale
 
 With LEARNED_BENCH_BACKEND=tch, locbench trains on burn's libtorch backend (`--features tch`;
 its build takes libtorch from this Python's torch through LIBTORCH_USE_PYTORCH=1).
@@ -33,6 +35,8 @@ N = int(os.environ.get("LEARNED_BENCH_N", "32"))
 THREADS = int(os.environ.get("RAYON_NUM_THREADS", str(os.cpu_count())))
 BACKEND = os.environ.get("LEARNED_BENCH_BACKEND", "flex")
 ROUNDS = int(os.environ.get("ROUNDS", "3"))
+# A comma-separated list of backbones to time (all of them by default).
+ONLY = os.environ.get("LEARNED_BENCH_ONLY")
 BATCH = 8
 
 
@@ -265,15 +269,16 @@ def main():
     torch.set_num_threads(THREADS)
     print(f"PyTorch {torch.__version__}: width {WIDTH}, input {SIDE}x{SIDE}, {N} images, "
           f"batch {BATCH}, {THREADS} threads; locbench on {BACKEND}; medians of {ROUNDS} rounds")
-    ours = {name: [] for name in BACKBONES}
-    theirs = {name: [] for name in BACKBONES}
+    names = ONLY.split(",") if ONLY else list(BACKBONES)
+    ours = {name: [] for name in names}
+    theirs = {name: [] for name in names}
     for _ in range(ROUNDS):
-        for name in BACKBONES:
+        for name in names:
             ours[name].append(locbench_train_images_per_second(name))
             theirs[name].append(torch_train_images_per_second(name))
     print(f"{'backbone':<16} {'locbench/s':>11} {'pytorch/s':>10} {'ratio':>7}")
     worst = None
-    for name in BACKBONES:
+    for name in names:
         rate, other = statistics.median(ours[name]), statistics.median(theirs[name])
         ratio = rate / other
         worst = ratio if worst is None else min(worst, ratio)

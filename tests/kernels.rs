@@ -33,6 +33,8 @@ const CASES: &[Case] = &[
     Case { name: "depthwise 5x5 stride 2", batch: 2, cin: 4, cout: 4, k: 5, stride: 2, groups: 4, side: [9, 10] },
     Case { name: "images in chunks", batch: 5, cin: 3, cout: 4, k: 3, stride: 1, groups: 1, side: [20, 20] },
     Case { name: "one product per image", batch: 2, cin: 3, cout: 4, k: 3, stride: 1, groups: 1, side: [33, 34] },
+    Case { name: "tiles of output rows", batch: 2, cin: 16, cout: 4, k: 3, stride: 1, groups: 1, side: [33, 34] },
+    Case { name: "tiles of output rows, stride 2, groups", batch: 2, cin: 32, cout: 8, k: 3, stride: 2, groups: 2, side: [65, 64] },
     Case { name: "1x1, one product per image", batch: 2, cin: 4, cout: 6, k: 1, stride: 1, groups: 1, side: [32, 33] },
     Case { name: "batch of 1", batch: 1, cin: 3, cout: 4, k: 3, stride: 1, groups: 1, side: [5, 5] },
 ];

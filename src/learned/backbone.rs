@@ -35,17 +35,18 @@ impl BackboneKind {
     /// Training images per second at width 0.25 and 64 x 48 on one core of the 2-core
     /// machine, scaled as the square of the width (measured in the suites; SqueezePoseNet
     /// from the conditions suite's width-0.5 training, 321 s for 852 images x 90 epochs on
-    /// 2026-12-20): the run's first guess at a training's duration, which it corrects by what
-    /// it measures.
+    /// 2026-12-20), then multiplied by what the project's flex kernels gained over burn's own
+    /// modules in `cargo bench --bench learned` (2026-12-20, AVX-512): the run's first guess
+    /// at a training's duration, which it corrects by what it measures.
     pub fn training_images_per_second(self) -> f64 {
         match self {
-            BackboneKind::Vgg16 => 28.0,
-            BackboneKind::Resnet18 => 90.0,
-            BackboneKind::Resnet34 => 50.0,
-            BackboneKind::Resnet50 => 45.0,
-            BackboneKind::Resnet50Cbam => 40.0,
-            BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => 200.0,
-            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 900.0,
+            BackboneKind::Vgg16 => 80.0,
+            BackboneKind::Resnet18 => 180.0,
+            BackboneKind::Resnet34 => 85.0,
+            BackboneKind::Resnet50 => 80.0,
+            BackboneKind::Resnet50Cbam => 47.0,
+            BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => 340.0,
+            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 1170.0,
         }
     }
 

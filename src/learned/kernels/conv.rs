@@ -3,8 +3,10 @@
 //! the output gradient for its kernel: one thin product per input channel). A 1 x 1 kernel
 //! with stride 1 reads the input as its own column matrix; a depthwise kernel runs direct.
 //!
-//! Work splits over images (or, for the weight gradient, fixed chunks of images whose partial
-//! sums are added in order), so every figure is the same whatever the thread count.
+//! Large planes go through in tiles of output rows, so that a tile's column matrix stays in
+//! cache while its product reads it; small planes are batched over images. Work splits over
+//! images, or fixed chunks of images whose partial weight gradients are added in order, so
+//! every figure is the same whatever the thread count.
 
 use std::ops::Range;
 
@@ -15,6 +17,9 @@ use super::gemm::{View, matmul, matmul_transposed};
 /// Columns a product gathers at once: small planes are batched over images so that the
 /// product's long side stays long (a plane of 4 x 4 alone fills a third of gemm's kernel).
 const PRODUCT_COLUMNS: usize = 1024;
+
+/// Floats of a column-matrix tile: 512 KiB, within one core's L2 cache.
+const TILE_FLOATS: usize = 1 << 17;
 
 /// The shapes and options of one convolution. Padding is (before, after) per axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -104,6 +109,14 @@ impl ConvGeometry {
             .map(|first| first..(first + per).min(self.batch))
             .collect()
     }
+    /// The output rows in tiles whose column matrix (`rows` high) fits [`TILE_FLOATS`].
+    fn tiles(&self, rows: usize) -> Vec<Range<usize>> {
+        let per = (TILE_FLOATS / (rows * self.output[1]).max(1)).max(1);
+        (0..self.output[0])
+            .step_by(per)
+            .map(|first| first..(first + per).min(self.output[0]))
+            .collect()
+    }
     fn depthwise(&self) -> bool {
         self.groups > 1 && self.cin_per_group() == 1 && self.cout_per_group() == 1
     }
@@ -126,29 +139,33 @@ impl ConvGeometry {
     }
 }
 
-/// Fills rows `channels * taps` of a column matrix (row stride `ld`, this image's columns from
-/// `col0`) from one image's channels `first..first + count`.
+/// Fills rows `count * taps` of a column matrix (row stride `ld`, this image's columns from
+/// `col0`) from one image's channels `first..first + count`, for the output rows `out_rows`.
+#[allow(clippy::too_many_arguments)]
 fn im2col(
     g: &ConvGeometry,
     image: &[f32],
     first: usize,
     count: usize,
+    out_rows: Range<usize>,
     cols: &mut [f32],
     ld: usize,
     col0: usize,
 ) {
-    let ([h, w], [oh, ow], [kh, kw]) = (g.input, g.output, g.kernel);
+    let ([h, w], ow, [kh, kw]) = (g.input, g.output[1], g.kernel);
     for (r, row) in cols.chunks_mut(ld).take(count * kh * kw).enumerate() {
         let (ci, ky, kx) = (first + r / (kh * kw), (r / kw) % kh, r % kw);
         let src = &image[ci * h * w..(ci + 1) * h * w];
-        let dst = &mut row[col0..col0 + oh * ow];
+        let dst = &mut row[col0..col0 + out_rows.len() * ow];
         let (y0, y1) = g.valid(0, ky);
         let (x0, x1) = g.valid(1, kx);
-        dst[..y0 * ow].fill(0.0);
-        dst[y1.max(y0) * ow..].fill(0.0);
-        for oy in y0..y1 {
+        for (t, oy) in out_rows.clone().enumerate() {
+            let out = &mut dst[t * ow..(t + 1) * ow];
+            if oy < y0 || oy >= y1 {
+                out.fill(0.0);
+                continue;
+            }
             let line = &src[g.source(0, oy, ky) * w..][..w];
-            let out = &mut dst[oy * ow..(oy + 1) * ow];
             out[..x0].fill(0.0);
             out[x1.max(x0)..].fill(0.0);
             if g.stride[1] == 1 && x1 > x0 {
@@ -164,6 +181,7 @@ fn im2col(
 }
 
 /// Adds a column matrix's rows (the gradient of `im2col`'s output) back onto the image.
+#[allow(clippy::too_many_arguments)]
 fn col2im(
     g: &ConvGeometry,
     cols: &[f32],
@@ -171,6 +189,7 @@ fn col2im(
     col0: usize,
     first: usize,
     count: usize,
+    out_rows: Range<usize>,
     image: &mut [f32],
 ) {
     let ([h, w], ow, [kh, kw]) = (g.input, g.output[1], g.kernel);
@@ -179,9 +198,12 @@ fn col2im(
         let dst = &mut image[ci * h * w..(ci + 1) * h * w];
         let (y0, y1) = g.valid(0, ky);
         let (x0, x1) = g.valid(1, kx);
-        for oy in y0..y1 {
+        for (t, oy) in out_rows.clone().enumerate() {
+            if oy < y0 || oy >= y1 {
+                continue;
+            }
             let line = &mut dst[g.source(0, oy, ky) * w..][..w];
-            let src = &row[col0 + oy * ow..col0 + (oy + 1) * ow];
+            let src = &row[col0 + t * ow..col0 + (t + 1) * ow];
             if g.stride[1] == 1 && x1 > x0 {
                 let start = g.source(1, x0, kx);
                 let span = &mut line[start..start + x1 - x0];
@@ -207,34 +229,28 @@ pub fn forward(g: &ConvGeometry, x: &[f32], w: &[f32]) -> Vec<f32> {
         forward_batched(g, x, w, &mut y);
         return y;
     }
-    let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
-    let cols_len = if g.pointwise() { 0 } else { rows * plane };
+    let (rows, plane, cpg, cin_g, ow) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group(), g.output[1]);
+    let tiles = g.tiles(rows);
     y.par_chunks_mut(g.cout * plane)
         .zip(x.par_chunks(g.cin * g.plane_in()))
-        .for_each_init(
-            || vec![0.0; cols_len],
-            |cols, (out, image)| {
-                for group in 0..g.groups {
-                    let first = group * g.cin_per_group();
-                    let b = if g.pointwise() {
-                        &image[first * plane..(first + g.cin_per_group()) * plane]
-                    } else {
-                        im2col(g, image, first, g.cin_per_group(), cols, plane, 0);
-                        &cols[..]
-                    };
-                    matmul(
-                        cpg,
-                        plane,
-                        rows,
-                        &mut out[group * cpg * plane..],
-                        plane,
-                        false,
-                        View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows),
-                        View::rows(b, plane),
-                    );
+        .for_each(|(out, image)| {
+            let mut cols = vec![0.0; if g.pointwise() { 0 } else { rows * tiles[0].len() * ow }];
+            for group in 0..g.groups {
+                let weights = View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
+                let out = &mut out[group * cpg * plane..(group + 1) * cpg * plane];
+                if g.pointwise() {
+                    let b = View::rows(&image[group * cin_g * plane..(group + 1) * cin_g * plane], plane);
+                    matmul(cpg, plane, rows, out, plane, false, weights, b);
+                    continue;
                 }
-            },
-        );
+                for tile in &tiles {
+                    let n = tile.len() * ow;
+                    im2col(g, image, group * cin_g, cin_g, tile.clone(), &mut cols, n, 0);
+                    let dst = &mut out[tile.start * ow..];
+                    matmul(cpg, n, rows, dst, plane, false, weights, View::rows(&cols[..rows * n], n));
+                }
+            }
+        });
     y
 }
 
@@ -250,28 +266,29 @@ pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
         input_grad_batched(g, w, dy, &mut dx);
         return dx;
     }
-    let (rows, plane, cpg) = (g.rows(), g.plane_out(), g.cout_per_group());
-    let cols_len = if g.pointwise() { 0 } else { rows * plane };
+    let (rows, plane, cpg, cin_g, ow) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group(), g.output[1]);
+    let tiles = g.tiles(rows);
     dx.par_chunks_mut(g.cin * g.plane_in())
         .zip(dy.par_chunks(g.cout * plane))
-        .for_each_init(
-            || vec![0.0; cols_len],
-            |cols, (image, grad)| {
-                for group in 0..g.groups {
-                    let first = group * g.cin_per_group();
-                    // W_g^T [rows, cout_g] x dY_g [cout_g, plane].
-                    let wt = View::transposed(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
-                    let dyg = View::rows(&grad[group * cpg * plane..(group + 1) * cpg * plane], plane);
-                    if g.pointwise() {
-                        let dst = &mut image[first * plane..(first + g.cin_per_group()) * plane];
-                        matmul(rows, plane, cpg, dst, plane, false, wt, dyg);
-                    } else {
-                        matmul(rows, plane, cpg, cols, plane, false, wt, dyg);
-                        col2im(g, cols, plane, 0, first, g.cin_per_group(), image);
-                    }
+        .for_each(|(image, grad)| {
+            let mut cols = vec![0.0; if g.pointwise() { 0 } else { rows * tiles[0].len() * ow }];
+            for group in 0..g.groups {
+                // W_g^T [rows, cout_g] x dY_g [cout_g, columns].
+                let wt = View::transposed(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
+                let grad = &grad[group * cpg * plane..(group + 1) * cpg * plane];
+                if g.pointwise() {
+                    let dst = &mut image[group * cin_g * plane..(group + 1) * cin_g * plane];
+                    matmul(rows, plane, cpg, dst, plane, false, wt, View::rows(grad, plane));
+                    continue;
                 }
-            },
-        );
+                for tile in &tiles {
+                    let n = tile.len() * ow;
+                    let dyg = View { data: &grad[tile.start * ow..], row: plane, col: 1 };
+                    matmul(rows, n, cpg, &mut cols, n, false, wt, dyg);
+                    col2im(g, &cols, n, 0, group * cin_g, cin_g, tile.clone(), image);
+                }
+            }
+        });
     dx
 }
 
@@ -291,7 +308,7 @@ fn forward_batched(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
         for group in 0..g.groups {
             for (j, n) in images.clone().enumerate() {
                 let image = &x[n * image_in..(n + 1) * image_in];
-                im2col(g, image, group * cin_g, cin_g, &mut cols, k, j * plane);
+                im2col(g, image, group * cin_g, cin_g, 0..g.output[0], &mut cols, k, j * plane);
             }
             let weights = View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
             let dst = &mut out[group * cpg * k..(group + 1) * cpg * k];
@@ -330,109 +347,110 @@ fn input_grad_batched(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
             let dyg = View::rows(&grad[group * cpg * k..(group + 1) * cpg * k], k);
             matmul(rows, k, cpg, &mut cols, k, false, wt, dyg);
             for (j, image) in grads.chunks_mut(image_in).enumerate() {
-                col2im(g, &cols, k, j * plane, group * cin_g, cin_g, image);
+                col2im(g, &cols, k, j * plane, group * cin_g, cin_g, 0..g.output[0], image);
             }
         }
         grads
     });
     for (images, grads) in images_grads {
-        let first = images.start;
-        dx[first * image_in..images.end * image_in].copy_from_slice(&grads);
+        dx[images.start * image_in..images.end * image_in].copy_from_slice(&grads);
     }
 }
 
 /// The gradient with respect to the weight, `[cout, cin / groups, kh, kw]`.
 ///
-/// Images go in chunks (a number fixed by the plane's size), each one product per group
-/// over the chunk's columns. Several chunks run in parallel and their partial gradients are
-/// added in order; a single chunk splits its product into fixed row blocks instead. Either
-/// way the sums do not depend on the thread count.
+/// Chunks of images (a number fixed by the plane's size) run in parallel, a single image in
+/// tiles of output rows; each tile or chunk is one product per group, and the chunks'
+/// partial gradients are added in order, so the sums do not depend on the thread count.
 pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
     assert_eq!((x.len(), dy.len()), (g.input_len(), g.output_len()));
     if g.depthwise() {
         return depthwise_weight_grad(g, x, dy);
     }
-    let chunks = g.chunks();
-    if chunks.len() == 1 {
-        let (cols, grad) = gather(g, x, dy, chunks[0].clone());
-        let mut dw = vec![0.0; g.weight_len()];
-        dw.par_chunks_mut(WEIGHT_GRAD_ROW_BLOCK * g.rows())
-            .enumerate()
-            .for_each(|(b, out)| weight_product(g, &cols, &grad, b * WEIGHT_GRAD_ROW_BLOCK, out));
-        return dw;
-    }
-    let partials: Vec<Vec<f32>> = chunks
+    let partials: Vec<Vec<f32>> = g
+        .chunks()
         .into_par_iter()
         .map(|images| {
-            let (cols, grad) = gather(g, x, dy, images);
-            let mut dw = vec![0.0; g.weight_len()];
-            weight_product(g, &cols, &grad, 0, &mut dw);
-            dw
+            let tiles = if images.len() == 1 {
+                g.tiles(g.cin * g.taps())
+            } else {
+                vec![0..g.output[0]]
+            };
+            // Per group, element (co, r) at r * cout_g + co: see `weight_product`.
+            let mut transposed = vec![0.0; g.weight_len()];
+            for (i, tile) in tiles.into_iter().enumerate() {
+                let (cols, grad_t) = gather(g, x, dy, images.clone(), tile);
+                weight_product(g, &cols, &grad_t, &mut transposed, i > 0);
+            }
+            untranspose(g, &transposed)
         })
         .collect();
     let mut partials = partials.into_iter();
-    let mut dw = partials.next().unwrap();
+    let mut dw = partials.next().unwrap_or_else(|| vec![0.0; g.weight_len()]);
     for p in partials {
         dw.iter_mut().zip(p).for_each(|(t, v)| *t += v);
     }
     dw
 }
 
-/// Output rows of the weight gradient per parallel block when one chunk holds every image.
-const WEIGHT_GRAD_ROW_BLOCK: usize = 32;
-
-/// A chunk of images as the column matrix `[cin * taps, k]` and the output gradient
-/// transposed, `[k, cout]`, `k` = images times output plane.
-fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: Range<usize>) -> (Vec<f32>, Vec<f32>) {
-    let plane = g.plane_out();
+/// Some images' output rows `out_rows` as the column matrix `[cin * taps, k]` and the output
+/// gradient transposed, `[k, cout]`, `k` = images times the rows' output positions.
+fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: Range<usize>, out_rows: Range<usize>) -> (Vec<f32>, Vec<f32>) {
+    let (plane, ow) = (g.plane_out(), g.output[1]);
     let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
-    let k = images.len() * plane;
+    let span = out_rows.len() * ow;
+    let k = images.len() * span;
     let mut cols = vec![0.0; g.cin * g.taps() * k];
     let mut grad_t = vec![0.0; k * g.cout];
     for (j, n) in images.enumerate() {
-        im2col(g, &x[n * image_in..(n + 1) * image_in], 0, g.cin, &mut cols, k, j * plane);
-        let image = &dy[n * image_out..(n + 1) * image_out];
-        for (p, row) in grad_t[j * plane * g.cout..(j + 1) * plane * g.cout]
+        let image = &x[n * image_in..(n + 1) * image_in];
+        im2col(g, image, 0, g.cin, out_rows.clone(), &mut cols, k, j * span);
+        let grad = &dy[n * image_out..(n + 1) * image_out];
+        let first = out_rows.start * ow;
+        for (p, row) in grad_t[j * span * g.cout..(j + 1) * span * g.cout]
             .chunks_mut(g.cout)
             .enumerate()
         {
             for (c, v) in row.iter_mut().enumerate() {
-                *v = image[c * plane + p];
+                *v = grad[c * plane + first + p];
             }
         }
     }
     (cols, grad_t)
 }
 
-/// Rows `first..` of the weight gradient (as many as `out` holds) from one chunk: per group,
-/// dY_g `[rows of the group, k]` times cols_g^T `[k, cin / groups * taps]`, computed as its
-/// transpose (see `gemm::matmul`) and turned back.
-fn weight_product(g: &ConvGeometry, cols: &[f32], grad_t: &[f32], first: usize, out: &mut [f32]) {
+/// Per group, dY_g `[cout_g, k]` times cols_g^T `[k, cin / groups * taps]`, written (or added,
+/// with `accumulate`) transposed: `gemm` then reads both operands along their contiguous
+/// side (see `gemm::matmul`).
+fn weight_product(g: &ConvGeometry, cols: &[f32], grad_t: &[f32], transposed: &mut [f32], accumulate: bool) {
     let (rows, cpg) = (g.rows(), g.cout_per_group());
     let k = grad_t.len() / g.cout;
-    let last = first + out.len() / rows;
-    let mut transposed = vec![0.0; rows * (last - first)];
-    for group in first / cpg..last.div_ceil(cpg) {
-        let (lo, hi) = ((group * cpg).max(first), ((group + 1) * cpg).min(last));
-        let m = hi - lo;
-        // Element (co, r) at transposed[r * m + co] of this group's block.
-        let block = &mut transposed[(lo - first) * rows..(hi - first) * rows];
+    for (group, block) in transposed.chunks_mut(cpg * rows).enumerate() {
         matmul_transposed(
-            m,
+            cpg,
             rows,
             k,
             block,
-            m,
-            false,
-            View { data: &grad_t[lo..], row: 1, col: g.cout },
+            cpg,
+            accumulate,
+            View { data: &grad_t[group * cpg..], row: 1, col: g.cout },
             View::transposed(&cols[group * rows * k..(group + 1) * rows * k], k),
         );
-        for (co, dst) in out[(lo - first) * rows..(hi - first) * rows].chunks_mut(rows).enumerate() {
+    }
+}
+
+/// The weight gradient `[cout, rows]` out of `weight_product`'s per-group transposes.
+fn untranspose(g: &ConvGeometry, transposed: &[f32]) -> Vec<f32> {
+    let (rows, cpg) = (g.rows(), g.cout_per_group());
+    let mut dw = vec![0.0; g.weight_len()];
+    for (block, out) in transposed.chunks(cpg * rows).zip(dw.chunks_mut(cpg * rows)) {
+        for (co, dst) in out.chunks_mut(rows).enumerate() {
             for (r, v) in dst.iter_mut().enumerate() {
-                *v = block[r * m + co];
+                *v = block[r * cpg + co];
             }
         }
     }
+    dw
 }
 
 /// Calls `f(ky, kx, oy, x0, x1)` for every tap and every output row it reaches, with the

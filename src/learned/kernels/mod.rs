@@ -9,4 +9,4 @@ mod gemm;
 mod ops;
 
 pub use channel::Activation;
-pub use ops::conv_norm_act;
+pub use ops::{conv_norm_act, use_burns_own_ops};

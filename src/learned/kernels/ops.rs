@@ -5,6 +5,7 @@
 //! the other backends are untouched.
 
 use std::borrow::Cow;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
@@ -23,6 +24,14 @@ use super::channel::{self, Activation, Planes, Statistics};
 use super::conv::{self, ConvGeometry};
 
 type Ad = Autodiff<Flex, NoCheckpointing>;
+
+static BURNS_OWN_OPS: AtomicBool = AtomicBool::new(false);
+
+/// For benchmarks that time the kernels against burn's own ops in one process: while set,
+/// every layer runs burn's modules. A run never sets it (no cache key holds it).
+pub fn use_burns_own_ops(on: bool) {
+    BURNS_OWN_OPS.store(on, Ordering::Relaxed);
+}
 
 /// The tensor as an autodiff-over-flex f32 primitive, or `None` on any other backend.
 fn on_flex<const D: usize>(t: &Tensor<D>) -> Option<FloatTensor<Ad>> {
@@ -50,6 +59,9 @@ pub fn conv_norm_act(
     act: Option<Activation>,
     x: &Tensor<4>,
 ) -> Option<Tensor<4>> {
+    if BURNS_OWN_OPS.load(Ordering::Relaxed) {
+        return None;
+    }
     let act = act?;
     let bn_training = bn.is_none_or(|bn| bn.training.is_enabled());
     if !bn_training || (bn.is_none() && conv.bias.is_none()) {
