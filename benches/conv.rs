@@ -47,7 +47,15 @@ fn vgg16(width: f64, side: usize) -> Vec<Layer> {
     for (c, n) in [(64, 2), (128, 2), (256, 3), (512, 3), (512, 3)] {
         let c = scaled(c, width);
         for _ in 0..n {
-            layers.push(Layer { cin, cout: c, k: 3, stride: 1, side, count: 1, bn: false });
+            layers.push(Layer {
+                cin,
+                cout: c,
+                k: 3,
+                stride: 1,
+                side,
+                count: 1,
+                bn: false,
+            });
             cin = c;
         }
         side /= 2;
@@ -57,13 +65,29 @@ fn vgg16(width: f64, side: usize) -> Vec<Layer> {
 
 fn resnet50(width: f64, side: usize) -> Vec<Layer> {
     let stem = scaled(64, width);
-    let mut layers = vec![Layer { cin: 3, cout: stem, k: 7, stride: 2, side, count: 1, bn: true }];
+    let mut layers = vec![Layer {
+        cin: 3,
+        cout: stem,
+        k: 7,
+        stride: 2,
+        side,
+        count: 1,
+        bn: true,
+    }];
     let (mut cin, mut side) = (stem, side / 4);
     for (stage, n) in [3, 4, 6, 3].into_iter().enumerate() {
         let c = scaled(64 << stage, width);
         let s = if stage > 0 { 2 } else { 1 };
         let after = side / s;
-        let conv = |cin, cout, k, stride, side, count| Layer { cin, cout, k, stride, side, count, bn: true };
+        let conv = |cin, cout, k, stride, side, count| Layer {
+            cin,
+            cout,
+            k,
+            stride,
+            side,
+            count,
+            bn: true,
+        };
         layers.push(conv(cin, c, 1, 1, side, 1));
         layers.push(conv(c, c, 3, s, side, 1));
         layers.push(conv(c, 4 * c, 1, 1, after, 1));
@@ -97,7 +121,10 @@ fn time_ms<T>(reps: usize, mut f: impl FnMut() -> T) -> f64 {
 
 fn random(n: usize, seed: u32) -> Vec<f32> {
     (0..n)
-        .map(|i| ((i as u32).wrapping_mul(2654435761).wrapping_add(seed) >> 8) as f32 / (1 << 24) as f32 - 0.5)
+        .map(|i| {
+            ((i as u32).wrapping_mul(2654435761).wrapping_add(seed) >> 8) as f32 / (1 << 24) as f32
+                - 0.5
+        })
         .collect()
 }
 
@@ -116,8 +143,16 @@ fn measure(l: Layer, batch: usize, reps: usize) -> ([f64; 4], [f64; 4]) {
         [1, 1],
         1,
     );
-    let (x, w, dy) = (random(g.input_len(), 1), random(g.weight_len(), 2), random(g.output_len(), 3));
-    let planes = Planes { batch, channels: l.cout, plane: g.output[0] * g.output[1] };
+    let (x, w, dy) = (
+        random(g.input_len(), 1),
+        random(g.weight_len(), 2),
+        random(g.output_len(), 3),
+    );
+    let planes = Planes {
+        batch,
+        channels: l.cout,
+        plane: g.output[0] * g.output[1],
+    };
     let (gamma, beta) = (vec![1.0; l.cout], vec![0.0; l.cout]);
     let ours = [
         time_ms(reps, || conv::forward(&g, &x, &w)),
@@ -125,8 +160,19 @@ fn measure(l: Layer, batch: usize, reps: usize) -> ([f64; 4], [f64; 4]) {
         time_ms(reps, || conv::weight_grad(&g, &x, &dy)),
         time_ms(reps, || {
             if l.bn {
-                let (_, stats) = channel::batch_norm_forward(planes, &dy, &gamma, &beta, 1e-5, Activation::Relu);
-                channel::batch_norm_backward(planes, &dy, &gamma, &beta, &stats, 1e-5, Activation::Relu, &dy).0
+                let (_, stats) =
+                    channel::batch_norm_forward(planes, &dy, &gamma, &beta, 1e-5, Activation::Relu);
+                channel::batch_norm_backward(
+                    planes,
+                    &dy,
+                    &gamma,
+                    &beta,
+                    &stats,
+                    1e-5,
+                    Activation::Relu,
+                    &dy,
+                )
+                .0
             } else {
                 let _ = channel::bias_forward(planes, &dy, &beta, Activation::Relu);
                 channel::bias_backward(planes, &dy, &beta, Activation::Relu, &dy).0
@@ -139,14 +185,27 @@ fn measure(l: Layer, batch: usize, reps: usize) -> ([f64; 4], [f64; 4]) {
     let options = || ConvOptions::new([l.stride; 2], [p; 2], [1, 1], 1);
     let (gs, bs) = (flex(&gamma, vec![l.cout]), flex(&beta, vec![l.cout]));
     let burn = [
-        time_ms(reps, || Flex::conv2d(xs.clone(), ws.clone(), None, options())),
-        time_ms(reps, || Flex::conv2d_x_backward(xs.clone(), ws.clone(), dys.clone(), options())),
-        time_ms(reps, || Flex::conv2d_weight_backward(xs.clone(), ws.clone(), dys.clone(), options())),
+        time_ms(reps, || {
+            Flex::conv2d(xs.clone(), ws.clone(), None, options())
+        }),
+        time_ms(reps, || {
+            Flex::conv2d_x_backward(xs.clone(), ws.clone(), dys.clone(), options())
+        }),
+        time_ms(reps, || {
+            Flex::conv2d_weight_backward(xs.clone(), ws.clone(), dys.clone(), options())
+        }),
         if l.bn {
             time_ms(reps, || {
                 let t = Flex::batch_norm_train(dys.clone(), gs.clone(), bs.clone(), 1e-5);
-                Flex::batch_norm_train_backward(dys.clone(), gs.clone(), t.mean, t.variance, 1e-5, dys.clone())
-                    .x_grad
+                Flex::batch_norm_train_backward(
+                    dys.clone(),
+                    gs.clone(),
+                    t.mean,
+                    t.variance,
+                    1e-5,
+                    dys.clone(),
+                )
+                .x_grad
             })
         } else {
             0.0
@@ -164,12 +223,30 @@ fn main() {
         "conv bench: width {width}, {side}x{side}, batch {batch}, {} threads, median of {reps}; ms per layer (times its count)",
         rayon::current_num_threads()
     );
-    println!("columns: forward, input gradient, weight gradient, batch norm or bias with ReLU (forward + backward)");
-    for (name, layers) in [("vgg16", vgg16(width, side)), ("resnet50", resnet50(width, side))] {
+    println!(
+        "columns: forward, input gradient, weight gradient, batch norm or bias with ReLU (forward + backward)"
+    );
+    for (name, layers) in [
+        ("vgg16", vgg16(width, side)),
+        ("resnet50", resnet50(width, side)),
+    ] {
         println!("\n{name}");
         println!(
             "{:>5} {:>5} {:>2} {:>2} {:>4} {:>3} | {:>7} {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7} {:>7}",
-            "cin", "cout", "k", "s", "side", "n", "fwd", "dx", "dw", "norm", "burn fwd", "dx", "dw", "norm"
+            "cin",
+            "cout",
+            "k",
+            "s",
+            "side",
+            "n",
+            "fwd",
+            "dx",
+            "dw",
+            "norm",
+            "burn fwd",
+            "dx",
+            "dw",
+            "norm"
         );
         let (mut ours_total, mut burn_total) = ([0.0; 4], [0.0; 4]);
         for l in layers.into_iter().filter(|l| l.count > 0) {
@@ -182,7 +259,14 @@ fn main() {
             let f = |v: [f64; 4]| v.map(|t| format!("{:>7.2}", n * t)).join(" ");
             println!(
                 "{:>5} {:>5} {:>2} {:>2} {:>4} {:>3} | {} | {}",
-                l.cin, l.cout, l.k, l.stride, l.side, l.count, f(ours), f(burn)
+                l.cin,
+                l.cout,
+                l.k,
+                l.stride,
+                l.side,
+                l.count,
+                f(ours),
+                f(burn)
             );
         }
         let f = |v: [f64; 4]| v.map(|t| format!("{t:>7.1}")).join(" ");

@@ -90,7 +90,13 @@ fn main() {
     );
     println!(
         "{:<16} {:>10} {:>10} {:>10} {:>12} {:>12} {:>14}",
-        "backbone", "MFLOP/img", "train/s", "infer/s", "train GF/s", "infer GF/s", "burn ops train/s"
+        "backbone",
+        "MFLOP/img",
+        "train/s",
+        "infer/s",
+        "train GF/s",
+        "infer GF/s",
+        "burn ops train/s"
     );
     // LEARNED_BENCH_ONLY=vgg16 (a backbone name) times that one alone, e.g. under a profiler.
     let only = std::env::var("LEARNED_BENCH_ONLY").ok();
@@ -175,7 +181,12 @@ fn side_by_side(base: &LearnedConfig, data: &[(PathBuf, Target)]) {
         t.elapsed().as_secs_f64()
     };
     let pools: Vec<rayon::ThreadPool> = (0..2)
-        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap())
+        .map(|_| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap()
+        })
         .collect();
     let (mut after, mut shared, mut own) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..3 {
@@ -200,7 +211,17 @@ fn side_by_side(base: &LearnedConfig, data: &[(PathBuf, Target)]) {
         v[v.len() / 2]
     };
     println!("\ntwo trainings (vgg16, resnet18), seconds, median of 3:");
-    println!("one after the other, {} threads each   {:>7.2}", rayon::current_num_threads(), median(after));
-    println!("side by side, sharing the pool         {:>7.2}", median(shared));
-    println!("side by side, one thread each          {:>7.2}", median(own));
+    println!(
+        "one after the other, {} threads each   {:>7.2}",
+        rayon::current_num_threads(),
+        median(after)
+    );
+    println!(
+        "side by side, sharing the pool         {:>7.2}",
+        median(shared)
+    );
+    println!(
+        "side by side, one thread each          {:>7.2}",
+        median(own)
+    );
 }

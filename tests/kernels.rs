@@ -22,6 +22,7 @@ struct Case {
     side: [usize; 2],
 }
 
+#[rustfmt::skip]
 const CASES: &[Case] = &[
     Case { name: "3x3", batch: 3, cin: 4, cout: 6, k: 3, stride: 1, groups: 1, side: [8, 8] },
     Case { name: "3x3 stride 2, odd sizes", batch: 2, cin: 3, cout: 5, k: 3, stride: 2, groups: 1, side: [9, 7] },
@@ -75,7 +76,10 @@ fn assert_close(what: &str, ours: Vec<f32>, reference: Vec<f32>) {
 
 fn running(layer: &ConvBn) -> (Vec<f32>, Vec<f32>) {
     let bn = layer.bn.as_ref().unwrap();
-    (values(bn.running_mean.value_sync()), values(bn.running_var.value_sync()))
+    (
+        values(bn.running_mean.value_sync()),
+        values(bn.running_var.value_sync()),
+    )
 }
 
 fn check(case: &Case, bn: bool, act: Act) {
@@ -98,24 +102,47 @@ fn check(case: &Case, bn: bool, act: Act) {
     let reference = burn_path(&layer, x.clone());
     let after_reference = bn.then(|| running(&layer));
     assert_eq!(ours.dims(), reference.dims(), "{what}: output shape");
-    assert_close(&format!("{what}: output"), values(ours.clone()), values(reference.clone()));
+    assert_close(
+        &format!("{what}: output"),
+        values(ours.clone()),
+        values(reference.clone()),
+    );
 
     // Each path moved the running statistics by momentum 0.1 toward its batch statistics.
     if let (Some(b), Some(o), Some(r)) = (before, after_ours, after_reference) {
         let batch = |from: &[f32], to: &[f32]| -> Vec<f32> {
-            from.iter().zip(to).map(|(f, t)| (t - 0.9 * f) / 0.1).collect()
+            from.iter()
+                .zip(to)
+                .map(|(f, t)| (t - 0.9 * f) / 0.1)
+                .collect()
         };
-        assert_close(&format!("{what}: batch mean"), batch(&b.0, &o.0), batch(&o.0, &r.0));
-        assert_close(&format!("{what}: batch variance"), batch(&b.1, &o.1), batch(&o.1, &r.1));
+        assert_close(
+            &format!("{what}: batch mean"),
+            batch(&b.0, &o.0),
+            batch(&o.0, &r.0),
+        );
+        assert_close(
+            &format!("{what}: batch variance"),
+            batch(&b.1, &o.1),
+            batch(&o.1, &r.1),
+        );
     }
 
     let upstream = Tensor::<4>::random(ours.dims(), Distribution::Normal(0.0, 1.0), &device);
     let g_ours = (ours * upstream.clone()).sum().backward();
     let g_ref = (reference * upstream).sum().backward();
     let grad = |t: &Tensor<4>, g| values(t.grad(g).unwrap());
-    assert_close(&format!("{what}: input gradient"), grad(&x, &g_ours), grad(&x, &g_ref));
+    assert_close(
+        &format!("{what}: input gradient"),
+        grad(&x, &g_ours),
+        grad(&x, &g_ref),
+    );
     let w = layer.conv.weight.val();
-    assert_close(&format!("{what}: weight gradient"), grad(&w, &g_ours), grad(&w, &g_ref));
+    assert_close(
+        &format!("{what}: weight gradient"),
+        grad(&w, &g_ours),
+        grad(&w, &g_ref),
+    );
     let vectors: Vec<(&str, Tensor<1>)> = match &layer.bn {
         Some(bn) => vec![("gamma", bn.gamma.val()), ("beta", bn.beta.val())],
         None => vec![("bias", layer.conv.bias.as_ref().unwrap().val())],
@@ -156,8 +183,15 @@ fn the_kernels_give_the_same_bits_run_to_run_and_on_one_or_two_threads() {
         let first = run_once(&layer, &x);
         assert_eq!(first, run_once(&layer, &x), "side {side}: run to run");
         for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            assert_eq!(first, pool.install(|| run_once(&layer, &x)), "side {side}: {threads} threads");
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            assert_eq!(
+                first,
+                pool.install(|| run_once(&layer, &x)),
+                "side {side}: {threads} threads"
+            );
         }
     }
 }
@@ -168,5 +202,8 @@ fn off_flex_or_without_autodiff_the_layer_runs_burns_modules() {
     let device = Device::flex();
     let layer = ConvSpec::new(3, 4, 3).init(&device);
     let x = Tensor::<4>::random([2, 3, 6, 6], Distribution::Normal(0.0, 1.0), &device);
-    assert_eq!(values(layer.forward(x.clone())), values(burn_path(&layer, x)));
+    assert_eq!(
+        values(layer.forward(x.clone())),
+        values(burn_path(&layer, x))
+    );
 }

@@ -734,7 +734,9 @@ fn the_flex_kernels_train_to_the_loss_burns_own_ops_reach() {
         (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
     };
     let noise = spread(&flex).max(spread(&burn));
-    eprintln!("final losses: flex {flex:?}, burn's ops on ndarray {burn:?}; seed spread {noise:.4}");
+    eprintln!(
+        "final losses: flex {flex:?}, burn's ops on ndarray {burn:?}; seed spread {noise:.4}"
+    );
     assert!(
         (mean(&flex) - mean(&burn)).abs() <= 3.0 * noise,
         "flex {flex:?} against burn's ops {burn:?}"

@@ -180,14 +180,15 @@ impl ConvBn {
     /// On flex with autodiff (training), the project's own kernels; burn's modules elsewhere.
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
         let act = Act::from_code(self.act);
-        let y = conv_norm_act(&self.conv, self.bn.as_ref(), act.kernel(), &x).unwrap_or_else(|| {
-            let y = self.conv.forward(x);
-            let y = match &self.bn {
-                Some(bn) => bn.forward(y),
-                None => y,
-            };
-            act.apply(y)
-        });
+        let y =
+            conv_norm_act(&self.conv, self.bn.as_ref(), act.kernel(), &x).unwrap_or_else(|| {
+                let y = self.conv.forward(x);
+                let y = match &self.bn {
+                    Some(bn) => bn.forward(y),
+                    None => y,
+                };
+                act.apply(y)
+            });
         let [b, cout, h, w] = y.dims();
         let [_, cin_g, kh, kw] = self.conv.weight.dims();
         add_flops(2 * (b * cout * h * w * cin_g * kh * kw) as u64);

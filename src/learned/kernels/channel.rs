@@ -114,12 +114,19 @@ fn gate(act: Activation, grad: &mut [f32], x: &[f32], a: f32, b: f32) {
             let z = a * v + b;
             *g = if z > 0.0 && z < 6.0 { *g } else { 0.0 }
         }),
-        Activation::Leaky(s) => pairs.for_each(|(g, &v)| *g *= if a * v + b >= 0.0 { 1.0 } else { s }),
+        Activation::Leaky(s) => {
+            pairs.for_each(|(g, &v)| *g *= if a * v + b >= 0.0 { 1.0 } else { s })
+        }
     }
 }
 
 /// The scale and shift that batch norm with these statistics applies, and 1 / std.
-fn normalizing(stats: &Statistics, gamma: &[f32], beta: &[f32], epsilon: f64) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+fn normalizing(
+    stats: &Statistics,
+    gamma: &[f32],
+    beta: &[f32],
+    epsilon: f64,
+) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
     let inv_std: Vec<f32> = stats
         .variance
         .iter()
@@ -157,7 +164,9 @@ pub fn batch_norm_forward(
     let stats = Statistics { mean, variance };
     let (_, scale, shift) = normalizing(&stats, gamma, beta, epsilon);
     let mut y = vec![0.0; p.len()];
-    each_plane(p, &mut y, x, |c, out, src| affine(act, out, src, scale[c], shift[c]));
+    each_plane(p, &mut y, x, |c, out, src| {
+        affine(act, out, src, scale[c], shift[c])
+    });
     (y, stats)
 }
 
@@ -177,9 +186,14 @@ pub fn batch_norm_backward(
     let (inv_std, scale, shift) = normalizing(stats, gamma, beta, epsilon);
     // g = dy * act'(z), the gradient at the normalized and shifted value.
     let mut dx = dy.to_vec();
-    each_plane(p, &mut dx, x, |c, g, src| gate(act, g, src, scale[c], shift[c]));
+    each_plane(p, &mut dx, x, |c, g, src| {
+        gate(act, g, src, scale[c], shift[c])
+    });
     let mean = &stats.mean;
-    let dbeta: Vec<f32> = channel_sums(p, &dx, x, |_, g, _| g).iter().map(|&s| s as f32).collect();
+    let dbeta: Vec<f32> = channel_sums(p, &dx, x, |_, g, _| g)
+        .iter()
+        .map(|&s| s as f32)
+        .collect();
     let dgamma: Vec<f32> = channel_sums(p, &dx, x, |c, g, v| g * (v - mean[c]) * inv_std[c])
         .iter()
         .map(|&s| s as f32)
@@ -198,7 +212,9 @@ pub fn batch_norm_backward(
 pub fn bias_forward(p: Planes, x: &[f32], bias: &[f32], act: Activation) -> Vec<f32> {
     assert_eq!(x.len(), p.len());
     let mut y = vec![0.0; p.len()];
-    each_plane(p, &mut y, x, |c, out, src| affine(act, out, src, 1.0, bias[c]));
+    each_plane(p, &mut y, x, |c, out, src| {
+        affine(act, out, src, 1.0, bias[c])
+    });
     y
 }
 
@@ -213,6 +229,9 @@ pub fn bias_backward(
     assert_eq!((x.len(), dy.len()), (p.len(), p.len()));
     let mut dx = dy.to_vec();
     each_plane(p, &mut dx, x, |c, g, src| gate(act, g, src, 1.0, bias[c]));
-    let dbias = channel_sums(p, &dx, &dx, |_, g, _| g).iter().map(|&s| s as f32).collect();
+    let dbias = channel_sums(p, &dx, &dx, |_, g, _| g)
+        .iter()
+        .map(|&s| s as f32)
+        .collect();
     (dx, dbias)
 }

@@ -229,25 +229,59 @@ pub fn forward(g: &ConvGeometry, x: &[f32], w: &[f32]) -> Vec<f32> {
         forward_batched(g, x, w, &mut y);
         return y;
     }
-    let (rows, plane, cpg, cin_g, ow) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group(), g.output[1]);
+    let (rows, plane, cpg, cin_g, ow) = (
+        g.rows(),
+        g.plane_out(),
+        g.cout_per_group(),
+        g.cin_per_group(),
+        g.output[1],
+    );
     let tiles = g.tiles(rows);
     y.par_chunks_mut(g.cout * plane)
         .zip(x.par_chunks(g.cin * g.plane_in()))
         .for_each(|(out, image)| {
-            let mut cols = vec![0.0; if g.pointwise() { 0 } else { rows * tiles[0].len() * ow }];
+            let mut cols = vec![
+                0.0;
+                if g.pointwise() {
+                    0
+                } else {
+                    rows * tiles[0].len() * ow
+                }
+            ];
             for group in 0..g.groups {
                 let weights = View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
                 let out = &mut out[group * cpg * plane..(group + 1) * cpg * plane];
                 if g.pointwise() {
-                    let b = View::rows(&image[group * cin_g * plane..(group + 1) * cin_g * plane], plane);
+                    let b = View::rows(
+                        &image[group * cin_g * plane..(group + 1) * cin_g * plane],
+                        plane,
+                    );
                     matmul(cpg, plane, rows, out, plane, false, weights, b);
                     continue;
                 }
                 for tile in &tiles {
                     let n = tile.len() * ow;
-                    im2col(g, image, group * cin_g, cin_g, tile.clone(), &mut cols, n, 0);
+                    im2col(
+                        g,
+                        image,
+                        group * cin_g,
+                        cin_g,
+                        tile.clone(),
+                        &mut cols,
+                        n,
+                        0,
+                    );
                     let dst = &mut out[tile.start * ow..];
-                    matmul(cpg, n, rows, dst, plane, false, weights, View::rows(&cols[..rows * n], n));
+                    matmul(
+                        cpg,
+                        n,
+                        rows,
+                        dst,
+                        plane,
+                        false,
+                        weights,
+                        View::rows(&cols[..rows * n], n),
+                    );
                 }
             }
         });
@@ -266,24 +300,50 @@ pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
         input_grad_batched(g, w, dy, &mut dx);
         return dx;
     }
-    let (rows, plane, cpg, cin_g, ow) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group(), g.output[1]);
+    let (rows, plane, cpg, cin_g, ow) = (
+        g.rows(),
+        g.plane_out(),
+        g.cout_per_group(),
+        g.cin_per_group(),
+        g.output[1],
+    );
     let tiles = g.tiles(rows);
     dx.par_chunks_mut(g.cin * g.plane_in())
         .zip(dy.par_chunks(g.cout * plane))
         .for_each(|(image, grad)| {
-            let mut cols = vec![0.0; if g.pointwise() { 0 } else { rows * tiles[0].len() * ow }];
+            let mut cols = vec![
+                0.0;
+                if g.pointwise() {
+                    0
+                } else {
+                    rows * tiles[0].len() * ow
+                }
+            ];
             for group in 0..g.groups {
                 // W_g^T [rows, cout_g] x dY_g [cout_g, columns].
                 let wt = View::transposed(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
                 let grad = &grad[group * cpg * plane..(group + 1) * cpg * plane];
                 if g.pointwise() {
                     let dst = &mut image[group * cin_g * plane..(group + 1) * cin_g * plane];
-                    matmul(rows, plane, cpg, dst, plane, false, wt, View::rows(grad, plane));
+                    matmul(
+                        rows,
+                        plane,
+                        cpg,
+                        dst,
+                        plane,
+                        false,
+                        wt,
+                        View::rows(grad, plane),
+                    );
                     continue;
                 }
                 for tile in &tiles {
                     let n = tile.len() * ow;
-                    let dyg = View { data: &grad[tile.start * ow..], row: plane, col: 1 };
+                    let dyg = View {
+                        data: &grad[tile.start * ow..],
+                        row: plane,
+                        col: 1,
+                    };
                     matmul(rows, n, cpg, &mut cols, n, false, wt, dyg);
                     col2im(g, &cols, n, 0, group * cin_g, cin_g, tile.clone(), image);
                 }
@@ -293,12 +353,23 @@ pub fn input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32]) -> Vec<f32> {
 }
 
 /// `work` on each chunk of images, the chunks in parallel.
-fn chunked<T: Send>(g: &ConvGeometry, work: impl Fn(Range<usize>) -> T + Sync) -> Vec<(Range<usize>, T)> {
-    g.chunks().into_par_iter().map(|c| (c.clone(), work(c))).collect()
+fn chunked<T: Send>(
+    g: &ConvGeometry,
+    work: impl Fn(Range<usize>) -> T + Sync,
+) -> Vec<(Range<usize>, T)> {
+    g.chunks()
+        .into_par_iter()
+        .map(|c| (c.clone(), work(c)))
+        .collect()
 }
 
 fn forward_batched(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
-    let (rows, plane, cpg, cin_g) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group());
+    let (rows, plane, cpg, cin_g) = (
+        g.rows(),
+        g.plane_out(),
+        g.cout_per_group(),
+        g.cin_per_group(),
+    );
     let image_in = g.cin * g.plane_in();
     let outputs = chunked(g, |images| {
         let k = images.len() * plane;
@@ -308,7 +379,16 @@ fn forward_batched(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
         for group in 0..g.groups {
             for (j, n) in images.clone().enumerate() {
                 let image = &x[n * image_in..(n + 1) * image_in];
-                im2col(g, image, group * cin_g, cin_g, 0..g.output[0], &mut cols, k, j * plane);
+                im2col(
+                    g,
+                    image,
+                    group * cin_g,
+                    cin_g,
+                    0..g.output[0],
+                    &mut cols,
+                    k,
+                    j * plane,
+                );
             }
             let weights = View::rows(&w[group * cpg * rows..(group + 1) * cpg * rows], rows);
             let dst = &mut out[group * cpg * k..(group + 1) * cpg * k];
@@ -320,7 +400,10 @@ fn forward_batched(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
     for (images, out) in outputs {
         let k = images.len() * plane;
         for (j, n) in images.enumerate() {
-            for (c, dst) in y[n * image_out..(n + 1) * image_out].chunks_mut(plane).enumerate() {
+            for (c, dst) in y[n * image_out..(n + 1) * image_out]
+                .chunks_mut(plane)
+                .enumerate()
+            {
                 dst.copy_from_slice(&out[c * k + j * plane..][..plane]);
             }
         }
@@ -328,7 +411,12 @@ fn forward_batched(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
 }
 
 fn input_grad_batched(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
-    let (rows, plane, cpg, cin_g) = (g.rows(), g.plane_out(), g.cout_per_group(), g.cin_per_group());
+    let (rows, plane, cpg, cin_g) = (
+        g.rows(),
+        g.plane_out(),
+        g.cout_per_group(),
+        g.cin_per_group(),
+    );
     let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
     let images_grads = chunked(g, |images| {
         let k = images.len() * plane;
@@ -336,7 +424,8 @@ fn input_grad_batched(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
         let mut grad = vec![0.0; g.cout * k];
         for (j, n) in images.clone().enumerate() {
             for (c, row) in grad.chunks_mut(k).enumerate() {
-                row[j * plane..(j + 1) * plane].copy_from_slice(&dy[n * image_out + c * plane..][..plane]);
+                row[j * plane..(j + 1) * plane]
+                    .copy_from_slice(&dy[n * image_out + c * plane..][..plane]);
             }
         }
         let mut grads = vec![0.0; images.len() * image_in];
@@ -347,7 +436,16 @@ fn input_grad_batched(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
             let dyg = View::rows(&grad[group * cpg * k..(group + 1) * cpg * k], k);
             matmul(rows, k, cpg, &mut cols, k, false, wt, dyg);
             for (j, image) in grads.chunks_mut(image_in).enumerate() {
-                col2im(g, &cols, k, j * plane, group * cin_g, cin_g, 0..g.output[0], image);
+                col2im(
+                    g,
+                    &cols,
+                    k,
+                    j * plane,
+                    group * cin_g,
+                    cin_g,
+                    0..g.output[0],
+                    image,
+                );
             }
         }
         grads
@@ -371,10 +469,11 @@ pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
         .chunks()
         .into_par_iter()
         .map(|images| {
+            let whole = std::iter::once(0..g.output[0]).collect();
             let tiles = if images.len() == 1 {
                 g.tiles(g.cin * g.taps())
             } else {
-                vec![0..g.output[0]]
+                whole
             };
             // Per group, element (co, r) at r * cout_g + co: see `weight_product`.
             let mut transposed = vec![0.0; g.weight_len()];
@@ -395,7 +494,13 @@ pub fn weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
 
 /// Some images' output rows `out_rows` as the column matrix `[cin * taps, k]` and the output
 /// gradient transposed, `[k, cout]`, `k` = images times the rows' output positions.
-fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: Range<usize>, out_rows: Range<usize>) -> (Vec<f32>, Vec<f32>) {
+fn gather(
+    g: &ConvGeometry,
+    x: &[f32],
+    dy: &[f32],
+    images: Range<usize>,
+    out_rows: Range<usize>,
+) -> (Vec<f32>, Vec<f32>) {
     let (plane, ow) = (g.plane_out(), g.output[1]);
     let (image_in, image_out) = (g.cin * g.plane_in(), g.cout * plane);
     let span = out_rows.len() * ow;
@@ -422,7 +527,13 @@ fn gather(g: &ConvGeometry, x: &[f32], dy: &[f32], images: Range<usize>, out_row
 /// Per group, dY_g `[cout_g, k]` times cols_g^T `[k, cin / groups * taps]`, written (or added,
 /// with `accumulate`) transposed: `gemm` then reads both operands along their contiguous
 /// side (see `gemm::matmul`).
-fn weight_product(g: &ConvGeometry, cols: &[f32], grad_t: &[f32], transposed: &mut [f32], accumulate: bool) {
+fn weight_product(
+    g: &ConvGeometry,
+    cols: &[f32],
+    grad_t: &[f32],
+    transposed: &mut [f32],
+    accumulate: bool,
+) {
     let (rows, cpg) = (g.rows(), g.cout_per_group());
     let k = grad_t.len() / g.cout;
     for (group, block) in transposed.chunks_mut(cpg * rows).enumerate() {
@@ -433,7 +544,11 @@ fn weight_product(g: &ConvGeometry, cols: &[f32], grad_t: &[f32], transposed: &m
             block,
             cpg,
             accumulate,
-            View { data: &grad_t[group * cpg..], row: 1, col: g.cout },
+            View {
+                data: &grad_t[group * cpg..],
+                row: 1,
+                col: g.cout,
+            },
             View::transposed(&cols[group * rows * k..(group + 1) * rows * k], k),
         );
     }
@@ -468,7 +583,13 @@ fn each_tap(g: &ConvGeometry, mut f: impl FnMut(usize, usize, usize, usize, usiz
 }
 
 fn depthwise_forward(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
-    let (pin, pout, ow, iw, taps) = (g.plane_in(), g.plane_out(), g.output[1], g.input[1], g.taps());
+    let (pin, pout, ow, iw, taps) = (
+        g.plane_in(),
+        g.plane_out(),
+        g.output[1],
+        g.input[1],
+        g.taps(),
+    );
     y.par_chunks_mut(pout).enumerate().for_each(|(i, out)| {
         let c = i % g.cout;
         let src = &x[i * pin..(i + 1) * pin];
@@ -484,7 +605,13 @@ fn depthwise_forward(g: &ConvGeometry, x: &[f32], w: &[f32], y: &mut [f32]) {
 }
 
 fn depthwise_input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32]) {
-    let (pin, pout, ow, iw, taps) = (g.plane_in(), g.plane_out(), g.output[1], g.input[1], g.taps());
+    let (pin, pout, ow, iw, taps) = (
+        g.plane_in(),
+        g.plane_out(),
+        g.output[1],
+        g.input[1],
+        g.taps(),
+    );
     dx.par_chunks_mut(pin).enumerate().for_each(|(i, image)| {
         let c = i % g.cin;
         let grad = &dy[i * pout..(i + 1) * pout];
@@ -500,7 +627,13 @@ fn depthwise_input_grad(g: &ConvGeometry, w: &[f32], dy: &[f32], dx: &mut [f32])
 }
 
 fn depthwise_weight_grad(g: &ConvGeometry, x: &[f32], dy: &[f32]) -> Vec<f32> {
-    let (pin, pout, ow, iw, taps) = (g.plane_in(), g.plane_out(), g.output[1], g.input[1], g.taps());
+    let (pin, pout, ow, iw, taps) = (
+        g.plane_in(),
+        g.plane_out(),
+        g.output[1],
+        g.input[1],
+        g.taps(),
+    );
     let mut dw = vec![0.0; g.weight_len()];
     dw.par_chunks_mut(taps).enumerate().for_each(|(c, kernel)| {
         for n in 0..g.batch {

@@ -12,11 +12,19 @@ pub struct View<'a> {
 impl<'a> View<'a> {
     /// A row-major matrix with `cols` columns.
     pub fn rows(data: &'a [f32], cols: usize) -> Self {
-        View { data, row: cols, col: 1 }
+        View {
+            data,
+            row: cols,
+            col: 1,
+        }
     }
     /// The transpose of a row-major matrix with `cols` columns.
     pub fn transposed(data: &'a [f32], cols: usize) -> Self {
-        View { data, row: 1, col: cols }
+        View {
+            data,
+            row: 1,
+            col: cols,
+        }
     }
     fn reaches(&self, rows: usize, cols: usize) -> bool {
         rows == 0 || cols == 0 || (rows - 1) * self.row + (cols - 1) * self.col < self.data.len()
@@ -73,9 +81,16 @@ fn product(
     if m == 0 || n == 0 {
         return;
     }
-    let out = View { data: dst, row: dst_row, col: dst_col };
+    let out = View {
+        data: dst,
+        row: dst_row,
+        col: dst_col,
+    };
     assert!(out.reaches(m, n), "gemm: destination too short");
-    assert!(a.reaches(m, k) && b.reaches(k, n), "gemm: operand too short");
+    assert!(
+        a.reaches(m, k) && b.reaches(k, n),
+        "gemm: operand too short"
+    );
     if k == 0 {
         if !accumulate {
             for i in 0..m {
@@ -122,14 +137,35 @@ mod tests {
         let a: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
         let bt: Vec<f32> = (0..n * k).map(|i| (i as f32 * 0.11).cos()).collect(); // [n, k]
         let mut dst = vec![1.0; m * n];
-        matmul(m, n, k, &mut dst, n, true, View::rows(&a, k), View::transposed(&bt, k));
+        matmul(
+            m,
+            n,
+            k,
+            &mut dst,
+            n,
+            true,
+            View::rows(&a, k),
+            View::transposed(&bt, k),
+        );
         let mut dst_t = vec![0.0; m * n];
-        matmul_transposed(m, n, k, &mut dst_t, m, false, View::rows(&a, k), View::transposed(&bt, k));
+        matmul_transposed(
+            m,
+            n,
+            k,
+            &mut dst_t,
+            m,
+            false,
+            View::rows(&a, k),
+            View::transposed(&bt, k),
+        );
         for i in 0..m {
             for j in 0..n {
                 let want = (0..k).map(|p| a[i * k + p] * bt[j * k + p]).sum::<f32>();
                 assert!((dst[i * n + j] - 1.0 - want).abs() < 1e-5, "({i}, {j})");
-                assert!((dst_t[j * m + i] - want).abs() < 1e-5, "transposed ({i}, {j})");
+                assert!(
+                    (dst_t[j * m + i] - want).abs() < 1e-5,
+                    "transposed ({i}, {j})"
+                );
             }
         }
     }

@@ -7,6 +7,7 @@
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use burn::backend::TensorMetadata;
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::NoCheckpointing;
 use burn::backend::autodiff::grads::Gradients;
@@ -15,9 +16,8 @@ use burn::backend::flex::FlexTensor;
 use burn::backend::tensor::FloatTensor;
 use burn::backend::{Autodiff, Flex};
 use burn::nn::BatchNorm;
-use burn::nn::conv::Conv2d;
-use burn::backend::TensorMetadata;
 use burn::nn::PaddingConfig2d;
+use burn::nn::conv::Conv2d;
 use burn::tensor::{DType, Shape, Tensor, TensorData};
 
 use super::channel::{self, Activation, Planes, Statistics};
@@ -252,10 +252,18 @@ impl Backward<Flex, 2> for BiasBackward {
     }
 }
 
-fn bias(x: FloatTensor<Ad>, b: FloatTensor<Ad>, act: Activation, planes: Planes) -> FloatTensor<Ad> {
+fn bias(
+    x: FloatTensor<Ad>,
+    b: FloatTensor<Ad>,
+    act: Activation,
+    planes: Planes,
+) -> FloatTensor<Ad> {
     let xv = x.primitive().clone();
     let bv = values(b.primitive()).into_owned();
-    let y = tensor(channel::bias_forward(planes, &values(&xv), &bv, act), xv.shape());
+    let y = tensor(
+        channel::bias_forward(planes, &values(&xv), &bv, act),
+        xv.shape(),
+    );
     match BiasBackward
         .prepare::<NoCheckpointing>([x.node(), b.node()])
         .compute_bound()
