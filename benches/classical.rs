@@ -1,16 +1,28 @@
-//! Classical pipeline throughput on the atrium's medium sequence: queries per second and
-//! the median milliseconds of each stage (extract, assign, retrieve, match, RANSAC, pose)
-//! per feature type, with SURF's native extraction time beside OpenCV's ORB and SIFT on the
-//! same images. `cargo bench --bench classical`. Uses the `cache/` of the working directory
-//! (set LOCBENCH_CACHE to move it); the first run renders the data and extracts features.
+//! Where the classical pipeline's time goes on the atrium's medium sequence (issue 34), per
+//! feature type:
+//! - per query: queries per second and the median milliseconds of each stage (extract,
+//!   assign, retrieve, match, RANSAC, pose), SURF's native extraction beside OpenCV's ORB
+//!   and SIFT on the same images;
+//! - the pose step split by method;
+//! - the database side, each part timed here without the cache: the training images'
+//!   features (the sum of one core's milliseconds per image, as extracted), the k-means
+//!   vocabulary, the histograms, the triangulated map and the depth map.
+//!
+//! `cargo bench --bench classical` (CLASSICAL_BENCH_FEATURES=orb,sift picks feature types).
+//! Uses the `cache/` of the working directory (set LOCBENCH_CACHE to move it); the first
+//! run renders the data, extracts the features and runs every query once to fill the cache.
 
 use std::time::Instant;
 
 use locbench::cache::Cache;
+use locbench::classical::features::Features;
+use locbench::classical::map;
 use locbench::classical::pipeline::{self, ClassicalConfig};
+use locbench::classical::vocabulary::Vocabulary;
 use locbench::run::prepare::prepare;
 use locbench::stats::median;
 use locbench::suite::Suite;
+use rayon::prelude::*;
 
 const SUITE: &str = r#"
 name = "bench-classical"
@@ -29,7 +41,13 @@ fn main() -> anyhow::Result<()> {
     let suite = Suite::parse(SUITE, std::path::Path::new("benches/classical.rs"))?;
     let cache = Cache::from_env();
     let data = prepare(&suite, &cache, false)?;
-    let config: ClassicalConfig = suite.classical.clone().unwrap_or_default();
+    let mut config: ClassicalConfig = suite.classical.clone().unwrap_or_default();
+    if let Ok(names) = std::env::var("CLASSICAL_BENCH_FEATURES") {
+        let wanted: Vec<&str> = names.split(',').collect();
+        config
+            .features
+            .retain(|f| wanted.iter().any(|w| w.eq_ignore_ascii_case(f.name())));
+    }
     println!(
         "atrium medium sequence, {} x {}, database: Real",
         data.dataset.camera.width, data.dataset.camera.height
@@ -95,9 +113,92 @@ fn main() -> anyhow::Result<()> {
             stage(&|t| t.pose_ms),
             keypoints
         );
+        let per_method: Vec<String> = config
+            .methods
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let ms = run
+                    .queries
+                    .iter()
+                    .filter_map(|q| q.times.method_ms.get(i).copied())
+                    .collect::<Vec<_>>();
+                format!("{} {:.1}ms", m.name(), median(&ms).unwrap_or(f64::NAN))
+            })
+            .collect();
+        println!("{:<6} pose by method: {}", "", per_method.join(", "));
     }
     println!(
         "medians per query; queries/s excludes extraction (cached) and uses all cores; extract = one image on one core"
+    );
+    for &feature in &config.features {
+        database_side(&data.dataset, feature, &config, suite.seed, &cache)?;
+    }
+    Ok(())
+}
+
+fn seconds<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, f64)> {
+    let start = Instant::now();
+    let out = f()?;
+    Ok((out, start.elapsed().as_secs_f64()))
+}
+
+/// The database's parts for one feature type, each timed on all cores without the cache.
+fn database_side(
+    dataset: &locbench::data::Dataset,
+    feature: locbench::classical::config::FeatureKind,
+    config: &ClassicalConfig,
+    seed: u64,
+    cache: &Cache,
+) -> anyhow::Result<()> {
+    let (bank, _) = locbench::classical::extract::split_features(
+        dataset, "real", feature, config, cache, true,
+    )?;
+    let frames: Vec<_> = dataset.split("real").collect();
+    let refs: Vec<&Features> = bank.features.iter().collect();
+    let (vocabulary, kmeans) = seconds(|| {
+        Vocabulary::train(
+            &refs,
+            config.words,
+            config.vocabulary_samples,
+            config.kmeans_iterations,
+            seed,
+        )
+    })?;
+    let (_, histograms) = seconds(|| {
+        Ok(bank
+            .features
+            .par_iter()
+            .map(|f| vocabulary.histogram(&f.descriptors))
+            .collect::<Vec<_>>())
+    })?;
+    let build = |depth: bool| {
+        seconds(|| {
+            map::build(
+                dataset,
+                &frames,
+                &bank.features,
+                config.ratio,
+                &config.ransac,
+                &config.map,
+                depth,
+            )
+        })
+    };
+    let (triangulated, triangulate_s) = build(false)?;
+    let (depth_map, depth_s) = build(true)?;
+    println!(
+        "{} database, {} training images: features {:.1} s on one core ({:.0} ms each), k-means {:.2} s, histograms {:.3} s, triangulated map {:.2} s ({} points), depth map {:.2} s ({} points)",
+        feature.name(),
+        frames.len(),
+        bank.extract_ms.iter().sum::<f64>() / 1e3,
+        median(&bank.extract_ms).unwrap_or(f64::NAN),
+        kmeans,
+        histograms,
+        triangulate_s,
+        triangulated.len(),
+        depth_s,
+        depth_map.len()
     );
     Ok(())
 }

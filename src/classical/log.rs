@@ -1,6 +1,7 @@
 //! The per-query log a reviewer opens: one row per query and pose method, with the
 //! retrieved images and their similarity, matches and inliers per retrieved image, the
-//! estimate (empty when not localized), its errors, and the time of each stage.
+//! estimate (empty when not localized), its errors, and the time of each stage (the pose
+//! step's whole, and the row's own method).
 
 use std::path::Path;
 
@@ -42,6 +43,7 @@ fn write_rows(run: &ClassicalRun, tmp: &Path) -> Result<()> {
         "match_ms",
         "ransac_ms",
         "pose_ms",
+        "method_ms",
     ])?;
     let join = |v: Vec<String>| v.join(";");
     for q in &run.queries {
@@ -55,7 +57,7 @@ fn write_rows(run: &ClassicalRun, tmp: &Path) -> Result<()> {
         let matches = join(q.matches.iter().map(|m| m.to_string()).collect());
         let inliers = join(q.inliers.iter().map(|m| m.to_string()).collect());
         let t = &q.times;
-        for e in &q.estimates {
+        for (i, e) in q.estimates.iter().enumerate() {
             let mut row = vec![q.image.clone(), e.method.name().to_string()];
             row.push((e.pose.is_some() && !e.fallback).to_string());
             row.push(e.fallback.to_string());
@@ -83,6 +85,7 @@ fn write_rows(run: &ClassicalRun, tmp: &Path) -> Result<()> {
                     t.match_ms,
                     t.ransac_ms,
                     t.pose_ms,
+                    t.method_ms.get(i).copied().unwrap_or(f64::NAN),
                 ]
                 .map(|v| format!("{v:.2}")),
             );

@@ -24,7 +24,7 @@ use crate::io::{read_postcard, write_postcard};
 use crate::progress::progress_bar;
 
 /// Milliseconds per stage for one query.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct StageTimes {
     pub extract_ms: f64,
     pub assign_ms: f64,
@@ -32,6 +32,8 @@ pub struct StageTimes {
     pub match_ms: f64,
     pub ransac_ms: f64,
     pub pose_ms: f64,
+    /// The pose step split by method, in the order of the query's estimates.
+    pub method_ms: Vec<f64>,
 }
 
 /// One method's answer for a query.
@@ -317,6 +319,7 @@ fn localize(
     let top1 = retrieved.first().map(|(i, _)| db.frames[*i].pose);
     let mut estimates = Vec::new();
     for &method in &config.methods {
+        let started = Instant::now();
         let (pose, support) = match method {
             PoseMethod::Retrieval => (top1, retrieved.len().min(1)),
             PoseMethod::RetrievalWeighted => {
@@ -366,6 +369,7 @@ fn localize(
             },
         };
         estimates.push(estimate);
+        times.method_ms.push(ms_since(started));
     }
     times.pose_ms = ms_since(t);
     Ok(QueryRecord {
