@@ -1,7 +1,8 @@
-//! Per-channel affine and activation on contiguous f32 NCHW buffers, in one pass each way:
+//! Per-channel affine and activation on contiguous f32 NCHW buffers, as one op each way:
 //! batch norm in training mode (statistics of the batch) or a bias, followed by none, ReLU,
-//! ReLU6 or leaky ReLU. burn composes batch norm out of about ten passes forward and fifteen
-//! backward, and a leaky ReLU out of three recorded ops.
+//! ReLU6 or leaky ReLU, in three passes forward and three backward. burn composes batch norm
+//! out of about ten passes forward and fifteen backward, and a leaky ReLU out of three
+//! recorded ops.
 //!
 //! Sums run per channel in parallel, over the images in order, in f32 lanes then f64, so the
 //! figures do not depend on the thread count.

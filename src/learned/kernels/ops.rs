@@ -71,8 +71,13 @@ pub fn conv_norm_act(
     let PaddingConfig2d::Explicit(top, left, bottom, right) = conv.padding else {
         return None;
     };
+    // Every tensor converted before anything is computed, so that a `None` wastes nothing.
     let xp = on_flex(x)?;
     let wp = on_flex(&conv.weight.val())?;
+    let affine = match bn {
+        Some(bn) => (on_flex(&bn.gamma.val())?, Some(on_flex(&bn.beta.val())?)),
+        None => (on_flex(&conv.bias.as_ref()?.val())?, None),
+    };
     let geometry = ConvGeometry::new(
         x.dims(),
         conv.weight.dims(),
@@ -87,14 +92,13 @@ pub fn conv_norm_act(
         channels: geometry.cout,
         plane: geometry.output[0] * geometry.output[1],
     };
-    let out = match bn {
-        Some(bn) => {
-            let (gamma, beta) = (on_flex(&bn.gamma.val())?, on_flex(&bn.beta.val())?);
+    let out = match (bn, affine) {
+        (Some(bn), (gamma, Some(beta))) => {
             let (out, stats) = batch_norm(y, gamma, beta, bn.epsilon, act, planes);
             update_running_statistics(bn, &stats, &x.device());
             out
         }
-        None => bias(y, on_flex(&conv.bias.as_ref()?.val())?, act, planes),
+        (_, (b, _)) => bias(y, b, act, planes),
     };
     Some(Tensor::from_primitive::<Ad>(out))
 }
