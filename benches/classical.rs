@@ -8,7 +8,13 @@
 //!   features (the sum of one core's milliseconds per image, as extracted), the k-means
 //!   vocabulary, the histograms, the triangulated map and the depth map.
 //!
-//! `cargo bench --bench classical` (CLASSICAL_BENCH_FEATURES=orb,sift picks feature types).
+//! It also prints, per feature type, one `per query:` line for `benches/classical_cv2.py`, the
+//! OpenCV peer: the wall time per query as a user runs it (the queries' extraction on all
+//! cores, then the queries on all cores), each stage's median, the mean matches and inliers
+//! per retrieved image, and PnP's share localized and median position error.
+//!
+//! `cargo bench --bench classical` (CLASSICAL_BENCH_FEATURES=orb,sift picks feature types,
+//! CLASSICAL_BENCH_METHODS=pnp the pose methods).
 //! Uses the `cache/` of the working directory (set LOCBENCH_CACHE to move it); the first
 //! run renders the data, extracts the features and runs every query once to fill the cache.
 
@@ -48,6 +54,13 @@ fn main() -> anyhow::Result<()> {
             .features
             .retain(|f| wanted.iter().any(|w| w.eq_ignore_ascii_case(f.name())));
     }
+    if let Ok(names) = std::env::var("CLASSICAL_BENCH_METHODS") {
+        let wanted: Vec<&str> = names.split(',').collect();
+        config
+            .methods
+            .retain(|m| wanted.iter().any(|w| w.eq_ignore_ascii_case(m.name())));
+    }
+    println!("data: {}", data.dataset.root.display());
     println!(
         "atrium medium sequence, {} x {}, database: Real",
         data.dataset.camera.width, data.dataset.camera.height
@@ -127,6 +140,12 @@ fn main() -> anyhow::Result<()> {
             })
             .collect();
         println!("{:<6} pose by method: {}", "", per_method.join(", "));
+        let extract_wall = query_extraction_seconds(&data.dataset, "medium", feature, &config)?;
+        println!(
+            "{} per query: {}",
+            feature.name(),
+            peer_figures(&run, &config, (extract_wall + wall) * 1e3)
+        );
     }
     println!(
         "medians per query; queries/s excludes extraction (cached) and uses all cores; extract = one image on one core"
@@ -135,6 +154,76 @@ fn main() -> anyhow::Result<()> {
         database_side(&data.dataset, feature, &config, suite.seed, &cache)?;
     }
     Ok(())
+}
+
+/// Seconds to extract every image of `split` on all cores, as the pipeline does without the
+/// cache.
+fn query_extraction_seconds(
+    dataset: &locbench::data::Dataset,
+    split: &str,
+    feature: locbench::classical::config::FeatureKind,
+    config: &ClassicalConfig,
+) -> anyhow::Result<f64> {
+    let frames: Vec<_> = dataset.split(split).collect();
+    let (_, s) = seconds(|| {
+        frames
+            .par_iter()
+            .map(|f| {
+                let image = image::open(dataset.image_path(f))?.to_luma8();
+                config.extract(feature, &image)
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
+    Ok(s)
+}
+
+/// The figures `benches/classical_cv2.py` compares, as `name=value` pairs.
+fn peer_figures(run: &pipeline::ClassicalRun, config: &ClassicalConfig, wall_ms: f64) -> String {
+    let n = run.queries.len().max(1) as f64;
+    let mean = |v: Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let matches = mean(
+        run.queries
+            .iter()
+            .flat_map(|q| q.matches.iter().map(|&m| m as f64))
+            .collect(),
+    );
+    let inliers = mean(
+        run.queries
+            .iter()
+            .flat_map(|q| q.inliers.iter().map(|&m| m as f64))
+            .collect(),
+    );
+    let pnp = config
+        .methods
+        .iter()
+        .position(|m| *m == pipeline::PoseMethod::Pnp);
+    let errors: Vec<f64> = run
+        .queries
+        .iter()
+        .filter_map(|q| {
+            let e = &q.estimates[pnp?];
+            let pose = e.pose.filter(|_| !e.fallback)?;
+            Some(locbench::geometry::position_error(&pose, &q.ground_truth))
+        })
+        .collect();
+    let stage = |f: &dyn Fn(&pipeline::StageTimes) -> f64| {
+        median(&run.queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN)
+    };
+    let pnp_ms = stage(&|t| {
+        pnp.and_then(|i| t.method_ms.get(i).copied())
+            .unwrap_or(f64::NAN)
+    });
+    format!(
+        "wall_ms={:.2} matches={matches:.2} inliers={inliers:.2} localized={:.3} pnp_median_m={:.4} extract_ms={:.2} assign_ms={:.2} retrieve_ms={:.3} match_ms={:.2} ransac_ms={:.2} pnp_ms={pnp_ms:.2}",
+        wall_ms / n,
+        errors.len() as f64 / n,
+        median(&errors).unwrap_or(f64::NAN),
+        stage(&|t| t.extract_ms),
+        stage(&|t| t.assign_ms),
+        stage(&|t| t.retrieve_ms),
+        stage(&|t| t.match_ms),
+        stage(&|t| t.ransac_ms),
+    )
 }
 
 fn seconds<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, f64)> {
