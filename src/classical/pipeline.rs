@@ -15,7 +15,7 @@ use super::cv::{self, Geometry};
 use super::database::{Database, database};
 use super::extract::{image_digest, split_features};
 use super::features::{Features, Keypoint};
-use super::pose_methods::{essential_pose, pnp_pose};
+use super::pose_methods::{essential_pose, essential_within, pnp_pose};
 use super::vocabulary::top_k;
 use crate::cache::{Cache, key_of};
 use crate::data::{Dataset, Frame};
@@ -290,22 +290,20 @@ fn localize(
     // Inliers of the suite's RANSAC model per retrieved image (Table 3), and essential
     // matrices for the `essential` method.
     let t = Instant::now();
-    let points = |m: &[cv::Match], train: usize| -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
-        m.iter()
-            .map(|m| (features.pixel(m.query), db.features[train].pixel(m.train)))
-            .unzip()
-    };
-    let models = |geometry: Geometry| -> Result<Vec<Option<cv::TwoView>>> {
-        retrieved
-            .iter()
-            .zip(&matches)
-            .map(|((train, _), m)| {
-                let (pq, pt) = points(m, *train);
-                cv::two_view(&pt, &pq, geometry, camera, &config.ransac)
-            })
-            .collect()
-    };
-    let counted = models(config.geometry)?;
+    // Per retrieved image, its matches' pixels: (training image's, query's).
+    let pixels: Vec<(Vec<[f64; 2]>, Vec<[f64; 2]>)> = retrieved
+        .iter()
+        .zip(&matches)
+        .map(|((train, _), m)| {
+            m.iter()
+                .map(|m| (db.features[*train].pixel(m.train), features.pixel(m.query)))
+                .unzip()
+        })
+        .collect();
+    let counted: Vec<Option<cv::TwoView>> = pixels
+        .iter()
+        .map(|(pt, pq)| cv::two_view(pt, pq, config.geometry, camera, &config.ransac))
+        .collect::<Result<_>>()?;
     let inliers = counted
         .iter()
         .map(|v| {
@@ -333,11 +331,9 @@ fn localize(
                 let essential = if config.geometry == Geometry::Essential {
                     counted.clone()
                 } else {
-                    models(Geometry::Essential)?
+                    essential_within(&counted, &pixels, camera, config)?
                 };
-                essential_pose(
-                    db, features, &retrieved, &matches, &essential, camera, config,
-                )?
+                essential_pose(db, &retrieved, &pixels, &essential, camera, config)?
             }
             PoseMethod::Pnp | PoseMethod::PnpDepth => {
                 let map = match method {

@@ -12,29 +12,25 @@ use super::map::SparseMap;
 use crate::geometry::Pose;
 
 /// The query's rotation from each retrieved image's essential matrix, its centre as the
-/// least-squares intersection of the baseline rays from the retrieved cameras.
+/// least-squares intersection of the baseline rays from the retrieved cameras. `pixels` holds
+/// per retrieved image its matches' pixels (training image's, query's).
 pub(super) fn essential_pose(
     db: &Database,
-    features: &Features,
     retrieved: &[(usize, f64)],
-    matches: &[Vec<cv::Match>],
+    pixels: &[(Vec<[f64; 2]>, Vec<[f64; 2]>)],
     essential: &[Option<cv::TwoView>],
     camera: &crate::geometry::Camera,
     config: &ClassicalConfig,
 ) -> Result<(Option<Pose>, usize)> {
     let mut rays = Vec::new();
     let mut rotations = Vec::new();
-    for (((train, _), m), model) in retrieved.iter().zip(matches).zip(essential) {
-        let (pt, pq): (Vec<[f64; 2]>, Vec<[f64; 2]>) = m
-            .iter()
-            .map(|m| (db.features[*train].pixel(m.train), features.pixel(m.query)))
-            .unzip();
+    for (((train, _), (pt, pq)), model) in retrieved.iter().zip(pixels).zip(essential) {
         let Some(model) = model else { continue };
         if model.inliers.iter().filter(|&&b| b).count() < config.min_inliers {
             continue;
         }
         // x_query = R x_train + t (camera frames).
-        let Some((r, t, good)) = cv::recover_pose(&model.matrix, &pt, &pq, &model.inliers, camera)?
+        let Some((r, t, good)) = cv::recover_pose(&model.matrix, pt, pq, &model.inliers, camera)?
         else {
             continue;
         };
@@ -58,6 +54,46 @@ pub(super) fn essential_pose(
         Some(Pose::new(centre, average_rotation(&rotations))),
         support,
     ))
+}
+
+/// Essential matrices for the `essential` method from the fundamental matrices' inliers
+/// alone (`pixels` as in [`essential_pose`]): those are the matches that fit some epipolar
+/// geometry, so the calibrated RANSAC on them stops after a few samples instead of searching
+/// all matches. Its inliers are a subset of the fundamental ones, so an image with fewer than
+/// `min_inliers` of those could not count in `essential_pose` and is skipped. The flags come
+/// back over all matches.
+pub(super) fn essential_within(
+    fundamental: &[Option<cv::TwoView>],
+    pixels: &[(Vec<[f64; 2]>, Vec<[f64; 2]>)],
+    camera: &crate::geometry::Camera,
+    config: &ClassicalConfig,
+) -> Result<Vec<Option<cv::TwoView>>> {
+    fundamental
+        .iter()
+        .zip(pixels)
+        .map(|(model, (pt, pq))| {
+            let Some(model) = model else { return Ok(None) };
+            let kept: Vec<usize> = (0..pt.len()).filter(|&k| model.inliers[k]).collect();
+            if kept.len() < config.min_inliers {
+                return Ok(None);
+            }
+            let (a, b): (Vec<[f64; 2]>, Vec<[f64; 2]>) =
+                kept.iter().map(|&k| (pt[k], pq[k])).unzip();
+            let Some(essential) =
+                cv::two_view(&a, &b, cv::Geometry::Essential, camera, &config.ransac)?
+            else {
+                return Ok(None);
+            };
+            let mut inliers = vec![false; pt.len()];
+            for (&k, &inlier) in kept.iter().zip(&essential.inliers) {
+                inliers[k] = inlier;
+            }
+            Ok(Some(cv::TwoView {
+                matrix: essential.matrix,
+                inliers,
+            }))
+        })
+        .collect()
 }
 
 /// 2D-3D correspondences through the retrieved images' map points, then PnP with RANSAC.
@@ -248,6 +284,99 @@ mod tests {
                 ]
             })
             .collect()
+    }
+
+    #[test]
+    fn essential_matrices_from_the_fundamental_inliers_recover_the_relative_pose_as_from_all_matches()
+     {
+        // 300 matches of points 4 to 10 m ahead between two cameras 1 m apart and turned 5
+        // degrees, 40% of them random pixels; each pixel off by up to 0.3 px.
+        let camera = Camera::pinhole(640, 480, 500.0);
+        let first = Pose::new(Vector3::zeros(), UnitQuaternion::identity());
+        let second = Pose::new(
+            Vector3::new(1.0, 0.2, 0.3),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 5f64.to_radians()),
+        );
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let project =
+            |pose: &Pose, x: &Vector3<f64>, rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
+                let c = pose.world_to_camera(x);
+                [
+                    camera.fx * c.x / c.z + camera.cx + rng.gen_range(-0.3..0.3),
+                    camera.fy * c.y / c.z + camera.cy + rng.gen_range(-0.3..0.3),
+                ]
+            };
+        let (mut pt, mut pq, mut truth) = (Vec::new(), Vec::new(), Vec::new());
+        while pt.len() < 300 {
+            if rng.gen_bool(0.4) {
+                pt.push([rng.gen_range(0.0..640.0), rng.gen_range(0.0..480.0)]);
+                pq.push([rng.gen_range(0.0..640.0), rng.gen_range(0.0..480.0)]);
+                truth.push(false);
+                continue;
+            }
+            let x = Vector3::new(
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(-2.0..2.0),
+                rng.gen_range(4.0..10.0),
+            );
+            let (a, b) = (
+                project(&first, &x, &mut rng),
+                project(&second, &x, &mut rng),
+            );
+            if [a, b]
+                .iter()
+                .all(|p| (0.0..640.0).contains(&p[0]) && (0.0..480.0).contains(&p[1]))
+            {
+                pt.push(a);
+                pq.push(b);
+                truth.push(true);
+            }
+        }
+        let config = ClassicalConfig::default();
+        let pixels = vec![(pt.clone(), pq.clone())];
+        let fundamental =
+            cv::two_view(&pt, &pq, cv::Geometry::Fundamental, &camera, &config.ransac).unwrap();
+        let within = essential_within(&[fundamental], &pixels, &camera, &config)
+            .unwrap()
+            .remove(0)
+            .expect("an essential matrix");
+        let all = cv::two_view(&pt, &pq, cv::Geometry::Essential, &camera, &config.ransac)
+            .unwrap()
+            .expect("an essential matrix");
+        // x_second = R x_first + t in camera frames.
+        let r_true = second.rotation.inverse() * first.rotation;
+        let t_true = (second.rotation.inverse() * (first.position - second.position)).normalize();
+        for (name, model) in [("within", &within), ("all", &all)] {
+            let kept = |want: bool| {
+                let n = truth.iter().filter(|&&t| t == want).count();
+                let hit = (0..truth.len())
+                    .filter(|&k| truth[k] == want && model.inliers[k])
+                    .count();
+                hit as f64 / n as f64
+            };
+            assert!(
+                kept(true) >= 0.9,
+                "{name}: {} of the true matches",
+                kept(true)
+            );
+            assert!(
+                kept(false) <= 0.05,
+                "{name}: {} of the wrong ones",
+                kept(false)
+            );
+            let (r, t, _) = cv::recover_pose(&model.matrix, &pt, &pq, &model.inliers, &camera)
+                .unwrap()
+                .expect("a relative pose");
+            let r_err = (UnitQuaternion::from_rotation_matrix(&r).inverse() * r_true)
+                .angle()
+                .to_degrees();
+            let t_err = t.angle(&t_true).to_degrees();
+            assert!(r_err < 0.2, "{name}: rotation off by {r_err} deg");
+            assert!(
+                t_err < 2.0,
+                "{name}: translation direction off by {t_err} deg"
+            );
+        }
     }
 
     #[test]
