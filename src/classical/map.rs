@@ -164,7 +164,9 @@ fn from_depth(
         .collect())
 }
 
-/// Triangulates each image with its nearest covisible training cameras.
+/// Triangulates each image with its nearest covisible training cameras. Each pair of images
+/// is matched and triangulated once, whichever of the two named the other, and its points go
+/// to the keypoints of both: the neighbours are mostly mutual, so this halves the work.
 fn triangulated(
     dataset: &Dataset,
     frames: &[&Frame],
@@ -174,9 +176,9 @@ fn triangulated(
     config: &MapConfig,
 ) -> Result<Vec<Vec<Option<[f64; 3]>>>> {
     let camera = &dataset.camera;
-    let per_image: Vec<Vec<(usize, [f64; 3], f64)>> = (0..frames.len())
+    let mut pairs: Vec<(usize, usize)> = (0..frames.len())
         .into_par_iter()
-        .map(|i| -> Result<Vec<(usize, [f64; 3], f64)>> {
+        .flat_map_iter(|i| {
             let pi = &frames[i].pose;
             let mut neighbours: Vec<(f64, usize)> = (0..frames.len())
                 .filter(|&j| {
@@ -186,30 +188,40 @@ fn triangulated(
                 .filter(|(d, _)| *d > 0.05)
                 .collect();
             neighbours.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let mut out = Vec::new();
-            for &(_, j) in neighbours.iter().take(config.covisible) {
-                let m = cv::match_ratio(&features[i].descriptors, &features[j].descriptors, ratio)?;
-                let p1: Vec<[f64; 2]> = m.iter().map(|m| features[i].pixel(m.query)).collect();
-                let p2: Vec<[f64; 2]> = m.iter().map(|m| features[j].pixel(m.train)).collect();
-                let Some(model) = cv::two_view(&p1, &p2, Geometry::Fundamental, camera, ransac)?
-                else {
-                    continue;
-                };
-                let keep: Vec<usize> = (0..m.len()).filter(|&k| model.inliers[k]).collect();
-                let a: Vec<[f64; 2]> = keep.iter().map(|&k| p1[k]).collect();
-                let b: Vec<[f64; 2]> = keep.iter().map(|&k| p2[k]).collect();
-                for (&k, (x, err, front)) in
-                    keep.iter()
-                        .zip(cv::triangulate(pi, &frames[j].pose, camera, &a, &b)?)
-                {
-                    if front && err < config.max_reprojection_px {
-                        out.push((m[k].query, x, err));
-                    }
-                }
-            }
-            Ok(out)
+            neighbours
+                .into_iter()
+                .take(config.covisible)
+                .map(move |(_, j)| (i.min(j), i.max(j)))
+        })
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    // Per pair: (image, keypoint, point, reprojection error) for both images.
+    let found: Vec<Vec<(usize, usize, [f64; 3], f64)>> = pairs
+        .par_iter()
+        .map(|&(i, j)| -> Result<Vec<(usize, usize, [f64; 3], f64)>> {
+            let m = cv::match_ratio(&features[i].descriptors, &features[j].descriptors, ratio)?;
+            let p1: Vec<[f64; 2]> = m.iter().map(|m| features[i].pixel(m.query)).collect();
+            let p2: Vec<[f64; 2]> = m.iter().map(|m| features[j].pixel(m.train)).collect();
+            let Some(model) = cv::two_view(&p1, &p2, Geometry::Fundamental, camera, ransac)? else {
+                return Ok(Vec::new());
+            };
+            let keep: Vec<usize> = (0..m.len()).filter(|&k| model.inliers[k]).collect();
+            let a: Vec<[f64; 2]> = keep.iter().map(|&k| p1[k]).collect();
+            let b: Vec<[f64; 2]> = keep.iter().map(|&k| p2[k]).collect();
+            let triangulated = cv::triangulate(&frames[i].pose, &frames[j].pose, camera, &a, &b)?;
+            Ok(keep
+                .iter()
+                .zip(triangulated)
+                .filter(|(_, (_, err, front))| *front && *err < config.max_reprojection_px)
+                .flat_map(|(&k, (x, err, _))| [(i, m[k].query, x, err), (j, m[k].train, x, err)])
+                .collect())
         })
         .collect::<Result<_>>()?;
+    let mut per_image: Vec<Vec<(usize, [f64; 3], f64)>> = vec![Vec::new(); frames.len()];
+    for (image, k, x, err) in found.into_iter().flatten() {
+        per_image[image].push((k, x, err));
+    }
     Ok(per_image
         .into_iter()
         .zip(features)
