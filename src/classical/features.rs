@@ -41,20 +41,17 @@ impl Descriptors {
 
     /// Descriptor `i` as real values: binary descriptors are unpacked to one 0/1 value per
     /// bit (least significant bit first), as k-means needs.
-    pub fn row_f64(&self, i: usize) -> Vec<f64> {
+    pub fn row_f32(&self, i: usize) -> Vec<f32> {
         match self {
-            Descriptors::Float { dim, data } => data[i * dim..(i + 1) * dim]
-                .iter()
-                .map(|&v| v as f64)
-                .collect(),
+            Descriptors::Float { dim, data } => data[i * dim..(i + 1) * dim].to_vec(),
             Descriptors::Binary { bytes, data } => data[i * bytes..(i + 1) * bytes]
                 .iter()
-                .flat_map(|b| (0..8).map(move |k| ((b >> k) & 1) as f64))
+                .flat_map(|b| (0..8).map(move |k| ((b >> k) & 1) as f32))
                 .collect(),
         }
     }
 
-    /// Length of `row_f64`.
+    /// Length of `row_f32`.
     pub fn row_dim(&self) -> usize {
         match self {
             Descriptors::Float { dim, .. } => *dim,

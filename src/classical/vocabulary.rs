@@ -19,11 +19,11 @@ use crate::io::{read_postcard, write_postcard};
 pub const VOCABULARY_STAGE: &str = "vocabulary";
 
 /// Visual words: k centroids of dimension `dim`, row-major. Binary descriptors are clustered
-/// as unpacked bits (`Descriptors::row_f64`).
+/// as unpacked bits (`Descriptors::row_f32`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Vocabulary {
     pub dim: usize,
-    pub centroids: Vec<f64>,
+    pub centroids: Vec<f32>,
 }
 
 impl Vocabulary {
@@ -75,15 +75,17 @@ impl Vocabulary {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut picked = sample(&mut rng, all.len(), samples.min(all.len())).into_vec();
         picked.sort_unstable();
+        // k-means and the words in f32: twice the values per vector instruction of f64, and
+        // descriptors (bits, or SIFT's and SURF's values) need no more precision.
         let mut data = Vec::with_capacity(picked.len() * dim);
         for &p in &picked {
             let (i, k) = all[p];
-            data.extend(images[i].descriptors.row_f64(k));
+            data.extend(images[i].descriptors.row_f32(k));
         }
         let array = ndarray::Array2::from_shape_vec((picked.len(), dim), data)
             .context("descriptor matrix")?;
         // One seeded run: linfa's default of 10 restarts multiplies the cost by 10.
-        let model = KMeans::params_with_rng(words, Xoshiro256Plus::seed_from_u64(seed))
+        let model = KMeans::params_with(words, Xoshiro256Plus::seed_from_u64(seed), LanesL2)
             .n_runs(1)
             .max_n_iterations(max_iterations)
             .tolerance(1e-4)
@@ -100,10 +102,10 @@ impl Vocabulary {
     }
 
     /// The nearest word (squared L2) of one descriptor given as real values.
-    pub fn nearest_word(&self, row: &[f64]) -> usize {
-        let mut best = (f64::INFINITY, 0);
+    pub fn nearest_word(&self, row: &[f32]) -> usize {
+        let mut best = (f32::INFINITY, 0);
         for (w, c) in self.centroids.chunks_exact(self.dim).enumerate() {
-            let d: f64 = c.iter().zip(row).map(|(a, b)| (a - b) * (a - b)).sum();
+            let d = squared_l2(c, row);
             if d < best.0 {
                 best = (d, w);
             }
@@ -115,7 +117,7 @@ impl Vocabulary {
     pub fn histogram(&self, descriptors: &Descriptors) -> Vec<f64> {
         let mut h = vec![0.0; self.words()];
         for i in 0..descriptors.len() {
-            h[self.nearest_word(&descriptors.row_f64(i))] += 1.0;
+            h[self.nearest_word(&descriptors.row_f32(i))] += 1.0;
         }
         let total: f64 = h.iter().sum();
         if total > 0.0 {
@@ -123,6 +125,78 @@ impl Vocabulary {
         }
         h
     }
+}
+
+/// linfa's L2 distance for f32, computed in independent lanes so that the compiler vectorizes
+/// it (linfa's own `L2Dist` folds element by element): k-means spends its time here, 100,000
+/// descriptors against 50 words per iteration.
+#[derive(Debug, Clone, Copy)]
+struct LanesL2;
+
+impl linfa_nn::distance::Distance<f32> for LanesL2 {
+    fn distance<D: ndarray::Dimension>(
+        &self,
+        a: ndarray::ArrayView<f32, D>,
+        b: ndarray::ArrayView<f32, D>,
+    ) -> f32 {
+        self.rdistance(a, b).sqrt()
+    }
+
+    fn rdistance<D: ndarray::Dimension>(
+        &self,
+        a: ndarray::ArrayView<f32, D>,
+        b: ndarray::ArrayView<f32, D>,
+    ) -> f32 {
+        assert_eq!(a.shape(), b.shape(), "points of different dimensions");
+        match (a.as_slice(), b.as_slice()) {
+            (Some(a), Some(b)) => squared_l2(a, b),
+            _ => a.iter().zip(b.iter()).map(|(x, y)| (x - y) * (x - y)).sum(),
+        }
+    }
+
+    fn rdist_to_dist(&self, rdist: f32) -> f32 {
+        rdist.sqrt()
+    }
+
+    fn dist_to_rdist(&self, dist: f32) -> f32 {
+        dist * dist
+    }
+}
+
+/// The squared L2 distance of two equal-length slices, with AVX2 where the CPU has it.
+fn squared_l2(a: &[f32], b: &[f32]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has the features the function is compiled for.
+        return unsafe { squared_l2_avx2(a, b) };
+    }
+    squared_l2_lanes(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn squared_l2_avx2(a: &[f32], b: &[f32]) -> f32 {
+    squared_l2_lanes(a, b)
+}
+
+#[inline(always)]
+fn squared_l2_lanes(a: &[f32], b: &[f32]) -> f32 {
+    const LANES: usize = 16;
+    let mut acc = [0f32; LANES];
+    let (chunks_a, rest_a) = a.as_chunks::<LANES>();
+    let (chunks_b, rest_b) = b.as_chunks::<LANES>();
+    for (x, y) in chunks_a.iter().zip(chunks_b) {
+        for l in 0..LANES {
+            let d = x[l] - y[l];
+            acc[l] += d * d;
+        }
+    }
+    let tail: f32 = rest_a
+        .iter()
+        .zip(rest_b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum();
+    acc.iter().sum::<f32>() + tail
 }
 
 /// Histogram intersection of two L1-normalized histograms: 1 for identical, 0 for disjoint.
@@ -184,12 +258,62 @@ mod tests {
     }
 
     #[test]
+    fn the_lanes_distance_is_linfas_l2_and_k_means_finds_the_same_words_with_it() {
+        use linfa_nn::distance::{Distance, L2Dist};
+        use rand::Rng;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+        // 37 values: two full lanes of 16 and a tail of 5.
+        for dim in [1, 16, 37, 128, 256] {
+            let a: Vec<f32> = (0..dim).map(|_| rng.gen_range(-100.0..100.0)).collect();
+            let b: Vec<f32> = (0..dim).map(|_| rng.gen_range(-100.0..100.0)).collect();
+            let (va, vb) = (ndarray::aview1(&a), ndarray::aview1(&b));
+            let ours = LanesL2.rdistance(va, vb);
+            let linfa = L2Dist.rdistance(va, vb);
+            assert!(
+                (ours - linfa).abs() <= 1e-5 * linfa,
+                "dim {dim}: {ours} vs {linfa}"
+            );
+            assert!(
+                (LanesL2.distance(va, vb) - L2Dist.distance(va, vb)).abs() <= 1e-5 * linfa.sqrt()
+            );
+        }
+        // Five well-separated clusters in 64 dimensions: the same words as with L2Dist.
+        let data: Vec<f32> = (0..500)
+            .flat_map(|i| {
+                let centre = (i % 5) as f32 * 10.0;
+                (0..64)
+                    .map(|_| centre + rng.gen_range(-1.0..1.0))
+                    .collect::<Vec<f32>>()
+            })
+            .collect();
+        let array = ndarray::Array2::from_shape_vec((500, 64), data).unwrap();
+        let fit = |rng: Xoshiro256Plus| {
+            KMeans::params_with(5, rng, LanesL2)
+                .n_runs(1)
+                .fit(&DatasetBase::from(array.clone()))
+                .unwrap()
+        };
+        let ours = fit(Xoshiro256Plus::seed_from_u64(1));
+        let linfa = KMeans::params_with_rng(5, Xoshiro256Plus::seed_from_u64(1))
+            .n_runs(1)
+            .fit(&DatasetBase::from(array.clone()))
+            .unwrap();
+        let mut a: Vec<f32> = ours.centroids().column(0).to_vec();
+        let mut b: Vec<f32> = linfa.centroids().column(0).to_vec();
+        a.sort_by(f32::total_cmp);
+        b.sort_by(f32::total_cmp);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-3, "centroids {a:?} vs {b:?}");
+        }
+    }
+
+    #[test]
     fn binary_descriptors_cluster_as_bits() {
         let d = Descriptors::Binary {
             bytes: 1,
             data: vec![0b0000_0101],
         };
-        assert_eq!(d.row_f64(0), vec![1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(d.row_f32(0), vec![1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         assert_eq!(d.row_dim(), 8);
     }
 }
