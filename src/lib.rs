@@ -8,13 +8,14 @@
 //! (data sets: types, importers, generation), `render` (the rasterizer) and `scene` (the
 //! synthetic scenes), and the bottom layer every stage uses: `geometry`, `cache` (keyed,
 //! atomic outputs, and the digest of the code behind each), `io` (whole-or-nothing files),
-//! `stats`, `progress` and `check`.
+//! `stats`, `progress`, `check` and `gemm` (one matrix product on f32 slices).
 
 pub mod cache;
 pub mod check;
 pub mod classical;
 pub mod data;
 pub mod eval;
+pub mod gemm;
 pub mod geometry;
 pub mod io;
 pub mod learned;

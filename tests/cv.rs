@@ -654,3 +654,116 @@ fn estimates_are_deterministic() {
     cv::set_opencv_threads(-1).unwrap();
     assert_eq!(a, d);
 }
+
+/// features2d::BFMatcher's 2-NN with the ratio test, as the pipeline matched before it had its
+/// own matcher: (query, train, distance) per kept match.
+fn opencv_match_ratio(query: &Descriptors, train: &Descriptors, ratio: f32) -> Vec<cv::Match> {
+    use opencv::core::{DMatch, Mat, Scalar, Vector};
+    use opencv::prelude::*;
+    fn to_mat<T: opencv::core::DataType>(rows: usize, cols: usize, data: &[T]) -> Mat {
+        let mut mat = Mat::new_rows_cols_with_default(
+            rows as i32,
+            cols as i32,
+            T::opencv_type(),
+            Scalar::all(0.0),
+        )
+        .unwrap();
+        mat.data_typed_mut::<T>().unwrap().copy_from_slice(data);
+        mat
+    }
+    let (q, t, norm) = match (query, train) {
+        (Descriptors::Float { dim, data: q }, Descriptors::Float { data: t, .. }) => (
+            to_mat(q.len() / dim, *dim, q),
+            to_mat(t.len() / dim, *dim, t),
+            opencv::core::NORM_L2,
+        ),
+        (Descriptors::Binary { bytes, data: q }, Descriptors::Binary { data: t, .. }) => (
+            to_mat(q.len() / bytes, *bytes, q),
+            to_mat(t.len() / bytes, *bytes, t),
+            opencv::core::NORM_HAMMING,
+        ),
+        _ => unreachable!(),
+    };
+    let matcher = opencv::features2d::BFMatcher::create(norm, false).unwrap();
+    let mut knn = Vector::<Vector<DMatch>>::new();
+    matcher
+        .knn_train_match(&q, &t, &mut knn, 2, &opencv::core::no_array(), false)
+        .unwrap();
+    knn.iter()
+        .filter(|pair| pair.len() == 2)
+        .filter_map(|pair| {
+            let (best, second) = (pair.get(0).unwrap(), pair.get(1).unwrap());
+            (best.distance < ratio * second.distance).then_some(cv::Match {
+                query: best.query_idx as usize,
+                train: best.train_idx as usize,
+                distance: best.distance,
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn the_matcher_keeps_the_matches_opencvs_bfmatcher_keeps_on_orb_and_sift() {
+    // Two views of the atrium a step apart, so that many matches sit near the ratio's edge.
+    let gray = atrium_image();
+    let scene = locbench::scene::atrium::build(2018);
+    let other = locbench::render::Renderer::new(&scene, locbench::render::Mode::Capture)
+        .render(
+            &locbench::render::default_camera(),
+            &Pose::look_at(
+                Vector3::new(13.0, 10.5, 1.6),
+                Vector3::new(18.0, 36.0, 5.5),
+                Vector3::z(),
+            ),
+            &[],
+            1,
+        )
+        .rgb;
+    let other = image::DynamicImage::ImageRgb8(other).to_luma8();
+    let features = |image: &image::GrayImage| {
+        [
+            cv::orb(image, &OrbConfig::default()).unwrap(),
+            cv::sift(image, &SiftConfig::default()).unwrap(),
+        ]
+    };
+    for (a, b) in features(&gray).iter().zip(features(&other).iter()) {
+        let ours = match_ratio(&a.descriptors, &b.descriptors, 0.8).unwrap();
+        let theirs = opencv_match_ratio(&a.descriptors, &b.descriptors, 0.8);
+        let binary = matches!(a.descriptors, Descriptors::Binary { .. });
+        println!(
+            "{}: {} matches ours, {} OpenCV's",
+            if binary { "ORB" } else { "SIFT" },
+            ours.len(),
+            theirs.len()
+        );
+        assert!(
+            theirs.len() > 100,
+            "only {} matches to compare",
+            theirs.len()
+        );
+        if binary {
+            // Integer distances: the same matches exactly.
+            assert_eq!(ours, theirs);
+        } else {
+            // Float sums in another order: the same pairs but where the ratio or a tie is
+            // decided in the last bits, distances within 1e-5.
+            let same = ours
+                .iter()
+                .filter(|m| {
+                    theirs.iter().any(|t| {
+                        t.query == m.query
+                            && t.train == m.train
+                            && (t.distance - m.distance).abs() <= 1e-5 * t.distance.max(1.0)
+                    })
+                })
+                .count();
+            assert!(
+                same as f64 >= 0.999 * theirs.len() as f64
+                    && ours.len().abs_diff(theirs.len()) <= 1,
+                "{same} of {} OpenCV matches found, {} in all",
+                theirs.len(),
+                ours.len()
+            );
+        }
+    }
+}

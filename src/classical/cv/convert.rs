@@ -111,15 +111,6 @@ pub(super) fn mat_from_rows<T: opencv::core::DataType>(
     Ok(mat)
 }
 
-pub(super) fn descriptors_to_mat(d: &Descriptors) -> Result<Mat> {
-    match d {
-        Descriptors::Float { dim, data } => mat_from_rows(d.len(), *dim, &data[..d.len() * dim]),
-        Descriptors::Binary { bytes, data } => {
-            mat_from_rows(d.len(), *bytes, &data[..d.len() * bytes])
-        }
-    }
-}
-
 pub(super) fn to_i32(v: usize, what: &str) -> Result<i32> {
     i32::try_from(v).with_context(|| format!("{what} = {v} does not fit in an i32"))
 }

@@ -12,7 +12,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
-use super::gemm::{View, matmul, matmul_transposed};
+use crate::gemm::{View, matmul, matmul_transposed};
 
 /// Columns a product gathers at once: small planes are batched over images so that the
 /// product's long side stays long (a plane of 4 x 4 alone fills a third of gemm's kernel).

@@ -5,7 +5,7 @@
 
 pub mod channel;
 pub mod conv;
-mod gemm;
+
 mod ops;
 
 pub use channel::Activation;

@@ -1,5 +1,6 @@
 //! One matrix product on f32 slices through the `gemm` crate (the one burn-flex links), with
-//! each operand given by its row and column strides so that transposes cost nothing.
+//! each operand given by its row and column strides so that transposes cost nothing: the
+//! training kernels' convolutions and the classical matcher's descriptor distances.
 
 /// A row-major or strided view of a matrix: element (i, j) is `data[i * row + j * col]`.
 #[derive(Clone, Copy)]
