@@ -56,12 +56,12 @@ pub(super) fn essential_pose(
     ))
 }
 
-/// Essential matrices for the `essential` method from the fundamental matrices' inliers
-/// alone (`pixels` as in [`essential_pose`]): those are the matches that fit some epipolar
-/// geometry, so the calibrated RANSAC on them stops after a few samples instead of searching
-/// all matches. Its inliers are a subset of the fundamental ones, so an image with fewer than
-/// `min_inliers` of those could not count in `essential_pose` and is skipped. The flags come
-/// back over all matches.
+/// Essential matrices for the `essential` method, RANSAC drawing only among the fundamental
+/// matrices' inliers (`pixels` as in [`essential_pose`]): those are the matches that fit some
+/// epipolar geometry, so the calibrated RANSAC stops after a few samples instead of searching
+/// all matches, and its refinement then re-classifies every match. An image with fewer than
+/// `min_inliers` fundamental inliers is skipped: it did not survive the check that Table 3
+/// counts.
 pub(super) fn essential_within(
     fundamental: &[Option<cv::TwoView>],
     pixels: &[(Vec<[f64; 2]>, Vec<[f64; 2]>)],
@@ -71,27 +71,18 @@ pub(super) fn essential_within(
     fundamental
         .iter()
         .zip(pixels)
-        .map(|(model, (pt, pq))| {
-            let Some(model) = model else { return Ok(None) };
-            let kept: Vec<usize> = (0..pt.len()).filter(|&k| model.inliers[k]).collect();
-            if kept.len() < config.min_inliers {
-                return Ok(None);
+        .map(|(model, (pt, pq))| match model {
+            Some(f) if f.inliers.iter().filter(|&&b| b).count() >= config.min_inliers => {
+                cv::two_view_among(
+                    pt,
+                    pq,
+                    Some(&f.inliers),
+                    cv::Geometry::Essential,
+                    camera,
+                    &config.ransac,
+                )
             }
-            let (a, b): (Vec<[f64; 2]>, Vec<[f64; 2]>) =
-                kept.iter().map(|&k| (pt[k], pq[k])).unzip();
-            let Some(essential) =
-                cv::two_view(&a, &b, cv::Geometry::Essential, camera, &config.ransac)?
-            else {
-                return Ok(None);
-            };
-            let mut inliers = vec![false; pt.len()];
-            for (&k, &inlier) in kept.iter().zip(&essential.inliers) {
-                inliers[k] = inlier;
-            }
-            Ok(Some(cv::TwoView {
-                matrix: essential.matrix,
-                inliers,
-            }))
+            _ => Ok(None),
         })
         .collect()
 }

@@ -33,7 +33,7 @@ pub use detectors::{OrbConfig, SiftConfig, orb, sift};
 pub use matching::{Match, match_ratio};
 pub use pnp::{PnpConfig, pnp_ransac};
 pub use triangulate::triangulate;
-pub use two_view::{Geometry, RansacConfig, TwoView, recover_pose, two_view};
+pub use two_view::{Geometry, RansacConfig, TwoView, recover_pose, two_view, two_view_among};
 
 // ---------------------------------------------------------------------------------------------
 // Threads

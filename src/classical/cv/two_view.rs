@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, ensure};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use opencv::calib3d;
-use opencv::core::Mat;
+use opencv::core::{Mat, Point2d, Vector};
 use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -56,26 +56,60 @@ pub fn two_view(
     camera: &Camera,
     config: &RansacConfig,
 ) -> Result<Option<TwoView>> {
+    two_view_among(p1, p2, None, geometry, camera, config)
+}
+
+/// As [`two_view`], with RANSAC drawing its samples and counting its support only among the
+/// correspondences flagged in `among` (another model's inliers, say, where few outliers are
+/// left and RANSAC stops early), while the refinement re-classifies every correspondence, so
+/// that a match the other model wrongly refused still counts.
+pub fn two_view_among(
+    p1: &[[f64; 2]],
+    p2: &[[f64; 2]],
+    among: Option<&[bool]>,
+    geometry: Geometry,
+    camera: &Camera,
+    config: &RansacConfig,
+) -> Result<Option<TwoView>> {
     ensure!(
         p1.len() == p2.len(),
         "two_view: {} points vs {}",
         p1.len(),
         p2.len()
     );
+    let candidates: Vec<usize> = match among {
+        Some(flags) => {
+            ensure!(
+                flags.len() == p1.len(),
+                "two_view: {} flags for {} points",
+                flags.len(),
+                p1.len()
+            );
+            (0..p1.len()).filter(|&k| flags[k]).collect()
+        }
+        None => (0..p1.len()).collect(),
+    };
     let min = match geometry {
         Geometry::Fundamental => 8,
         Geometry::Essential => 5,
     };
-    if p1.len() < min {
+    if candidates.len() < min {
         return Ok(None);
     }
     let a = undistorted(p1, camera)?;
     let b = undistorted(p2, camera)?;
+    let pick = |all: &Vector<Point2d>| -> Vector<Point2d> {
+        candidates
+            .iter()
+            .map(|&k| all.get(k).expect("index within the points"))
+            .collect()
+    };
+    let (sample_a, sample_b) = (pick(&a), pick(&b));
     let mut mask = Mat::default();
     let m = match geometry {
         Geometry::Fundamental => calib3d::find_fundamental_mat(
-            &a,
-            &b,
+            &sample_a,
+            &sample_b,
             calib3d::FM_RANSAC,
             config.threshold_px,
             config.confidence,
@@ -84,8 +118,8 @@ pub fn two_view(
         )
         .context("findFundamentalMat")?,
         Geometry::Essential => calib3d::find_essential_mat(
-            &a,
-            &b,
+            &sample_a,
+            &sample_b,
             &camera_matrix(camera)?,
             calib3d::RANSAC,
             config.confidence,
@@ -104,7 +138,13 @@ pub fn two_view(
     if !matrix.iter().all(|v| v.is_finite()) {
         return Ok(None);
     }
-    let inliers = mask_to_flags(&mask, p1.len())?;
+    let mut inliers = vec![false; p1.len()];
+    for (&k, flag) in candidates
+        .iter()
+        .zip(mask_to_flags(&mask, candidates.len())?)
+    {
+        inliers[k] = flag;
+    }
     if !inliers.iter().any(|&f| f) {
         return Ok(None);
     }
