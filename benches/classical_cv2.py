@@ -6,7 +6,9 @@ the data it rendered (a locbench manifest: poses.csv and camera.toml), locbench'
 query and its figures. Then runs the same steps here, on the same manifest, with the same
 settings (locbench's defaults):
 
-- ORB (1000 features, scale 1.2, 8 levels, FAST 20) and SIFT (1000 features) on the grey image;
+- ORB (1000 features, scale 1.2, 8 levels, FAST 20) and SIFT (1000 features) on the grey image,
+  a query's keypoints moved into the training camera's pixels where its split has its own
+  camera (the atrium's medium and low do);
 - a 50-word vocabulary: k-means (one run, at most 100 iterations) on 100,000 descriptors
   sampled from the training images, ORB's unpacked to bits;
 - L1-normalized word histograms, the top 3 training images by histogram intersection;
@@ -72,17 +74,22 @@ def locbench_side():
     return root, figures
 
 
-def read_manifest(root):
-    camera = tomllib.loads((root / "camera.toml").read_text())
+def intrinsics(camera):
     k = np.array([[camera["fx"], 0, camera["cx"]], [0, camera["fy"], camera["cy"]], [0, 0, 1.0]])
-    dist = np.array([camera.get(n, 0.0) for n in ("k1", "k2", "p1", "p2")])
+    return k, np.array([camera.get(n, 0.0) for n in ("k1", "k2", "p1", "p2")])
+
+
+def read_manifest(root):
+    """The main camera, the cameras of splits taken with their own ([splits.<name>]), frames."""
+    camera = tomllib.loads((root / "camera.toml").read_text())
+    cameras = {name: intrinsics(c) for name, c in camera.get("splits", {}).items()}
     frames = []
     with open(root / "poses.csv") as f:
         for row in csv.DictReader(f):
             c = np.array([float(row[n]) for n in "xyz"])
             q = [float(row[n]) for n in ("qw", "qx", "qy", "qz")]
             frames.append((row["image"], row["split"], c, rotation(q)))
-    return k, dist, frames
+    return intrinsics(camera), cameras, frames
 
 
 def rotation(q):
@@ -179,7 +186,11 @@ def build_map(k, train, features, matcher):
 
 
 def peer(root, name, figures_out):
-    k, dist, frames = read_manifest(root)
+    (k, dist), cameras, frames = read_manifest(root)
+    assert np.all(dist == 0), "the peer's map assumes training images without distortion"
+    # Queries may come from another camera: their keypoints move into the main camera's pixels
+    # (undistorted with theirs), as locbench moves them.
+    query_camera = cameras.get(QUERY_SPLIT)
     train = [f for f in frames if f[1] == TRAIN_SPLIT]
     queries = [f for f in frames if f[1] == QUERY_SPLIT]
     det, norm = detector(name)
@@ -208,6 +219,8 @@ def peer(root, name, figures_out):
     for image, _, c_true, _ in queries:
         t = time.perf_counter()
         points, descriptors = extract(det, root, image)
+        if query_camera is not None and len(points):
+            points = cv2.undistortPoints(points.reshape(-1, 1, 2), *query_camera, P=k).reshape(-1, 2)
         stages["extract"].append(time.perf_counter() - t)
         t = time.perf_counter()
         h = histogram(kmeans, descriptors)
