@@ -21,14 +21,14 @@ impl FeatureKind {
     /// Seconds of a run's wall time per 640 x 480 training image for its database
     /// (features, vocabulary and maps; paid by the first run on a training set) and per query,
     /// on two cores shared by two jobs: the run's first guess at a job's duration, which it
-    /// corrects by what it measures. Fitted to the atrium from nothing (2026-12-19, 2-core
-    /// EPYC: ORB 231 s and 57 s, SURF 377 s and 106 s, SIFT 500 s and 171 s on medium, with
-    /// the database, and low).
+    /// corrects by what it measures. Fitted to the atrium's six classical jobs from nothing
+    /// (2026-12-23, 2-core EPYC: ORB 190 s and 16 s, SURF 129 s and 40 s, SIFT 181 s and 57 s
+    /// on medium, with the database, and low).
     pub fn seconds_per_image(self) -> (f64, f64) {
         match self {
-            FeatureKind::Orb => (0.22, 0.29),
-            FeatureKind::Surf => (0.35, 0.54),
-            FeatureKind::Sift => (0.44, 0.86),
+            FeatureKind::Orb => (0.21, 0.08),
+            FeatureKind::Surf => (0.12, 0.20),
+            FeatureKind::Sift => (0.16, 0.29),
         }
     }
 
