@@ -402,15 +402,16 @@ fn triangulation_is_exact_without_noise() {
 }
 
 fn atrium_image() -> image::GrayImage {
+    atrium_view(Vector3::new(12.0, 10.0, 1.6), Vector3::new(20.0, 36.0, 5.0))
+}
+
+/// The grey capture render of the atrium from `eye`, looking at `target`.
+fn atrium_view(eye: Vector3<f64>, target: Vector3<f64>) -> image::GrayImage {
     let scene = locbench::scene::atrium::build(2018);
     let img = locbench::render::Renderer::new(&scene, locbench::render::Mode::Capture)
         .render(
             &locbench::render::default_camera(),
-            &Pose::look_at(
-                Vector3::new(12.0, 10.0, 1.6),
-                Vector3::new(20.0, 36.0, 5.0),
-                Vector3::z(),
-            ),
+            &Pose::look_at(eye, target, Vector3::z()),
             &[],
             1,
         )
@@ -706,20 +707,7 @@ fn opencv_match_ratio(query: &Descriptors, train: &Descriptors, ratio: f32) -> V
 fn the_matcher_keeps_the_matches_opencvs_bfmatcher_keeps_on_orb_and_sift() {
     // Two views of the atrium a step apart, so that many matches sit near the ratio's edge.
     let gray = atrium_image();
-    let scene = locbench::scene::atrium::build(2018);
-    let other = locbench::render::Renderer::new(&scene, locbench::render::Mode::Capture)
-        .render(
-            &locbench::render::default_camera(),
-            &Pose::look_at(
-                Vector3::new(13.0, 10.5, 1.6),
-                Vector3::new(18.0, 36.0, 5.5),
-                Vector3::z(),
-            ),
-            &[],
-            1,
-        )
-        .rgb;
-    let other = image::DynamicImage::ImageRgb8(other).to_luma8();
+    let other = atrium_view(Vector3::new(13.0, 10.5, 1.6), Vector3::new(18.0, 36.0, 5.5));
     let features = |image: &image::GrayImage| {
         [
             cv::orb(image, &OrbConfig::default()).unwrap(),

@@ -104,12 +104,14 @@ pub fn two_view_among(
             .map(|&k| all.get(k).expect("index within the points"))
             .collect()
     };
-    let (sample_a, sample_b) = (pick(&a), pick(&b));
+    // Copies only where RANSAC sees a subset.
+    let subset = among.map(|_| (pick(&a), pick(&b)));
+    let (sample_a, sample_b) = subset.as_ref().map_or((&a, &b), |(x, y)| (x, y));
     let mut mask = Mat::default();
     let m = match geometry {
         Geometry::Fundamental => calib3d::find_fundamental_mat(
-            &sample_a,
-            &sample_b,
+            sample_a,
+            sample_b,
             calib3d::FM_RANSAC,
             config.threshold_px,
             config.confidence,
@@ -118,8 +120,8 @@ pub fn two_view_among(
         )
         .context("findFundamentalMat")?,
         Geometry::Essential => calib3d::find_essential_mat(
-            &sample_a,
-            &sample_b,
+            sample_a,
+            sample_b,
             &camera_matrix(camera)?,
             calib3d::RANSAC,
             config.confidence,
