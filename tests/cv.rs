@@ -565,20 +565,8 @@ fn orb_and_sift_on_a_rendered_image() {
     .unwrap();
     assert_eq!(again.0, orb);
     assert_eq!(again.1, sift);
-    // One OpenCV thread, as the pipeline runs it (parallel over images with rayon).
-    cv::set_opencv_threads(1).unwrap();
-    let t0 = Instant::now();
-    for _ in 0..reps {
-        assert_eq!(cv::orb(&gray, &orb_config).unwrap(), orb);
-    }
-    let orb_ms_1 = t0.elapsed().as_secs_f64() * 1000.0 / reps as f64;
-    let t0 = Instant::now();
-    for _ in 0..reps {
-        assert_eq!(cv::sift(&gray, &sift_config).unwrap(), sift);
-    }
-    let sift_ms_1 = t0.elapsed().as_secs_f64() * 1000.0 / reps as f64;
-    cv::set_opencv_threads(-1).unwrap();
-    println!("one OpenCV thread: ORB {orb_ms_1:.1} ms/image, SIFT {sift_ms_1:.1} ms/image");
+    // The pipeline parallelizes over images: OpenCV's own loops were put on one thread.
+    assert_eq!(opencv::core::get_num_threads().unwrap(), 1);
 }
 
 #[test]
@@ -650,10 +638,6 @@ fn estimates_are_deterministic() {
     let run2 = run.clone();
     let c = std::thread::spawn(move || run2(&s2)).join().unwrap();
     assert_eq!(a, c);
-    cv::set_opencv_threads(1).unwrap();
-    let d = run(&s);
-    cv::set_opencv_threads(-1).unwrap();
-    assert_eq!(a, d);
 }
 
 /// features2d::BFMatcher's 2-NN with the ratio test, as the pipeline matched before it had its
@@ -685,6 +669,8 @@ fn opencv_match_ratio(query: &Descriptors, train: &Descriptors, ratio: f32) -> V
         ),
         _ => unreachable!(),
     };
+    // OpenCV called directly keeps the process's one thread, as the cv module does.
+    cv::opencv_on_one_thread().unwrap();
     let matcher = opencv::features2d::BFMatcher::create(norm, false).unwrap();
     let mut knn = Vector::<Vector<DMatch>>::new();
     matcher

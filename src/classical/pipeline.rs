@@ -201,7 +201,6 @@ pub fn run(
     cache: &Cache,
     quiet: bool,
 ) -> Result<ClassicalRun> {
-    cv::set_opencv_threads(1)?;
     let db = database(
         dataset,
         feature,

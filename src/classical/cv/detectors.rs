@@ -103,6 +103,7 @@ fn detect(
     n_features: usize,
     name: &str,
 ) -> Result<Features> {
+    super::opencv_on_one_thread()?;
     let mat = gray_to_mat(image)?;
     let mut keypoints = Vector::<KeyPoint>::new();
     let mut descriptors = Mat::default();

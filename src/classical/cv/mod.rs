@@ -25,7 +25,9 @@ mod refine;
 mod triangulate;
 mod two_view;
 
-use anyhow::{Context, Result};
+use std::sync::OnceLock;
+
+use anyhow::Result;
 use opencv::core;
 
 pub use convert::{gray_to_mat, keypoint_from_cv};
@@ -38,10 +40,15 @@ pub use two_view::{Geometry, RansacConfig, TwoView, recover_pose, two_view, two_
 // ---------------------------------------------------------------------------------------------
 // Threads
 
-/// Sets the number of threads OpenCV's own parallel loops use (the pipeline parallelizes
-/// across images with rayon and sets 1). 0 disables OpenCV's threading as well; negative
-/// restores the default.
-pub fn set_opencv_threads(n: i32) -> Result<()> {
-    core::set_num_threads(n).context("cv::setNumThreads")?;
-    Ok(())
+/// Puts OpenCV's own parallel loops on one thread for the rest of the process, once, before the
+/// first call that may use them; every entry point of this module calls it, and code that calls
+/// OpenCV directly (a test's peer) must too. One thread because the pipeline parallelizes across
+/// images with rayon. Once because setNumThreads tears down and rebuilds TBB's arena under any
+/// thread inside OpenCV at that moment: a crash or a hang (a test that flipped the count beside
+/// another test's matching hung CI for its whole hour).
+pub fn opencv_on_one_thread() -> Result<()> {
+    static SET: OnceLock<Result<(), String>> = OnceLock::new();
+    SET.get_or_init(|| core::set_num_threads(1).map_err(|e| e.to_string()))
+        .clone()
+        .map_err(|e| anyhow::anyhow!("cv::setNumThreads(1): {e}"))
 }

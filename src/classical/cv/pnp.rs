@@ -46,6 +46,7 @@ pub fn pnp_ransac(
     camera: &Camera,
     config: &PnpConfig,
 ) -> Result<Option<(Pose, Vec<usize>)>> {
+    super::opencv_on_one_thread()?;
     ensure!(
         world.len() == pixels.len(),
         "pnp_ransac: {} world points vs {} pixels",

@@ -22,6 +22,7 @@ pub fn triangulate(
     p1: &[[f64; 2]],
     p2: &[[f64; 2]],
 ) -> Result<Vec<([f64; 3], f64, bool)>> {
+    super::opencv_on_one_thread()?;
     ensure!(
         p1.len() == p2.len(),
         "triangulate: {} points vs {}",

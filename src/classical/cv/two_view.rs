@@ -71,6 +71,7 @@ pub fn two_view_among(
     camera: &Camera,
     config: &RansacConfig,
 ) -> Result<Option<TwoView>> {
+    super::opencv_on_one_thread()?;
     ensure!(
         p1.len() == p2.len(),
         "two_view: {} points vs {}",
@@ -175,6 +176,7 @@ pub fn recover_pose(
     inliers: &[bool],
     camera: &Camera,
 ) -> Result<Option<(Rotation3<f64>, Vector3<f64>, usize)>> {
+    super::opencv_on_one_thread()?;
     ensure!(
         p1.len() == p2.len(),
         "recover_pose: {} points vs {}",
