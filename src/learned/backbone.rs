@@ -5,7 +5,7 @@ use burn::module::Module;
 use burn::tensor::{Device, Tensor, activation};
 use serde::{Deserialize, Serialize};
 
-use super::layers::{Act, ConvBn, ConvSpec, Dense, global_avg, max_pool, scaled};
+use super::layers::{Act, ConvBn, ConvSpec, Dense, global_avg, max_pool, max_pool_ceil, scaled};
 
 /// The backbone names a config accepts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -92,6 +92,28 @@ impl BackboneKind {
             BackboneKind::Resnet50 | BackboneKind::Resnet50Cbam => 4 * scaled(512, width, 1),
             BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => scaled(1280, width, 1),
         }
+    }
+
+    /// The torchvision network whose weights this backbone takes (`pretrained`).
+    pub fn torchvision_name(self) -> &'static str {
+        match self {
+            BackboneKind::Vgg16 => "vgg16",
+            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => "squeezenet1_1",
+            BackboneKind::Resnet18 => "resnet18",
+            BackboneKind::Resnet34 => "resnet34",
+            BackboneKind::Resnet50 | BackboneKind::Resnet50Cbam => "resnet50",
+            BackboneKind::Mobilenetv2 => "mobilenet_v2",
+            BackboneKind::Mnasnet => "mnasnet1_0",
+        }
+    }
+
+    /// The one line that downloads this backbone's ImageNet weights as a state dict.
+    pub fn pretrained_download(self) -> String {
+        let net = self.torchvision_name();
+        format!(
+            "Download torchvision's ImageNet weights for {} with\n    python3 -c \"import torch, torchvision; torch.save(torchvision.models.{net}(weights='IMAGENET1K_V1').state_dict(), '{net}.pth')\"\n(pip install torch torchvision) and give that file's path.",
+            self.name()
+        )
     }
 
     /// The smallest input side this backbone accepts.
@@ -210,7 +232,8 @@ impl Fire {
     }
 }
 
-/// SqueezeNet 1.1: 3x3/2 conv (64), max pool, fire 2-3 (16, 64), max pool, fire 4-5 (32, 128),
+/// SqueezeNet 1.1, as torchvision's `squeezenet1_1`: 3x3/2 conv (64) without padding, max pool
+/// (3x3/2, its last window running past the edge, as all three pools), fire 2-3 (16, 64), max pool, fire 4-5 (32, 128),
 /// max pool, fire 6-7 (48, 192), fire 8-9 (64, 256), global average pooling. With
 /// `posenet = true` (SqueezePoseNet) every conv has batch norm and Leaky ReLU.
 #[derive(Module, Debug)]
@@ -236,6 +259,7 @@ impl SqueezeNet {
         let c1 = scaled(64, width, 1);
         let conv1 = ConvSpec::new(3, c1, 3)
             .stride(2)
+            .padding(0)
             .bn(posenet)
             .act(act)
             .init(device);
@@ -250,7 +274,7 @@ impl SqueezeNet {
     }
 
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
-        let pool = max_pool(3, 2, 0);
+        let pool = max_pool_ceil(3, 2);
         let mut x = pool.forward(self.conv1.forward(x));
         for (i, f) in self.fires.iter().enumerate() {
             x = f.forward(x);

@@ -1,5 +1,7 @@
 //! The configuration of one learned regressor: what the suite embeds as a `[[learned]]` entry.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
 
 use super::backbone::BackboneKind;
@@ -123,6 +125,11 @@ pub struct LearnedConfig {
     pub validation_fraction: f64,
     /// A checkpoint folder to initialize the weights from (same architecture).
     pub init_from: Option<String>,
+    /// A torchvision state dict (`.pth` or `.safetensors`) to start the backbone from, at width
+    /// 1.0; the head starts fresh and pixels are normalized with ImageNet's mean and spread, as
+    /// the weights expect. `${VAR}` at its start names a folder through the environment.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pretrained: Option<String>,
     /// In a suite: the training sets (by name) this regressor is trained on; empty: all.
     pub training_sets: Vec<String>,
     /// In a suite: initialize from this same regressor trained on another training set
@@ -175,6 +182,7 @@ impl Default for LearnedConfig {
             backend: "flex".into(),
             validation_fraction: 0.0,
             init_from: None,
+            pretrained: None,
             training_sets: Vec::new(),
             init_from_set: None,
             fine_tune_epochs: None,
@@ -236,6 +244,18 @@ impl LearnedConfig {
             self.loss,
             self.head
         );
+        if let Some(path) = &self.pretrained {
+            anyhow::ensure!(
+                self.width == 1.0,
+                "width must be 1.0 with pretrained weights (torchvision's networks are), got {}",
+                self.width
+            );
+            anyhow::ensure!(
+                Path::new(path).is_file(),
+                "pretrained: {path} does not exist. {}",
+                self.backbone.pretrained_download()
+            );
+        }
         super::device::device_for(&self.backend)?;
         Ok(())
     }

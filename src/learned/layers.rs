@@ -107,6 +107,7 @@ pub struct ConvSpec {
     pub cout: usize,
     pub k: usize,
     pub stride: usize,
+    pub padding: usize,
     pub groups: usize,
     pub bn: bool,
     pub act: Act,
@@ -119,6 +120,7 @@ impl ConvSpec {
             cout,
             k,
             stride: 1,
+            padding: k / 2,
             groups: 1,
             bn: true,
             act: Act::Relu,
@@ -126,6 +128,10 @@ impl ConvSpec {
     }
     pub fn stride(mut self, s: usize) -> Self {
         self.stride = s;
+        self
+    }
+    pub fn padding(mut self, p: usize) -> Self {
+        self.padding = p;
         self
     }
     pub fn groups(mut self, g: usize) -> Self {
@@ -157,7 +163,7 @@ impl ConvSpec {
     }
 
     pub fn init(self, device: &Device) -> ConvBn {
-        let p = self.k / 2;
+        let p = self.padding;
         let conv = Conv2dConfig::new([self.cin, self.cout], [self.k, self.k])
             .with_stride([self.stride, self.stride])
             .with_groups(self.groups)
@@ -221,6 +227,15 @@ pub fn max_pool(k: usize, s: usize, p: usize) -> MaxPool2d {
     MaxPool2dConfig::new([k, k])
         .with_strides([s, s])
         .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
+        .init()
+}
+
+/// Max pooling without padding whose last window may run past the edge (PyTorch's
+/// `ceil_mode=True`, as torchvision's SqueezeNet pools).
+pub fn max_pool_ceil(k: usize, s: usize) -> MaxPool2d {
+    MaxPool2dConfig::new([k, k])
+        .with_strides([s, s])
+        .with_ceil_mode(true)
         .init()
 }
 

@@ -27,6 +27,7 @@ pub mod kernels;
 pub mod layers;
 pub mod model;
 pub mod predict;
+pub mod pretrained;
 pub mod targets;
 pub mod train;
 

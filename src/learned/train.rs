@@ -19,6 +19,7 @@ use super::config::LearnedConfig;
 use super::device::device_for;
 use super::images::{self, Chw};
 use super::model::{Regressor, loss};
+use super::pretrained;
 use super::targets::{Target, target_errors};
 use crate::cache::{Cache, Origin};
 
@@ -74,6 +75,9 @@ pub struct TrainingLog {
     /// The epoch whose weights were kept: the lowest validation loss, or without a validation
     /// split the last.
     pub best_epoch: usize,
+    /// How many tensors a `pretrained` state dict loaded into the backbone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pretrained_tensors: Option<usize>,
     pub epochs: Vec<EpochRecord>,
 }
 
@@ -197,7 +201,11 @@ pub fn train(
 
     // Normalization from the training part.
     let train_images: Vec<Chw> = train_idx.iter().map(|&i| loaded[i].clone()).collect();
-    let (pixel_mean, pixel_std) = images::channel_stats(&train_images);
+    // Pretrained weights expect the pixels normalized as they were trained.
+    let (pixel_mean, pixel_std) = match cfg.pretrained {
+        Some(_) => (pretrained::IMAGENET_MEAN, pretrained::IMAGENET_STD),
+        None => images::channel_stats(&train_images),
+    };
     drop(train_images);
     let mut pos_mean = [0f64; 3];
     let mut pos_std = [0f64; 3];
@@ -227,6 +235,20 @@ pub fn train(
     let device = device_for(&cfg.backend)?;
     let ad = device.clone().autodiff();
     let mut model = initial_model(cfg, &ad);
+    let mut pretrained_tensors = None;
+    if let Some(path) = &cfg.pretrained {
+        let (backbone, n) =
+            pretrained::load_pretrained(model.backbone, cfg.backbone, Path::new(path))?;
+        model.backbone = backbone;
+        pretrained_tensors = Some(n);
+        if !opts.quiet {
+            eprintln!(
+                "{}: {n} tensors loaded into the {} backbone from {path}",
+                cfg.name,
+                cfg.backbone.name()
+            );
+        }
+    }
     if let Some(init) = &cfg.init_from {
         let file = Path::new(init).join(WEIGHTS_FILE);
         model = model
@@ -412,6 +434,7 @@ pub fn train(
         train_images: train_idx.len(),
         val_images: val_idx.len(),
         best_epoch,
+        pretrained_tensors,
         epochs: records,
     };
     let trained = TrainedModel {
@@ -441,6 +464,10 @@ pub fn train_key(config: &LearnedConfig, data: &[(PathBuf, Target)]) -> String {
         }
         // A checkpoint of the user's own: its path is all that names it.
         None => {}
+    }
+    // Pretrained weights by their contents (BLAKE3), wherever the file lies.
+    if let Some(path) = &config.pretrained {
+        config.pretrained = Some(crate::cache::content_digest(Path::new(path)));
     }
     let data: Vec<(String, &Target)> = data
         .iter()

@@ -166,7 +166,7 @@ impl Suite {
         let mut suite: Suite = toml::from_str(text)
             .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), located(&e, text)))?;
         suite
-            .expand_data_path()
+            .expand_paths()
             .with_context(|| format!("{}: invalid suite", path.display()))?;
         suite
             .check()
@@ -247,27 +247,32 @@ impl Suite {
         splits
     }
 
-    /// `path = "${VAR}"` in `[data.import]` names the data's folder through an environment
-    /// variable, so that a suite for data users download works on every machine.
-    fn expand_data_path(&mut self) -> Result<()> {
-        let DataSpec::Import(spec) = &mut self.data else {
-            return Ok(());
-        };
-        let text = spec.path.to_string_lossy().into_owned();
-        let Some(var) = text.strip_prefix("${").and_then(|t| t.split_once('}')) else {
-            return Ok(());
-        };
-        let (name, rest) = var;
-        match std::env::var_os(name) {
-            Some(value) => {
-                spec.path = PathBuf::from(value).join(rest.trim_start_matches('/'));
-                Ok(())
+    /// `${VAR}` at the start of `[data.import]`'s path or of a learned entry's `pretrained`
+    /// names a folder through an environment variable, so that a suite for data or weights
+    /// users download works on every machine.
+    fn expand_paths(&mut self) -> Result<()> {
+        if let DataSpec::Import(spec) = &mut self.data {
+            let text = spec.path.to_string_lossy().into_owned();
+            match expand_env(&text) {
+                Ok(path) => spec.path = PathBuf::from(path),
+                Err(name) => bail!(
+                    "field data.import.path: the environment variable {name} is not set: set it to the data's folder.\n{}",
+                    spec.format.layout()
+                ),
             }
-            None => bail!(
-                "field data.import.path: the environment variable {name} is not set: set it to the data's folder.\n{}",
-                spec.format.layout()
-            ),
         }
+        for (i, l) in self.learned.iter_mut().enumerate() {
+            let Some(text) = &l.pretrained else { continue };
+            match expand_env(text) {
+                Ok(path) => l.pretrained = Some(path),
+                Err(name) => bail!(
+                    "field learned[{i}] ({:?}).pretrained: the environment variable {name} is not set: set it to the weights' folder.\n{}",
+                    l.name,
+                    l.backbone.pretrained_download()
+                ),
+            }
+        }
+        Ok(())
     }
 
     fn check(&self) -> Result<()> {
@@ -438,5 +443,19 @@ mod tests {
             }
         }
         assert!(suite.in_order_pairs().is_empty());
+    }
+}
+
+/// `text` with a leading `${VAR}` replaced by the variable's value; Err(VAR) when it is unset.
+fn expand_env(text: &str) -> std::result::Result<String, String> {
+    let Some((name, rest)) = text.strip_prefix("${").and_then(|t| t.split_once('}')) else {
+        return Ok(text.to_string());
+    };
+    match std::env::var_os(name) {
+        Some(value) => Ok(PathBuf::from(value)
+            .join(rest.trim_start_matches('/'))
+            .to_string_lossy()
+            .into_owned()),
+        None => Err(name.to_string()),
     }
 }
