@@ -140,3 +140,112 @@ fn bad_input_is_refused_with_file_and_line() {
         "{stderr}"
     );
 }
+
+/// A regressor started from torchvision's SqueezeNet 1.1 (the repository's fixture) trains on
+/// imported data, and its training log counts the tensors it loaded.
+#[test]
+fn a_pretrained_start_trains_and_its_log_counts_the_loaded_tensors() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("KingsCollege");
+    cambridge_fixture(&data);
+    let weights = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/torchvision/squeezenet1_1.safetensors");
+    let suite = dir.path().join("pretrained.toml");
+    let text = format!(
+        "name = \"pretrained\"\nsequences = [\"test\"]\n[data.import]\nformat = \"cambridge\"\npath = {:?}\nfocal = 30.0\n[[training_sets]]\nname = \"Train\"\nsplits = [\"train\"]\n\
+         [[learned]]\nname = \"squeezenet\"\nbackbone = \"squeezenet\"\nhead = \"posenet\"\npretrained = {:?}\nwidth = 1.0\ninput = [32, 32]\nepochs = 1\nbatch_size = 4\nlr_decay_epochs = []\n",
+        data.display().to_string(),
+        weights.display().to_string()
+    );
+    std::fs::write(&suite, text).unwrap();
+    let cache = dir.path().join("cache");
+    let reports = dir.path().join("reports");
+    let (ok, _, stderr) = bench(
+        &[
+            "run",
+            suite.to_str().unwrap(),
+            "--reports",
+            reports.to_str().unwrap(),
+        ],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    // The report's setting table says where the weights came from and how pixels were normalized.
+    let report = std::fs::read_to_string(reports.join("pretrained/report.md")).unwrap();
+    assert!(
+        report.contains("torchvision squeezenet1_1 weights (squeezenet1_1.safetensors), head fresh, pixels normalized with ImageNet's mean and std"),
+        "{report}"
+    );
+    let logs: Vec<_> = std::fs::read_dir(cache.join("learned"))
+        .unwrap()
+        .map(|e| e.unwrap().path().join("log.json"))
+        .filter(|p| p.is_file())
+        .collect();
+    assert_eq!(logs.len(), 1);
+    let log: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&logs[0]).unwrap()).unwrap();
+    assert_eq!(log["pretrained_tensors"], 50);
+
+    // Weights of another width are refused before anything trains, naming the field.
+    let narrow = std::fs::read_to_string(&suite)
+        .unwrap()
+        .replace("width = 1.0", "width = 0.5");
+    std::fs::write(&suite, narrow).unwrap();
+    let (ok, _, stderr) = bench(&["-q", "run", suite.to_str().unwrap()], &cache);
+    assert!(!ok);
+    assert!(
+        stderr.contains("pretrained.toml")
+            && stderr.contains("field learned[0] (\"squeezenet\")")
+            && stderr.contains("width must be 1.0 with pretrained weights"),
+        "{stderr}"
+    );
+}
+
+/// kings_college_pretrained without its weights stops at once and says what to download.
+#[test]
+fn the_pretrained_suite_without_its_weights_says_what_to_download() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("KingsCollege");
+    cambridge_fixture(&data);
+    let suite = Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/kings_college_pretrained.toml");
+    let run = |weights: Option<&Path>| {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_bench"));
+        command
+            .args(["-q", "run", suite.to_str().unwrap()])
+            .env("LOCBENCH_CACHE", dir.path().join("cache"))
+            .env("LOCBENCH_KINGS_COLLEGE", &data)
+            .env_remove("LOCBENCH_WEIGHTS");
+        if let Some(w) = weights {
+            command.env("LOCBENCH_WEIGHTS", w);
+        }
+        let out = command.output().unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let download = "torch.save(torchvision.models.resnet50(weights='IMAGENET1K_V1').state_dict(), 'resnet50.pth')";
+    let stderr = run(None);
+    for e in [
+        "kings_college_pretrained.toml",
+        ".pretrained",
+        "LOCBENCH_WEIGHTS",
+        "is not set",
+        download,
+    ] {
+        assert!(stderr.contains(e), "{e:?} in {stderr}");
+    }
+    let empty = dir.path().join("weights");
+    std::fs::create_dir_all(&empty).unwrap();
+    let stderr = run(Some(&empty));
+    let missing = format!(
+        "pretrained: {} does not exist",
+        empty.join("resnet50.pth").display()
+    );
+    for e in [
+        "field learned[0] (\"resnet50-static\")",
+        missing.as_str(),
+        download,
+    ] {
+        assert!(stderr.contains(e), "{e:?} in {stderr}");
+    }
+    assert!(!dir.path().join("cache").exists(), "nothing was computed");
+}

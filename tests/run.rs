@@ -392,7 +392,12 @@ fn bad_suites_are_refused_before_any_work_with_line_and_field() {
 fn every_suite_in_the_repository_parses_and_plans() {
     for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("suites")).unwrap() {
         let path = entry.unwrap().path();
-        if path.file_name().unwrap() == "kings_college.toml" {
+        if path
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with("kings_college")
+        {
             continue;
         }
         let suite = Suite::load(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
@@ -590,11 +595,16 @@ fn plan_status_and_run_take_every_job_key_of_every_committed_suite_from_one_reso
         .collect();
     suites.sort();
     assert!(suites.len() >= 7, "{suites:?}");
+    // King's College's folder and the pretrained weights come from the environment: any
+    // folder, and any file of the weights' name, do here.
+    let weights = dir.path().join("weights");
+    std::fs::create_dir_all(&weights).unwrap();
+    std::fs::write(weights.join("resnet50.pth"), "stand-in").unwrap();
     for path in suites {
-        // King's College's folder comes from the environment: any folder does here.
         let text = std::fs::read_to_string(&path)
             .unwrap()
-            .replace("${LOCBENCH_KINGS_COLLEGE}", dir.path().to_str().unwrap());
+            .replace("${LOCBENCH_KINGS_COLLEGE}", dir.path().to_str().unwrap())
+            .replace("${LOCBENCH_WEIGHTS}", weights.to_str().unwrap());
         let suite = Suite::parse(&text, &path).unwrap();
         let root = dir.path().join(&suite.name);
         std::fs::create_dir_all(&root).unwrap();

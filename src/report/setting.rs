@@ -53,9 +53,21 @@ pub fn learned_table(learned: &[LearnedConfig], training_sets: &[String]) -> Tab
             (Some(set), Some(f)) => format!("{} ({f} from {set})", l.epochs),
             _ => l.epochs.to_string(),
         };
-        let init = match &l.init_from_set {
-            Some(set) => format!("from scratch on {set}; the other sets from its {set} weights"),
-            None => "from scratch (random weights)".to_string(),
+        let start = match &l.pretrained {
+            Some(path) => format!(
+                "torchvision {} weights ({}), head fresh, pixels normalized with ImageNet's mean and std",
+                l.backbone.torchvision_name(),
+                std::path::Path::new(path)
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            ),
+            None => "from scratch".to_string(),
+        };
+        let init = match (&l.init_from_set, &l.pretrained) {
+            (Some(set), _) => format!("{start} on {set}; the other sets from its {set} weights"),
+            (None, Some(_)) => start,
+            (None, None) => "from scratch (random weights)".to_string(),
         };
         let loss = match l.loss {
             LossKind::Static => format!("static, beta {}", l.beta),
