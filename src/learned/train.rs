@@ -559,5 +559,19 @@ mod tests {
             train_key(&own("/home/a"), &data),
             train_key(&own("/home/b"), &data)
         );
+        // Pretrained weights enter by their contents: the same file elsewhere keeps the key,
+        // other weights change it, and a start from weights is not one from scratch.
+        let weights = |name: &str, contents: &[u8]| {
+            let path = dir.path().join(name);
+            std::fs::write(&path, contents).unwrap();
+            LearnedConfig {
+                pretrained: Some(path.to_string_lossy().into_owned()),
+                ..scratch.clone()
+            }
+        };
+        let pretrained = train_key(&weights("a.pth", b"weights"), &data);
+        assert_ne!(pretrained, key);
+        assert_eq!(train_key(&weights("b.pth", b"weights"), &data), pretrained);
+        assert_ne!(train_key(&weights("c.pth", b"other weights"), &data), pretrained);
     }
 }
