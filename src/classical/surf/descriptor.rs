@@ -107,6 +107,19 @@ pub(super) fn orientation(ii: &Integral, x: f64, y: f64, s: f64) -> f64 {
     best_xy.1.atan2(best_xy.0)
 }
 
+/// The Gaussian weights (sigma 3.3 samples) of the descriptor's 20 x 20 samples, row by row:
+/// the same for every keypoint, so computed once.
+fn descriptor_weights() -> &'static [f64; 400] {
+    static WEIGHTS: std::sync::OnceLock<[f64; 400]> = std::sync::OnceLock::new();
+    WEIGHTS.get_or_init(|| {
+        let inv_two_sigma2 = 1.0 / (2.0 * 3.3 * 3.3);
+        std::array::from_fn(|k| {
+            let (u, v) = ((k % 20) as f64 - 9.5, (k / 20) as f64 - 9.5);
+            (-(u * u + v * v) * inv_two_sigma2).exp()
+        })
+    })
+}
+
 /// 64-dimensional unit-length descriptor at (x, y), scale s, orientation theta (radians).
 pub(super) fn descriptor(
     ii: &Integral,
@@ -117,12 +130,12 @@ pub(super) fn descriptor(
 ) -> [f32; DESCRIPTOR_DIM] {
     let (sin, cos) = theta.sin_cos();
     let mut d = [0.0f64; DESCRIPTOR_DIM];
-    let inv_two_sigma2 = 1.0 / (2.0 * 3.3 * 3.3);
+    let weights = descriptor_weights();
     for j in 0..20 {
         let v = j as f64 - 9.5;
         for i in 0..20 {
             let u = i as f64 - 9.5;
-            let w = (-(u * u + v * v) * inv_two_sigma2).exp();
+            let w = weights[j * 20 + i];
             let px = x + s * (u * cos - v * sin);
             let py = y + s * (u * sin + v * cos);
             let (dx, dy) = ii.haar(px, py, s);

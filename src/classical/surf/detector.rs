@@ -47,13 +47,46 @@ fn scaled<const N: usize>(pattern: &[[i32; 5]; N], size: usize) -> [Lobe; N] {
     })
 }
 
-/// The response of `lobes` placed with its top-left corner at pixel (x, y).
-#[inline(always)]
-fn respond(ii: &Integral, lobes: &[Lobe], x: usize, y: usize) -> f64 {
-    lobes
-        .iter()
-        .map(|l| l.weight * ii.rect(x + l.x0, y + l.y0, x + l.x1, y + l.y1))
-        .sum()
+/// A lobe as the four integral offsets of its box's corners from the filter's top-left corner
+/// (row stride `stride`), so that moving the filter moves one index.
+#[derive(Clone, Copy)]
+struct Corners {
+    top_left: usize,
+    top_right: usize,
+    bottom_left: usize,
+    bottom_right: usize,
+    weight: f64,
+}
+
+fn corners<const N: usize>(lobes: &[Lobe; N], stride: usize) -> [Corners; N] {
+    lobes.map(|l| Corners {
+        top_left: l.y0 * stride + l.x0,
+        top_right: l.y0 * stride + l.x1,
+        bottom_left: l.y1 * stride + l.x0,
+        bottom_right: l.y1 * stride + l.x1,
+        weight: l.weight,
+    })
+}
+
+/// The responses of `lobes` along one row of samples: `out[c]` for the filter whose top-left
+/// corner is integral index `row + c * step`. Lobe by lobe over the whole row, so that the box
+/// sums vectorize; each sample still adds its lobes' weighted box sums in order.
+fn respond_row(data: &[f64], lobes: &[Corners], row: usize, step: usize, out: &mut [f64]) {
+    let n = out.len();
+    let corner = |offset: usize| &data[row + offset..row + offset + (n - 1) * step + 1];
+    for (k, l) in lobes.iter().enumerate() {
+        let (br, tr) = (corner(l.bottom_right), corner(l.top_right));
+        let (bl, tl) = (corner(l.bottom_left), corner(l.top_left));
+        let boxes = br
+            .iter()
+            .step_by(step)
+            .zip(tr.iter().step_by(step))
+            .zip(bl.iter().step_by(step).zip(tl.iter().step_by(step)));
+        for (o, ((br, tr), (bl, tl))) in out.iter_mut().zip(boxes) {
+            let lobe = l.weight * (br - tr - bl + tl);
+            *o = if k == 0 { lobe } else { *o + lobe };
+        }
+    }
 }
 
 /// The determinant of the Hessian (and the trace, for the sign of the Laplacian) of one
@@ -82,10 +115,11 @@ fn compute_layer(ii: &Integral, size: usize, step: usize) -> Layer {
     let mut det = vec![0.0f32; rows * cols];
     let mut trace = vec![0.0f32; rows * cols];
     if size <= ii.height && size <= ii.width {
+        let (stride, data) = ii.raw();
         let (dxx, dyy, dxy) = (
-            scaled(&DXX_9, size),
-            scaled(&DYY_9, size),
-            scaled(&DXY_9, size),
+            corners(&scaled(&DXX_9, size), stride),
+            corners(&scaled(&DYY_9, size), stride),
+            corners(&scaled(&DXY_9, size), stride),
         );
         let samples_r = 1 + (ii.height - size) / step;
         let samples_c = 1 + (ii.width - size) / step;
@@ -95,16 +129,19 @@ fn compute_layer(ii: &Integral, size: usize, step: usize) -> Layer {
             .take(samples_r)
             .enumerate()
             .for_each(|(r, (det_row, trace_row))| {
-                let y = r * step;
+                let row = r * step * stride;
+                let (mut a, mut b, mut d) = (
+                    vec![0.0f64; samples_c],
+                    vec![0.0f64; samples_c],
+                    vec![0.0f64; samples_c],
+                );
+                respond_row(data, &dxx, row, step, &mut a);
+                respond_row(data, &dyy, row, step, &mut b);
+                respond_row(data, &dxy, row, step, &mut d);
+                let (det_row, trace_row) = (&mut det_row[margin..], &mut trace_row[margin..]);
                 for c in 0..samples_c {
-                    let x = c * step;
-                    let (a, b, d) = (
-                        respond(ii, &dxx, x, y),
-                        respond(ii, &dyy, x, y),
-                        respond(ii, &dxy, x, y),
-                    );
-                    det_row[c + margin] = (a * b - 0.81 * d * d) as f32;
-                    trace_row[c + margin] = (a + b) as f32;
+                    det_row[c] = (a[c] * b[c] - 0.81 * d[c] * d[c]) as f32;
+                    trace_row[c] = (a[c] + b[c]) as f32;
                 }
             });
     }

@@ -28,12 +28,11 @@ impl Integral {
         }
     }
 
-    /// Sum of pixels in columns [x0, x1) and rows [y0, y1) (whole-pixel bounds).
+    /// The row stride of the integral and its values: a box filter reads them at fixed
+    /// offsets from a moving corner (see `detector::Lobe`).
     #[inline(always)]
-    pub(super) fn rect(&self, x0: usize, y0: usize, x1: usize, y1: usize) -> f64 {
-        let s = self.width + 1;
-        let d = &self.data;
-        d[y1 * s + x1] - d[y0 * s + x1] - d[y1 * s + x0] + d[y0 * s + x0]
+    pub(super) fn raw(&self) -> (usize, &[f64]) {
+        (self.width + 1, &self.data)
     }
 
     /// The integral at fractional coordinates (u, v) in [0, width] x [0, height] (integral
@@ -41,11 +40,28 @@ impl Integral {
     /// seen as piecewise constant.
     #[inline(always)]
     pub(super) fn at(&self, u: f64, v: f64) -> f64 {
+        self.at_cell(self.column(u), self.row(v))
+    }
+
+    /// The cell of `u` along x: its column and the fraction past it.
+    #[inline(always)]
+    fn column(&self, u: f64) -> (usize, f64) {
+        // Truncation is the floor here: every caller keeps u >= 0 (and it inlines, where
+        // `floor` is a call into libm on the baseline x86-64).
+        let iu = (u as usize).min(self.width - 1);
+        (iu, u - iu as f64)
+    }
+
+    /// The cell of `v` along y: its row and the fraction past it.
+    #[inline(always)]
+    fn row(&self, v: f64) -> (usize, f64) {
+        let iv = (v as usize).min(self.height - 1);
+        (iv, v - iv as f64)
+    }
+
+    #[inline(always)]
+    fn at_cell(&self, (iu, fu): (usize, f64), (iv, fv): (usize, f64)) -> f64 {
         let s = self.width + 1;
-        let iu = (u.floor() as usize).min(self.width - 1);
-        let iv = (v.floor() as usize).min(self.height - 1);
-        let fu = u - iu as f64;
-        let fv = v - iv as f64;
         let d = &self.data;
         let i = iv * s + iu;
         let top = d[i] + fu * (d[i + 1] - d[i]);
@@ -63,14 +79,17 @@ impl Integral {
         if !(u0 >= 0.0 && v0 >= 0.0 && u2 <= self.width as f64 && v2 <= self.height as f64) {
             return (0.0, 0.0);
         }
-        let f00 = self.at(u0, v0);
-        let f10 = self.at(u, v0);
-        let f20 = self.at(u2, v0);
-        let f01 = self.at(u0, v);
-        let f21 = self.at(u2, v);
-        let f02 = self.at(u0, v2);
-        let f12 = self.at(u, v2);
-        let f22 = self.at(u2, v2);
+        // The 3 x 3 points share three columns and three rows.
+        let (c0, c1, c2) = (self.column(u0), self.column(u), self.column(u2));
+        let (r0, r1, r2) = (self.row(v0), self.row(v), self.row(v2));
+        let f00 = self.at_cell(c0, r0);
+        let f10 = self.at_cell(c1, r0);
+        let f20 = self.at_cell(c2, r0);
+        let f01 = self.at_cell(c0, r1);
+        let f21 = self.at_cell(c2, r1);
+        let f02 = self.at_cell(c0, r2);
+        let f12 = self.at_cell(c1, r2);
+        let f22 = self.at_cell(c2, r2);
         let left = f12 - f10 - f02 + f00;
         let right = f22 - f20 - f12 + f10;
         let top = f21 - f20 - f01 + f00;
