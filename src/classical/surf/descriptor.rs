@@ -42,11 +42,12 @@ pub(super) fn orientation(ii: &Integral, x: f64, y: f64, s: f64) -> f64 {
     let (u0, v0) = (x + 0.5, y + 0.5);
     let (w, h) = (ii.width as f64, ii.height as f64);
     let mut table = [0.0f64; SIDE * SIDE];
+    let columns: [_; SIDE] =
+        std::array::from_fn(|c| ii.column((u0 + (c as i32 - M) as f64 * d).clamp(0.0, w)));
     for (r, row) in table.chunks_exact_mut(SIDE).enumerate() {
-        let v = (v0 + (r as i32 - M) as f64 * d).clamp(0.0, h);
-        for (c, t) in row.iter_mut().enumerate() {
-            let u = (u0 + (c as i32 - M) as f64 * d).clamp(0.0, w);
-            *t = ii.at(u, v);
+        let cell_row = ii.row((v0 + (r as i32 - M) as f64 * d).clamp(0.0, h));
+        for (t, &column) in row.iter_mut().zip(&columns) {
+            *t = ii.at_cell(column, cell_row);
         }
     }
     let at = |i: i32, j: i32| table[(j + M) as usize * SIDE + (i + M) as usize];

@@ -35,17 +35,9 @@ impl Integral {
         (self.width + 1, &self.data)
     }
 
-    /// The integral at fractional coordinates (u, v) in [0, width] x [0, height] (integral
-    /// coordinates: pixel i spans [i, i+1)), by bilinear interpolation: exact for the image
-    /// seen as piecewise constant.
-    #[inline(always)]
-    pub(super) fn at(&self, u: f64, v: f64) -> f64 {
-        self.at_cell(self.column(u), self.row(v))
-    }
-
     /// The cell of `u` along x: its column and the fraction past it.
     #[inline(always)]
-    fn column(&self, u: f64) -> (usize, f64) {
+    pub(super) fn column(&self, u: f64) -> (usize, f64) {
         // Truncation is the floor here: every caller keeps u >= 0 (and it inlines, where
         // `floor` is a call into libm on the baseline x86-64).
         let iu = (u as usize).min(self.width - 1);
@@ -54,13 +46,16 @@ impl Integral {
 
     /// The cell of `v` along y: its row and the fraction past it.
     #[inline(always)]
-    fn row(&self, v: f64) -> (usize, f64) {
+    pub(super) fn row(&self, v: f64) -> (usize, f64) {
         let iv = (v as usize).min(self.height - 1);
         (iv, v - iv as f64)
     }
 
+    /// The integral at fractional coordinates (u, v) in [0, width] x [0, height] (integral
+    /// coordinates: pixel i spans [i, i+1)), given as the cells `column(u)` and `row(v)`, by
+    /// bilinear interpolation: exact for the image seen as piecewise constant.
     #[inline(always)]
-    fn at_cell(&self, (iu, fu): (usize, f64), (iv, fv): (usize, f64)) -> f64 {
+    pub(super) fn at_cell(&self, (iu, fu): (usize, f64), (iv, fv): (usize, f64)) -> f64 {
         let s = self.width + 1;
         let d = &self.data;
         let i = iv * s + iu;
