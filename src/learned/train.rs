@@ -572,6 +572,9 @@ mod tests {
         let pretrained = train_key(&weights("a.pth", b"weights"), &data);
         assert_ne!(pretrained, key);
         assert_eq!(train_key(&weights("b.pth", b"weights"), &data), pretrained);
-        assert_ne!(train_key(&weights("c.pth", b"other weights"), &data), pretrained);
+        assert_ne!(
+            train_key(&weights("c.pth", b"other weights"), &data),
+            pretrained
+        );
     }
 }
