@@ -47,8 +47,9 @@ def scaled(c, minimum=1):
 class ConvBn(nn.Sequential):
     """Convolution (bias only without batch norm), optional batch norm, activation."""
 
-    def __init__(self, cin, cout, k, stride=1, groups=1, bn=True, act="relu"):
-        layers = [nn.Conv2d(cin, cout, k, stride, k // 2, groups=groups, bias=not bn)]
+    def __init__(self, cin, cout, k, stride=1, groups=1, bn=True, act="relu", padding=None):
+        padding = k // 2 if padding is None else padding
+        layers = [nn.Conv2d(cin, cout, k, stride, padding, groups=groups, bias=not bn)]
         if bn:
             layers.append(nn.BatchNorm2d(cout))
         layers.append(
@@ -89,14 +90,15 @@ class Fire(nn.Module):
 def squeezenet(posenet):
     act = "leaky" if posenet else "relu"
     c1 = scaled(64)
-    layers = [ConvBn(3, c1, 3, stride=2, bn=posenet, act=act), nn.MaxPool2d(3, 2)]
+    # As torchvision's squeezenet1_1 (and locbench's): conv1 unpadded, ceil-mode pools.
+    layers = [ConvBn(3, c1, 3, stride=2, bn=posenet, act=act, padding=0), nn.MaxPool2d(3, 2, ceil_mode=True)]
     cin = c1
     fires = [(16, 64), (16, 64), (32, 128), (32, 128), (48, 192), (48, 192), (64, 256), (64, 256)]
     for i, (s, e) in enumerate(fires):
         layers.append(Fire(cin, scaled(s), scaled(e), posenet, act))
         cin = 2 * scaled(e)
         if i in (1, 3):
-            layers.append(nn.MaxPool2d(3, 2))
+            layers.append(nn.MaxPool2d(3, 2, ceil_mode=True))
     layers += [nn.AdaptiveAvgPool2d(1), nn.Flatten()]
     return nn.Sequential(*layers)
 
