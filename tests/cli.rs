@@ -176,6 +176,10 @@ fn a_pretrained_start_trains_and_its_log_counts_the_loaded_tensors() {
         report.contains("torchvision squeezenet1_1 weights (squeezenet1_1.safetensors), head fresh, pixels normalized with ImageNet's mean and std"),
         "{report}"
     );
+    assert!(
+        report.contains("trained on the CPU from torchvision's pretrained backbones"),
+        "{report}"
+    );
     let logs: Vec<_> = std::fs::read_dir(cache.join("learned"))
         .unwrap()
         .map(|e| e.unwrap().path().join("log.json"))

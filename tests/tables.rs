@@ -606,3 +606,37 @@ fn the_setting_table_lists_each_regressors_training() {
         .to_string();
     assert!(e.contains("paper_does"), "{e}");
 }
+
+#[test]
+fn a_pretrained_backbone_lists_where_it_differs_from_torchvisions() {
+    use locbench::learned::LearnedConfig;
+    use locbench::report::setting;
+    let pretrained = |backbone: &str| -> LearnedConfig {
+        toml::from_str(&format!(
+            "name = \"{backbone}\"\nbackbone = \"{backbone}\"\npretrained = \"w.pth\"\nwidth = 1.0\n"
+        ))
+        .unwrap()
+    };
+    assert!(setting::deviations_table(&[], &[pretrained("squeezenet")]).is_none());
+    let t = setting::deviations_table(&[], &[pretrained("mnasnet"), pretrained("vgg16")]).unwrap();
+    let rows: Vec<Vec<&str>> = t
+        .rows
+        .iter()
+        .map(|r| r.iter().map(|c| c.text.as_str()).collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    assert_eq!(rows[0][0], "torchvision mnasnet1_0");
+    assert_eq!(rows[0][1], "batch norm momentum 0.0003");
+    assert!(
+        rows[1][2].starts_with("mnasnet: toward the biased one"),
+        "{rows:?}"
+    );
+    assert_eq!(rows[2][0], "torchvision vgg16");
+    assert!(rows[2][2].contains("leaky ReLU 0.1"), "{rows:?}");
+    // Trained from scratch, nothing is generated.
+    let scratch = LearnedConfig {
+        pretrained: None,
+        ..pretrained("vgg16")
+    };
+    assert!(setting::deviations_table(&[], &[scratch]).is_none());
+}

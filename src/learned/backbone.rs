@@ -107,6 +107,35 @@ impl BackboneKind {
         }
     }
 
+    /// Where this backbone, started from torchvision's weights, computes otherwise than
+    /// torchvision's network (ARCHITECTURE.md, *Backbones against torchvision's*): what
+    /// torchvision does, and what locbench does instead.
+    pub fn torchvision_deviations(self) -> Vec<(&'static str, &'static str)> {
+        let mut out = Vec::new();
+        match self {
+            BackboneKind::Vgg16 => out.push((
+                "vgg16: no batch norm, ReLU (vgg16_bn: ReLU, a bias before each norm)",
+                "seed 001's VGG16: a batch norm after every conv, starting as the identity from vgg16's weights (vgg16_bn's biases folded into the norms' running means), and leaky ReLU 0.1",
+            )),
+            BackboneKind::Squeezeposenet => out.push((
+                "squeezenet1_1: no batch norm, ReLU",
+                "seed 001's SqueezePoseNet: a batch norm after every conv, starting as the identity, and leaky ReLU 0.1",
+            )),
+            BackboneKind::Mnasnet => out.push((
+                "batch norm momentum 0.0003",
+                "momentum 0.1 (burn's default)",
+            )),
+            _ => {}
+        }
+        if self != BackboneKind::Squeezenet {
+            out.push((
+                "a batch norm's running variance moves toward the unbiased batch variance",
+                "toward the biased one (burn's): n / (n - 1) apart, 5e-4 of the batch's share at 2,170 values per channel, a few percent on the last layers' small planes",
+            ));
+        }
+        out
+    }
+
     /// The one line that downloads this backbone's ImageNet weights as a state dict.
     pub fn pretrained_download(self) -> String {
         let net = self.torchvision_name();

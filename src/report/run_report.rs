@@ -79,7 +79,7 @@ pub fn build(run: &RunDescription, results: &Results, table3s: Vec<(String, Tabl
             setting::classical_table(c),
         );
     }
-    if let Some(t) = setting::deviations_table(run.deviations) {
+    if let Some(t) = setting::deviations_table(run.deviations, run.regressors) {
         report.add("Deviations from the papers", "deviations", t);
     }
     // As the paper, the learned regressors' table; the classical methods' when none ran.

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::classical::pipeline::ClassicalConfig;
-use crate::learned::{LearnedConfig, LossKind};
+use crate::learned::{BackboneKind, LearnedConfig, LossKind};
 use crate::report::table::{Cell, Table};
 
 /// `[[deviations]]` in a suite: one point where the suite departs from a paper.
@@ -129,8 +129,18 @@ pub fn learned_table(learned: &[LearnedConfig], training_sets: &[String]) -> Tab
             Cell::new(l.repeats.to_string()),
         ]);
     }
+    let pretrained = learned.iter().filter(|l| l.pretrained.is_some()).count();
+    let start = match pretrained {
+        0 => "from random weights (no ImageNet or Places pretraining)",
+        n if n == learned.len() => {
+            "from torchvision's pretrained backbones (the initialization column says which)"
+        }
+        _ => {
+            "from random weights or torchvision's pretrained backbones, as the initialization column says"
+        }
+    };
     t.note = Some(format!(
-        "Every network is trained on the CPU from random weights (no ImageNet or Places pretraining); the last epoch's weights are kept{}.",
+        "Every network is trained on the CPU {start}; the last epoch's weights are kept{}.",
         match learned.iter().any(|l| l.validation_fraction > 0.0) {
             true => " (with a validation split, the epoch of lowest validation loss)",
             false => "",
@@ -170,8 +180,26 @@ pub fn classical_table(c: &ClassicalConfig) -> Table {
     t
 }
 
-/// The suite's `[[deviations]]`, one row each; `None` when it lists none.
-pub fn deviations_table(deviations: &[Deviation]) -> Option<Table> {
+/// The suite's `[[deviations]]`, one row each, then where each backbone started from
+/// torchvision's weights computes otherwise than torchvision's network; `None` when there is
+/// neither.
+pub fn deviations_table(deviations: &[Deviation], learned: &[LearnedConfig]) -> Option<Table> {
+    let mut kinds: Vec<BackboneKind> = Vec::new();
+    for l in learned.iter().filter(|l| l.pretrained.is_some()) {
+        if !kinds.contains(&l.backbone) {
+            kinds.push(l.backbone);
+        }
+    }
+    let generated = kinds.iter().flat_map(|&k| {
+        k.torchvision_deviations()
+            .into_iter()
+            .map(move |(theirs, ours)| Deviation {
+                paper: format!("torchvision {}", k.torchvision_name()),
+                paper_does: theirs.to_string(),
+                here: format!("{}: {ours}", k.name()),
+            })
+    });
+    let deviations: Vec<Deviation> = deviations.iter().cloned().chain(generated).collect();
     if deviations.is_empty() {
         return None;
     }
@@ -181,7 +209,7 @@ pub fn deviations_table(deviations: &[Deviation]) -> Option<Table> {
         "this suite".into(),
     ]);
     t.left = vec![1, 2];
-    for d in deviations {
+    for d in &deviations {
         t.push(vec![
             Cell::new(d.paper.clone()),
             Cell::new(d.paper_does.clone()),
