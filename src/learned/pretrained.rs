@@ -88,8 +88,8 @@ pub fn load_pretrained(
         let has_norm = ours.contains_key(&format!("{our_norm}.gamma"));
         match (&l.norm, has_norm) {
             (None, false) => {
-                let b = conv_bias.with_context(|| format!("{file}: no tensor `{}.bias` (the {} backbone takes it as its `{our_bias}`)", l.conv, kind.name()))?;
-                loaded.push((our_bias, vec![b.len()], b));
+                let (shape, b) = take(&format!("{}.bias", l.conv), &our_bias)?.clone();
+                loaded.push((our_bias, shape, b));
             }
             (Some(norm), true) => {
                 let gamma = take(&format!("{norm}.weight"), &format!("{our_norm}.gamma"))?.clone();
