@@ -36,10 +36,13 @@ impl Default for PnpConfig {
 /// Fewest correspondences handed to solvePnPRansac whatever `min_inliers` says.
 const PNP_MIN_POINTS: usize = 6;
 
-/// The camera pose (camera-to-world) from 2D-3D correspondences with cv::solvePnPRansac
-/// (EPnP on minimal samples, then Levenberg-Marquardt on the inliers: SOLVEPNP_ITERATIVE), with
-/// the camera's distortion, and the indices of the inliers. None with fewer than `min_inliers`
-/// inliers (or fewer than 6 correspondences), or when OpenCV finds no pose.
+/// The camera pose (camera-to-world) from 2D-3D correspondences with cv::solvePnPRansac on
+/// AP3P's minimal samples of four points, then Levenberg-Marquardt on the inliers
+/// (cv::solvePnPRefineLM), with the camera's distortion, and the indices of the inliers. None
+/// with fewer than `min_inliers` inliers (or fewer than 6 correspondences), or when OpenCV finds
+/// no pose. AP3P rather than OpenCV's default EPnP on five points: a closed form where EPnP
+/// takes a 12 x 12 SVD per sample, and one point fewer per sample, so fewer samples reach the
+/// confidence; the pose step spent half of a query's time in EPnP's samples on the atrium.
 pub fn pnp_ransac(
     world: &[[f64; 3]],
     pixels: &[[f64; 2]],
@@ -61,14 +64,15 @@ pub fn pnp_ransac(
         .map(|p| Point3d::new(p[0], p[1], p[2]))
         .collect();
     let image: Vector<Point2d> = pixels.iter().map(|p| Point2d::new(p[0], p[1])).collect();
+    let (k, dist) = (camera_matrix(camera)?, distortion(camera)?);
     let mut rvec = Mat::default();
     let mut tvec = Mat::default();
     let mut inliers = Vector::<i32>::new();
     let found = calib3d::solve_pnp_ransac(
         &object,
         &image,
-        &camera_matrix(camera)?,
-        &distortion(camera)?,
+        &k,
+        &dist,
         &mut rvec,
         &mut tvec,
         false,
@@ -76,7 +80,7 @@ pub fn pnp_ransac(
         config.reprojection_px,
         config.confidence,
         &mut inliers,
-        calib3d::SOLVEPNP_ITERATIVE,
+        calib3d::SOLVEPNP_AP3P,
     )
     .context("solvePnPRansac")?;
     if !found || rvec.empty() || tvec.empty() {
@@ -87,6 +91,23 @@ pub fn pnp_ransac(
     if inliers.len() < config.min_inliers {
         return Ok(None);
     }
+    let inlier_object: Vector<Point3d> = inliers
+        .iter()
+        .map(|&i| object.get(i))
+        .collect::<opencv::Result<_>>()?;
+    let inlier_image: Vector<Point2d> = inliers
+        .iter()
+        .map(|&i| image.get(i))
+        .collect::<opencv::Result<_>>()?;
+    calib3d::solve_pnp_refine_lm_def(
+        &inlier_object,
+        &inlier_image,
+        &k,
+        &dist,
+        &mut rvec,
+        &mut tvec,
+    )
+    .context("solvePnPRefineLM")?;
     let mut rmat = Mat::default();
     calib3d::rodrigues(&rvec, &mut rmat, &mut core::no_array()).context("Rodrigues")?;
     let r_cw = matrix3_from_mat(&rmat)?;
