@@ -1,5 +1,6 @@
 //! Levenberg-Marquardt refinement of two-view models, written here because OpenCV's RANSAC
-//! returns its best minimal-sample model (5 or 7 points, fitted to their noise) unrefined.
+//! returns the model of its best minimal sample (5 or 7 points, fitted to their noise, and
+//! locally optimized on USAC's own error at most), and Table 3 counts inliers by one error.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -10,7 +11,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Geometry {
-    /// Uncalibrated: x2^T F x1 = 0 in pixels (cv::findFundamentalMat, FM_RANSAC).
+    /// Uncalibrated: x2^T F x1 = 0 in pixels (cv::findFundamentalMat).
     Fundamental,
     /// Calibrated: cv::findEssentialMat with the camera matrix (5-point, RANSAC).
     Essential,
