@@ -109,6 +109,36 @@ fn shards_share_every_job_out_and_keep_their_dependencies() {
     }
 }
 
+#[test]
+fn a_classical_run_on_a_database_another_run_builds_waits_for_it_in_the_queue_and_its_shard() {
+    let suite = Suite::load(&suite_file("atrium.toml")).unwrap();
+    let plan = Plan::new(&suite);
+    let classical = |feature: &str, sequence: &str| {
+        plan.jobs
+            .iter()
+            .position(|j| {
+                matches!(&j.kind, JobKind::Classical { feature: f, set, sequence: s }
+                    if f.name() == feature && set == "Real" && s == sequence)
+            })
+            .unwrap_or_else(|| panic!("no classical {feature} {sequence} job"))
+    };
+    for feature in ["SURF", "ORB", "SIFT"] {
+        let (medium, low) = (classical(feature, "medium"), classical(feature, "low"));
+        assert_eq!(plan.jobs[medium].deps, vec![0], "{feature} medium");
+        assert_eq!(plan.jobs[low].deps, vec![0, medium], "{feature} low");
+        for n in 1..=4 {
+            for i in 1..=n {
+                let shard = plan.shard(i, n);
+                assert_eq!(
+                    shard.contains(&medium),
+                    shard.contains(&low),
+                    "{feature}: shard {i}/{n} holds one of its two runs"
+                );
+            }
+        }
+    }
+}
+
 /// A tiny manifest data set with textured 96 x 72 images along a line: 8 training images, 4
 /// test images between them.
 fn manifest_fixture(root: &Path) {

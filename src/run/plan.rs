@@ -88,8 +88,19 @@ impl Plan {
         }];
         if let Some(c) = &suite.classical {
             for set in suite.classical_training_sets() {
+                // The job that builds a feature type's database on these splits: the jobs of
+                // later sequences on the same splits wait for it in the queue, not on a worker.
+                let mut builders: Vec<(FeatureKind, Vec<String>, usize)> = Vec::new();
                 for sequence in &suite.sequences {
                     for &feature in &c.features {
+                        let splits = set.splits_for(sequence);
+                        let builder = builders
+                            .iter()
+                            .find(|(f, s, _)| *f == feature && *s == splits)
+                            .map(|(_, _, j)| *j);
+                        if builder.is_none() {
+                            builders.push((feature, splits, jobs.len()));
+                        }
                         jobs.push(Job {
                             name: format!("classical {} {} {sequence}", feature.name(), set.name),
                             kind: JobKind::Classical {
@@ -97,7 +108,7 @@ impl Plan {
                                 set: set.name.clone(),
                                 sequence: sequence.clone(),
                             },
-                            deps: vec![0],
+                            deps: std::iter::once(0).chain(builder).collect(),
                         });
                     }
                 }
@@ -181,13 +192,23 @@ impl Plan {
     }
 
     /// The jobs shard `index` of `count` (1-based) runs: the work is dealt out round-robin
-    /// in groups (a classical run; a training with its predictions), and every shard adds
+    /// in groups (the classical runs on one database; a training with its predictions), and every shard adds
     /// the data and the trainings its groups start from. The report is left to `bench merge`.
     pub fn shard(&self, index: usize, count: usize) -> BTreeSet<usize> {
         let mut groups: Vec<Vec<usize>> = Vec::new();
         for (i, job) in self.jobs.iter().enumerate() {
             match &job.kind {
-                JobKind::Classical { .. } => groups.push(vec![i]),
+                // A classical run goes with the run that builds its database.
+                JobKind::Classical { .. } => {
+                    let builder = job
+                        .deps
+                        .iter()
+                        .find(|&&d| matches!(self.jobs[d].kind, JobKind::Classical { .. }));
+                    match builder.and_then(|d| groups.iter_mut().find(|g| g.contains(d))) {
+                        Some(group) => group.push(i),
+                        None => groups.push(vec![i]),
+                    }
+                }
                 JobKind::Train { .. } => {
                     let mut g = vec![i];
                     g.extend(self.jobs.iter().enumerate().filter_map(|(k, j)| {
