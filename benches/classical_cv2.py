@@ -13,11 +13,13 @@ settings (locbench's defaults):
   sampled from the training images, ORB's unpacked to bits;
 - L1-normalized word histograms, the top 3 training images by histogram intersection;
 - brute-force 2-NN matching with Lowe's ratio test at 0.8;
-- fundamental-matrix RANSAC (1 px, confidence 0.999, 1000 iterations) for the inliers;
+- fundamental-matrix RANSAC (OpenCV's USAC_DEFAULT, 1 px, confidence 0.999, 1000 iterations)
+  for the inliers;
 - a map triangulated between each training image and its 4 nearest training cameras that look
   within 40 degrees of it (fundamental RANSAC inliers, points in front of both cameras with a
   reprojection error under 2 px, the lowest error per keypoint);
-- PnP RANSAC (solvePnPRansac, 4 px, 1000 iterations, confidence 0.999, at least 12 inliers) on
+- PnP RANSAC (solvePnPRansac on AP3P's samples, 4 px, 1000 iterations, confidence 0.999, at
+  least 12 inliers, then solvePnPRefineLM on the inliers) on
   the 2D-3D matches through the retrieved images' map points, the closest descriptor per query
   keypoint.
 
@@ -27,6 +29,10 @@ extraction included) over the number of queries. Prints both, their ratio (peer 
 2.0 or more means locbench takes at most half the peer's time), each side's single-core stage
 medians, and the figures that show the two compute the same thing: matches and inliers per
 retrieved image, PnP's share localized and median position error.
+
+The two RANSACs call OpenCV as locbench does, so that the ratio measures the pipeline and not a
+choice of solver. CLASSICAL_PEER_SOLVERS=opencv-defaults gives the peer OpenCV's defaults instead
+(FM_RANSAC, EPnP samples with SOLVEPNP_ITERATIVE), what locbench called before 2026-12-24.
 
 OpenCV and scikit-learn are not dependencies of locbench: whoever runs this installs them
 (`pip install opencv-python-headless scikit-learn`).
@@ -50,6 +56,7 @@ import numpy as np
 from sklearn.cluster import KMeans
 
 FEATURES = os.environ.get("CLASSICAL_BENCH_FEATURES", "orb,sift").lower().split(",")
+OPENCV_DEFAULTS = os.environ.get("CLASSICAL_PEER_SOLVERS", "locbench") == "opencv-defaults"
 TRAIN_SPLIT, QUERY_SPLIT = "real", "medium"
 WORDS, SAMPLES, KMEANS_ITERATIONS, SEED = 50, 100_000, 100, 2018
 TOP_K, RATIO = 3, 0.8
@@ -138,7 +145,8 @@ def match(matcher, query, train):
 def fundamental_inliers(p1, p2):
     if len(p1) < 8:
         return None
-    _, mask = cv2.findFundamentalMat(p1, p2, cv2.FM_RANSAC, RANSAC_PX, RANSAC_CONFIDENCE, RANSAC_ITERATIONS)
+    method = cv2.FM_RANSAC if OPENCV_DEFAULTS else cv2.USAC_DEFAULT
+    _, mask = cv2.findFundamentalMat(p1, p2, method, RANSAC_PX, RANSAC_CONFIDENCE, RANSAC_ITERATIONS)
     return None if mask is None else mask.ravel().astype(bool)
 
 
@@ -254,8 +262,12 @@ def peer(root, name, figures_out):
             pixels = np.array([points[q] for q in keys])
             ok, rvec, tvec, inliers = cv2.solvePnPRansac(
                 world, pixels, k, dist, iterationsCount=PNP_ITERATIONS, reprojectionError=PNP_PX,
-                confidence=PNP_CONFIDENCE, flags=cv2.SOLVEPNP_ITERATIVE,
+                confidence=PNP_CONFIDENCE,
+                flags=cv2.SOLVEPNP_ITERATIVE if OPENCV_DEFAULTS else cv2.SOLVEPNP_AP3P,
             )
+            if ok and inliers is not None and len(inliers) >= PNP_MIN_INLIERS and not OPENCV_DEFAULTS:
+                kept = inliers.ravel()
+                rvec, tvec = cv2.solvePnPRefineLM(world[kept], pixels[kept], k, dist, rvec, tvec)
             if ok and inliers is not None and len(inliers) >= PNP_MIN_INLIERS:
                 r_cw, _ = cv2.Rodrigues(rvec)
                 error = float(np.linalg.norm(-r_cw.T @ tvec.ravel() - c_true))
