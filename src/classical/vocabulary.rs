@@ -5,7 +5,7 @@
 use anyhow::{Context, Result};
 use linfa::DatasetBase;
 use linfa::traits::Fit;
-use linfa_clustering::KMeans;
+use linfa_clustering::{KMeans, KMeansInit};
 use rand::SeedableRng;
 use rand::seq::index::sample;
 use rand_xoshiro::{Xoshiro256Plus, Xoshiro256PlusPlus};
@@ -82,11 +82,13 @@ impl Vocabulary {
             let (i, k) = all[p];
             data.extend(images[i].descriptors.row_f32(k));
         }
+        let seeds = plus_plus_seeds(&data, dim, words, seed);
         let array = ndarray::Array2::from_shape_vec((picked.len(), dim), data)
             .context("descriptor matrix")?;
         // One seeded run: linfa's default of 10 restarts multiplies the cost by 10.
         let model = KMeans::params_with(words, Xoshiro256Plus::seed_from_u64(seed), LanesL2)
             .n_runs(1)
+            .init_method(KMeansInit::Precomputed(seeds))
             .max_n_iterations(max_iterations)
             .tolerance(1e-4)
             .fit(&DatasetBase::from(array))
@@ -125,6 +127,43 @@ impl Vocabulary {
         }
         h
     }
+}
+
+/// The k-means++ seeds of `rows` (row-major, `dim` wide) that linfa's `KMeansPlusPlus` picks
+/// with the same seed, the same centroids in the same order: each point's squared distance to
+/// its nearest seed is kept and lowered by each new seed, where linfa measures it against every
+/// seed so far, for 1,275 distances per point at 50 words instead of 49 (a third of the
+/// vocabulary's time went there).
+fn plus_plus_seeds(rows: &[f32], dim: usize, words: usize, seed: u64) -> ndarray::Array2<f32> {
+    use rand::distributions::{Distribution, WeightedIndex};
+    use rayon::prelude::*;
+    let n = rows.len() / dim;
+    let row = |i: usize| &rows[i * dim..(i + 1) * dim];
+    // linfa draws from the generator it is given, in this order: the first seed uniformly
+    // (unit weights), then each next one in proportion to the squared distance.
+    let mut rng = Xoshiro256Plus::seed_from_u64(seed);
+    let first = WeightedIndex::new(vec![1.0f32; n].iter())
+        .expect("at least one row")
+        .sample(&mut rng);
+    let mut chosen = vec![first];
+    let mut nearest = vec![f32::INFINITY; n];
+    while chosen.len() < words {
+        let newest = row(*chosen.last().expect("a seed"));
+        nearest
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, d)| *d = d.min(squared_l2(newest, row(i))));
+        // All distances zero: every point is a seed already, and linfa takes row 0.
+        let next = WeightedIndex::new(nearest.iter())
+            .map(|w| w.sample(&mut rng))
+            .unwrap_or(0);
+        chosen.push(next);
+    }
+    let mut seeds = ndarray::Array2::zeros((words, dim));
+    for (k, &i) in chosen.iter().enumerate() {
+        seeds.row_mut(k).assign(&ndarray::ArrayView1::from(row(i)));
+    }
+    seeds
 }
 
 /// linfa's L2 distance for f32, computed in independent lanes so that the compiler vectorizes
@@ -236,6 +275,41 @@ mod tests {
                 dim: 2,
                 data: rows.iter().flatten().copied().collect(),
             },
+        }
+    }
+
+    #[test]
+    fn the_seeds_are_the_ones_linfas_k_means_plus_plus_picks_bit_for_bit() {
+        use rand::Rng;
+        // 3,000 points of 32 values around 20 centres, 50 words: ties and near ties included.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let centres: Vec<Vec<f32>> = (0..20)
+            .map(|_| (0..32).map(|_| rng.gen_range(0.0..4.0)).collect())
+            .collect();
+        let rows: Vec<f32> = (0..3000)
+            .flat_map(|i| {
+                let c = &centres[i % 20];
+                (0..32)
+                    .map(|k| c[k] + rng.gen_range(-0.5f32..0.5).round() * 0.25)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let data = ndarray::Array2::from_shape_vec((3000, 32), rows.clone()).unwrap();
+        for seed in [0, 7, 2018] {
+            let linfa = KMeans::params_with(50, Xoshiro256Plus::seed_from_u64(seed), LanesL2)
+                .n_runs(1)
+                .max_n_iterations(1)
+                .fit(&DatasetBase::from(data.clone()))
+                .unwrap();
+            let ours = KMeans::params_with(50, Xoshiro256Plus::seed_from_u64(seed), LanesL2)
+                .n_runs(1)
+                .init_method(KMeansInit::Precomputed(plus_plus_seeds(
+                    &rows, 32, 50, seed,
+                )))
+                .max_n_iterations(1)
+                .fit(&DatasetBase::from(data.clone()))
+                .unwrap();
+            assert_eq!(linfa.centroids(), ours.centroids(), "seed {seed}");
         }
     }
 
