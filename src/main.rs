@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use locbench::cache::Cache;
 use locbench::data::import::{Format, ImportOptions, import};
@@ -96,9 +96,8 @@ enum DataCommand {
         #[arg(long)]
         format: Format,
         path: PathBuf,
-        /// Focal length in pixels (Cambridge Landmarks without reconstruction.nvm).
-        #[arg(long)]
-        focal: Option<f64>,
+        #[command(flatten)]
+        options: ImportFlags,
     },
     /// Write a data set (a suite's data, or one imported with --format) as another format.
     Export {
@@ -110,9 +109,33 @@ enum DataCommand {
         /// The format of SOURCE when it is a data set folder.
         #[arg(long)]
         format: Option<Format>,
-        #[arg(long)]
-        focal: Option<f64>,
+        #[command(flatten)]
+        options: ImportFlags,
     },
+}
+
+/// What an importer cannot find in the data itself.
+#[derive(Args)]
+struct ImportFlags {
+    /// Focal length in pixels (Cambridge Landmarks without reconstruction.nvm).
+    #[arg(long)]
+    focal: Option<f64>,
+    /// COLMAP: every Nth image in name order is a query (split `test`), the NeRF convention.
+    #[arg(long)]
+    test_every: Option<usize>,
+    /// COLMAP: a file naming the query images, relative to the data set folder.
+    #[arg(long)]
+    test_list: Option<PathBuf>,
+}
+
+impl ImportFlags {
+    fn options(self) -> ImportOptions {
+        ImportOptions {
+            focal: self.focal,
+            test_every: self.test_every,
+            test_list: self.test_list,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -180,20 +203,17 @@ fn run(cli: Cli) -> Result<i32> {
         Command::Data(DataCommand::Import {
             format,
             path,
-            focal,
-        }) => print!(
-            "{}",
-            import(format, &path, &ImportOptions { focal })?.summary()
-        ),
+            options,
+        }) => print!("{}", import(format, &path, &options.options())?.summary()),
         Command::Data(DataCommand::Export {
             source,
             to: ExportFormat::Manifest,
             out,
             format,
-            focal,
+            options,
         }) => export(
             &source,
-            format.map(|f| (f, ImportOptions { focal })),
+            format.map(|f| (f, options.options())),
             &out,
             &cache,
             cli.quiet,

@@ -205,7 +205,10 @@ fn the_cambridge_reader_never_panics() {
         Format::Cambridge,
         root,
         &[("dataset_train.txt", train), ("dataset_test.txt", test)],
-        ImportOptions { focal: Some(10.0) },
+        ImportOptions {
+            focal: Some(10.0),
+            ..ImportOptions::default()
+        },
     );
 }
 

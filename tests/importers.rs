@@ -1,4 +1,4 @@
-//! The importers (manifest v1, Cambridge Landmarks, 7-Scenes, KITTI odometry) on small
+//! The importers (manifest v1, Cambridge Landmarks, 7-Scenes, KITTI odometry, COLMAP) on small
 //! fixtures written here: valid data gives poses computed by hand, bad data gives an error
 //! naming the file, the line and the field.
 
@@ -87,6 +87,7 @@ fn format_names_parse_display_and_deserialize() {
         ("cambridge", Format::Cambridge),
         ("7scenes", Format::SevenScenes),
         ("kitti", Format::Kitti),
+        ("colmap", Format::Colmap),
     ] {
         assert_eq!(name.parse::<Format>().unwrap(), format);
         assert_eq!(format.to_string(), name);
@@ -97,8 +98,8 @@ fn format_names_parse_display_and_deserialize() {
         let spec: Spec = toml::from_str(&format!("format = \"{name}\"")).unwrap();
         assert_eq!(spec.format, format);
     }
-    let e = "colmap".parse::<Format>().unwrap_err().to_string();
-    assert_has(&e, &["colmap", "manifest, cambridge, 7scenes, kitti"]);
+    let e = "nvm".parse::<Format>().unwrap_err().to_string();
+    assert_has(&e, &["nvm", "manifest, cambridge, 7scenes, kitti, colmap"]);
 }
 
 #[test]
@@ -571,7 +572,10 @@ fn cambridge_with_nvm() {
     let d = import(
         Format::Cambridge,
         dir.path(),
-        &ImportOptions { focal: Some(999.0) },
+        &ImportOptions {
+            focal: Some(999.0),
+            ..ImportOptions::default()
+        },
     )
     .unwrap();
     // The nvm wins over the caller's value; median of 100, 120, 110; centre of 8x6.
@@ -1162,6 +1166,773 @@ fn images_that_do_not_fit_the_camera_are_refused_with_both_sizes() {
         &[
             "seq-02/frame-000000.color.png",
             "10 x 6 pixels where the camera is 8 x 6",
+        ],
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// COLMAP
+
+use locbench::data::colmap;
+
+/// A COLMAP model the tests write as text and as binary files: cameras in COLMAP's pixel
+/// convention (the upper left pixel's centre at (0.5, 0.5)), world-to-camera poses, and 2D
+/// points computed here with COLMAP's projection from the 3D points.
+struct ColmapModel {
+    /// (id, model, params).
+    cameras: Vec<(u32, &'static str, Vec<f64>)>,
+    /// (id, world-to-camera rotation (w, x, y, z), translation, camera id, name).
+    images: Vec<(u32, [f64; 4], [f64; 3], u32, &'static str)>,
+    /// (id, xyz).
+    points: Vec<(u64, [f64; 3])>,
+    /// Per image: its 2D points as (x, y, point id), -1 for a point not triangulated.
+    observations: Vec<Vec<(f64, f64, i64)>>,
+}
+
+const COLMAP_W: u32 = 64;
+const COLMAP_H: u32 = 48;
+
+/// COLMAP's projection, written from its documentation of the models: x_cam = R(q) X + t,
+/// (u, v) = (x/z, y/z) distorted by the model, then f * u + c.
+fn colmap_project(model: &str, p: &[f64], q: [f64; 4], t: [f64; 3], x: [f64; 3]) -> (f64, f64) {
+    let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+    let c = r.transform_vector(&Vector3::from(x)) + Vector3::from(t);
+    let (u, v) = (c.x / c.z, c.y / c.z);
+    let (fx, fy, cx, cy, k1, k2, p1, p2) = match model {
+        "SIMPLE_PINHOLE" => (p[0], p[0], p[1], p[2], 0.0, 0.0, 0.0, 0.0),
+        "PINHOLE" => (p[0], p[1], p[2], p[3], 0.0, 0.0, 0.0, 0.0),
+        "SIMPLE_RADIAL" => (p[0], p[0], p[1], p[2], p[3], 0.0, 0.0, 0.0),
+        "RADIAL" => (p[0], p[0], p[1], p[2], p[3], p[4], 0.0, 0.0),
+        "OPENCV" => (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]),
+        m => panic!("{m}"),
+    };
+    let r2 = u * u + v * v;
+    let radial = k1 * r2 + k2 * r2 * r2;
+    let du = u * radial + 2.0 * p1 * u * v + p2 * (r2 + 2.0 * u * u);
+    let dv = v * radial + 2.0 * p2 * u * v + p1 * (r2 + 2.0 * v * v);
+    (fx * (u + du) + cx, fy * (v + dv) + cy)
+}
+
+impl ColmapModel {
+    /// Five images a..e; camera 1 (OPENCV) takes a, b, c, camera 3 (the same values under
+    /// another id, as COLMAP gives each image its own camera) takes e, and d takes
+    /// `d_camera`: 2 (SIMPLE_RADIAL), or 1.
+    fn new(d_camera: u32) -> Self {
+        let cameras = vec![
+            (
+                1,
+                "OPENCV",
+                vec![50.0, 52.0, 32.5, 24.25, -0.1, 0.02, 0.001, -0.002],
+            ),
+            (2, "SIMPLE_RADIAL", vec![55.0, 31.0, 23.0, 0.05]),
+            (
+                3,
+                "OPENCV",
+                vec![50.0, 52.0, 32.5, 24.25, -0.1, 0.02, 0.001, -0.002],
+            ),
+        ];
+        let turn = |axis: Vector3<f64>, deg: f64| -> [f64; 4] {
+            let q = UnitQuaternion::from_axis_angle(
+                &nalgebra::Unit::new_normalize(axis),
+                deg.to_radians(),
+            );
+            let q = q.quaternion();
+            [q.w, q.i, q.j, q.k]
+        };
+        // Image ids out of name order, as COLMAP's are.
+        let images = vec![
+            (7, [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 5.0], 1, "a.png"),
+            (
+                3,
+                turn(Vector3::new(0.0, 1.0, 0.0), 10.0),
+                [0.5, -0.2, 5.5],
+                1,
+                "b.png",
+            ),
+            (
+                12,
+                turn(Vector3::new(1.0, 0.3, 0.0), -8.0),
+                [-0.4, 0.3, 4.8],
+                1,
+                "c.png",
+            ),
+            (
+                5,
+                turn(Vector3::new(0.2, 1.0, 0.4), 15.0),
+                [0.2, 0.1, 6.0],
+                d_camera,
+                "d.png",
+            ),
+            // A quaternion with w < 0 (the same rotation as its negative).
+            (
+                9,
+                turn(Vector3::new(0.0, 0.0, 1.0), 200.0),
+                [0.1, 0.2, 5.2],
+                3,
+                "e.png",
+            ),
+        ];
+        let points = vec![
+            (101, [0.0, 0.0, 0.0]),
+            (102, [1.0, 0.5, 0.3]),
+            (205, [-0.8, 0.6, -0.4]),
+            (230, [0.4, -0.9, 0.7]),
+            (311, [-0.6, -0.5, 0.2]),
+        ];
+        let observations = images
+            .iter()
+            .map(|&(_, q, t, cam, _)| {
+                let (_, model, params) = cameras.iter().find(|c| c.0 == cam).unwrap();
+                let mut obs: Vec<(f64, f64, i64)> = points
+                    .iter()
+                    .map(|&(id, x)| {
+                        let (u, v) = colmap_project(model, params, q, t, x);
+                        (u, v, id as i64)
+                    })
+                    .collect();
+                // A feature that was not triangulated.
+                obs.insert(1, (10.0, 11.0, -1));
+                obs
+            })
+            .collect();
+        ColmapModel {
+            cameras,
+            images,
+            points,
+            observations,
+        }
+    }
+
+    /// The track of each point: (image id, 2D point index).
+    fn track(&self, point: u64) -> Vec<(u32, u32)> {
+        self.images
+            .iter()
+            .zip(&self.observations)
+            .flat_map(|(image, obs)| {
+                obs.iter()
+                    .enumerate()
+                    .filter(move |(_, o)| o.2 == point as i64)
+                    .map(move |(k, _)| (image.0, k as u32))
+            })
+            .collect()
+    }
+
+    fn cameras_txt(&self) -> String {
+        let mut s = String::from(
+            "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n",
+        );
+        for (id, model, params) in &self.cameras {
+            let p: Vec<String> = params.iter().map(|v| v.to_string()).collect();
+            s += &format!("{id} {model} {COLMAP_W} {COLMAP_H} {}\n", p.join(" "));
+        }
+        s
+    }
+
+    fn images_txt(&self) -> String {
+        let mut s = String::from(
+            "# Image list with two lines of data per image:\n#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n",
+        );
+        for ((id, q, t, cam, name), obs) in self.images.iter().zip(&self.observations) {
+            s += &format!(
+                "{id} {} {} {} {} {} {} {} {cam} {name}\n",
+                q[0], q[1], q[2], q[3], t[0], t[1], t[2]
+            );
+            let o: Vec<String> = obs.iter().map(|(x, y, p)| format!("{x} {y} {p}")).collect();
+            s += &o.join(" ");
+            s.push('\n');
+        }
+        s
+    }
+
+    fn points_txt(&self) -> String {
+        let mut s = String::from("# 3D point list with one line of data per point:\n");
+        for (id, x) in &self.points {
+            let track: Vec<String> = self
+                .track(*id)
+                .iter()
+                .map(|(i, k)| format!("{i} {k}"))
+                .collect();
+            s += &format!(
+                "{id} {} {} {} 200 100 50 0.25 {}\n",
+                x[0],
+                x[1],
+                x[2],
+                track.join(" ")
+            );
+        }
+        s
+    }
+
+    fn cameras_bin(&self) -> Vec<u8> {
+        let mut b = (self.cameras.len() as u64).to_le_bytes().to_vec();
+        for (id, model, params) in &self.cameras {
+            let model_id: i32 = match *model {
+                "SIMPLE_PINHOLE" => 0,
+                "PINHOLE" => 1,
+                "SIMPLE_RADIAL" => 2,
+                "RADIAL" => 3,
+                "OPENCV" => 4,
+                m => panic!("{m}"),
+            };
+            b.extend(id.to_le_bytes());
+            b.extend(model_id.to_le_bytes());
+            b.extend((COLMAP_W as u64).to_le_bytes());
+            b.extend((COLMAP_H as u64).to_le_bytes());
+            params.iter().for_each(|p| b.extend(p.to_le_bytes()));
+        }
+        b
+    }
+
+    fn images_bin(&self) -> Vec<u8> {
+        let mut b = (self.images.len() as u64).to_le_bytes().to_vec();
+        for ((id, q, t, cam, name), obs) in self.images.iter().zip(&self.observations) {
+            b.extend(id.to_le_bytes());
+            q.iter().chain(t).for_each(|v| b.extend(v.to_le_bytes()));
+            b.extend(cam.to_le_bytes());
+            b.extend(name.as_bytes());
+            b.push(0);
+            b.extend((obs.len() as u64).to_le_bytes());
+            for (x, y, p) in obs {
+                b.extend(x.to_le_bytes());
+                b.extend(y.to_le_bytes());
+                b.extend((*p as u64).to_le_bytes());
+            }
+        }
+        b
+    }
+
+    fn points_bin(&self) -> Vec<u8> {
+        let mut b = (self.points.len() as u64).to_le_bytes().to_vec();
+        for (id, x) in &self.points {
+            b.extend(id.to_le_bytes());
+            x.iter().for_each(|v| b.extend(v.to_le_bytes()));
+            b.extend([200u8, 100, 50]);
+            b.extend(0.25f64.to_le_bytes());
+            let track = self.track(*id);
+            b.extend((track.len() as u64).to_le_bytes());
+            for (i, k) in track {
+                b.extend(i.to_le_bytes());
+                b.extend(k.to_le_bytes());
+            }
+        }
+        b
+    }
+
+    /// A project folder: `sparse/0/` with the model as `ext` ("txt" or "bin"), `images/`.
+    fn write(&self, ext: &str) -> TempDir {
+        let dir = TempDir::new().unwrap();
+        let sparse = dir.path().join("sparse/0");
+        fs::create_dir_all(&sparse).unwrap();
+        if ext == "txt" {
+            fs::write(sparse.join("cameras.txt"), self.cameras_txt()).unwrap();
+            fs::write(sparse.join("images.txt"), self.images_txt()).unwrap();
+            fs::write(sparse.join("points3D.txt"), self.points_txt()).unwrap();
+        } else {
+            fs::write(sparse.join("cameras.bin"), self.cameras_bin()).unwrap();
+            fs::write(sparse.join("images.bin"), self.images_bin()).unwrap();
+            fs::write(sparse.join("points3D.bin"), self.points_bin()).unwrap();
+        }
+        for (_, _, _, _, name) in &self.images {
+            png(&dir.path().join("images").join(name), COLMAP_W, COLMAP_H);
+        }
+        dir
+    }
+}
+
+fn colmap_options(test_every: Option<usize>, test_list: Option<&str>) -> ImportOptions {
+    ImportOptions {
+        test_every,
+        test_list: test_list.map(PathBuf::from),
+        ..ImportOptions::default()
+    }
+}
+
+#[test]
+fn colmap_points_reproject_to_their_observations_through_the_imported_poses_and_cameras() {
+    let m = ColmapModel::new(2);
+    for ext in ["txt", "bin"] {
+        let dir = m.write(ext);
+        write(&dir.path().join("queries.txt"), "# queries\nd.png\n");
+        let d = import(
+            Format::Colmap,
+            dir.path(),
+            &colmap_options(None, Some("queries.txt")),
+        )
+        .unwrap();
+        let names: Vec<(&str, &str)> = d
+            .frames
+            .iter()
+            .map(|f| (f.image.to_str().unwrap(), f.split.as_str()))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                ("images/a.png", "train"),
+                ("images/b.png", "train"),
+                ("images/c.png", "train"),
+                ("images/d.png", "test"),
+                ("images/e.png", "train"),
+            ],
+            "{ext}"
+        );
+        // Camera 1 with the principal point moved to OpenCV's pixel centres; camera 3 (the
+        // same values) is the same camera, camera 2 is the query split's.
+        assert_eq!(
+            d.camera,
+            Camera {
+                width: COLMAP_W,
+                height: COLMAP_H,
+                fx: 50.0,
+                fy: 52.0,
+                cx: 32.0,
+                cy: 23.75,
+                k1: -0.1,
+                k2: 0.02,
+                p1: 0.001,
+                p2: -0.002,
+            }
+        );
+        assert_eq!(
+            d.split_cameras.get("test"),
+            Some(&Camera {
+                k1: 0.05,
+                cx: 30.5,
+                cy: 22.5,
+                ..Camera::pinhole(COLMAP_W, COLMAP_H, 55.0)
+            })
+        );
+        // Every triangulated 2D point, less COLMAP's half pixel, is where the imported camera
+        // sees its 3D point from the imported camera-to-world pose.
+        let mut checked = 0;
+        for (image, obs) in m.images.iter().zip(&m.observations) {
+            let frame = d
+                .frames
+                .iter()
+                .find(|f| f.image.ends_with(image.4))
+                .unwrap();
+            let camera = d.camera_of(&frame.split);
+            for &(x, y, id) in obs.iter().filter(|o| o.2 >= 0) {
+                let point = m.points.iter().find(|p| p.0 == id as u64).unwrap().1;
+                let seen = frame.pose.world_to_camera(&Vector3::from(point));
+                let (u, v) = camera.project_distorted(&seen).unwrap();
+                let err = ((u - (x - 0.5)).powi(2) + (v - (y - 0.5)).powi(2)).sqrt();
+                assert!(err < 1e-6, "{ext} {}: point {id} off by {err} px", image.4);
+                checked += 1;
+            }
+            // The camera centre is -R^T t.
+            let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                image.1[0], image.1[1], image.1[2], image.1[3],
+            ));
+            let centre = -(r.inverse_transform_vector(&Vector3::from(image.2)));
+            assert!((frame.pose.position - centre).norm() < 1e-12, "{ext}");
+            assert!(frame.pose.wxyz()[0] >= 0.0);
+        }
+        assert_eq!(checked, 25);
+        // The model itself: 2D points in locbench's pixels, the tracks as written.
+        let model = colmap::read_model(&dir.path().join("sparse/0")).unwrap();
+        let a = model.images.iter().find(|i| i.name == "a.png").unwrap();
+        assert_eq!((a.id, a.camera_id, a.points2d.len()), (7, 1, 6));
+        assert_eq!(a.points2d[1].point3d, None);
+        assert_eq!(a.points2d[1].xy, [9.5, 10.5]);
+        assert_eq!(model.points[&205].xyz, [-0.8, 0.6, -0.4]);
+        assert_eq!(model.points[&205].track, m.track(205));
+        assert_eq!(model.points[&205].track.len(), 5);
+        let s = d.summary();
+        assert!(
+            s.contains("split train: 4 images") && s.contains("split test: 1 images"),
+            "{s}"
+        );
+        assert!(
+            s.contains("camera of split test: 64 x 48 px, fx 55.0"),
+            "{s}"
+        );
+    }
+    // The text and binary models give the same data set, bit for bit.
+    let (t, b) = (m.write("txt"), m.write("bin"));
+    let opts = colmap_options(Some(5), None);
+    let dt = import(Format::Colmap, t.path(), &opts);
+    let db = import(Format::Colmap, b.path(), &opts);
+    // test_every = 5 makes a (the first in name order) the one query, and leaves d (camera
+    // 2) in train with camera 1's images: refused (see the next test); with d on camera 1:
+    assert!(dt.is_err() && db.is_err());
+    let m1 = ColmapModel::new(1);
+    let (t, b) = (m1.write("txt"), m1.write("bin"));
+    let dt = import(Format::Colmap, t.path(), &opts).unwrap();
+    let db = import(Format::Colmap, b.path(), &opts).unwrap();
+    let strip = |d: &Dataset| -> Vec<Frame> { d.frames.clone() };
+    assert_eq!(strip(&dt), strip(&db));
+    assert_eq!(dt.camera, db.camera);
+    assert!(dt.split_cameras.is_empty());
+    let splits: Vec<&str> = dt.frames.iter().map(|f| f.split.as_str()).collect();
+    assert_eq!(splits, ["test", "train", "train", "train", "train"]);
+    let opts = colmap_options(Some(2), None);
+    let d = import(Format::Colmap, t.path(), &opts).unwrap();
+    let splits: Vec<&str> = d.frames.iter().map(|f| f.split.as_str()).collect();
+    assert_eq!(splits, ["test", "train", "test", "train", "test"]);
+    // Without a rule, every image is a training image.
+    let d = import(Format::Colmap, t.path(), &ImportOptions::default()).unwrap();
+    assert!(d.frames.iter().all(|f| f.split == "train"));
+
+    // The command line summarizes it, nearest training camera included, and a suite takes
+    // the rule.
+    let dir = t.path().to_str().unwrap();
+    let (ok, out, err) = common::bench(
+        &[
+            "data",
+            "import",
+            "--format",
+            "colmap",
+            dir,
+            "--test-every",
+            "2",
+        ],
+        &t.path().join("cache"),
+    );
+    assert!(ok, "{err}");
+    assert!(out.contains("split train: 2 images"), "{out}");
+    assert!(
+        out.contains("split test: 3 images") && out.contains("nearest train camera"),
+        "{out}"
+    );
+    let (ok, _, err) = common::bench(
+        &[
+            "data",
+            "import",
+            "--format",
+            "colmap",
+            dir,
+            "--test-list",
+            "missing.txt",
+        ],
+        &t.path().join("cache"),
+    );
+    assert!(
+        !ok && err.contains("missing.txt") && err.contains("cannot read"),
+        "{err}"
+    );
+    let suite = locbench::suite::Suite::parse(
+        &format!("name = \"c\"\nsequences = [\"test\"]\n[data.import]\nformat = \"colmap\"\npath = {dir:?}\ntest_every = 2\n[[training_sets]]\nname = \"Train\"\nsplits = [\"train\"]\n"),
+        Path::new("c.toml"),
+    )
+    .unwrap();
+    let locbench::suite::DataSpec::Import(spec) = &suite.data else {
+        panic!("import")
+    };
+    let d = import(spec.format, &spec.path, &spec.options()).unwrap();
+    assert_eq!(d.split_counts().get("test"), Some(&3));
+
+    // Table 1's coverage of the queries (a, c, e) by the training cameras (b, d): the median
+    // over the queries of the distance to the nearest training centre, by brute force here.
+    let centre = |name: &str| {
+        let (_, q, t, _, _) = m1.images.iter().find(|i| i.4 == name).unwrap();
+        let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+        -(r.inverse_transform_vector(&Vector3::from(*t)))
+    };
+    let mut nearest: Vec<f64> = ["a.png", "c.png", "e.png"]
+        .iter()
+        .map(|q| {
+            ["b.png", "d.png"]
+                .iter()
+                .map(|t| (centre(q) - centre(t)).norm())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    nearest.sort_by(f64::total_cmp);
+    let table = locbench::report::table1::build(
+        &["test".to_string()],
+        &[locbench::report::table1::SetSplits {
+            name: "Train".into(),
+            per_sequence: vec![vec!["train".into()]],
+        }],
+        &d,
+        &Default::default(),
+    );
+    let cell = &table.rows[0].cells[0];
+    assert_eq!((cell.real, cell.rendered), (2, 0));
+    let median = cell.coverage.unwrap().median_m;
+    assert!(
+        (median - nearest[1]).abs() < 1e-9,
+        "{median} vs {nearest:?}"
+    );
+}
+
+/// The model of `ColmapModel::new(1)` as text with one file edited by `edit`; the error.
+fn colmap_txt_error(file: &str, edit: impl Fn(String) -> String) -> String {
+    let m = ColmapModel::new(1);
+    let dir = m.write("txt");
+    let path = dir.path().join("sparse/0").join(file);
+    let text = fs::read_to_string(&path).unwrap();
+    fs::write(&path, edit(text)).unwrap();
+    error(import(
+        Format::Colmap,
+        dir.path(),
+        &ImportOptions::default(),
+    ))
+}
+
+/// The same with a binary file edited.
+fn colmap_bin_error(file: &str, edit: impl Fn(&mut Vec<u8>)) -> String {
+    let m = ColmapModel::new(1);
+    let dir = m.write("bin");
+    let path = dir.path().join("sparse/0").join(file);
+    let mut bytes = fs::read(&path).unwrap();
+    edit(&mut bytes);
+    fs::write(&path, bytes).unwrap();
+    error(import(
+        Format::Colmap,
+        dir.path(),
+        &ImportOptions::default(),
+    ))
+}
+
+#[test]
+fn colmap_bad_input_names_file_line_and_field() {
+    // An unknown camera model and one COLMAP has but locbench does not take (line 4 is
+    // camera 2's: two comment lines, then cameras 1 and 2).
+    let e = colmap_txt_error("cameras.txt", |t| t.replace("SIMPLE_RADIAL", "WEIRD_LENS"));
+    assert_has(
+        &e,
+        &[
+            "cameras.txt:4: field MODEL",
+            "unknown camera model \"WEIRD_LENS\"",
+            "SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV",
+        ],
+    );
+    let e = colmap_txt_error("cameras.txt", |t| {
+        t.replace(
+            "SIMPLE_RADIAL 64 48 55 31 23 0.05",
+            "OPENCV_FISHEYE 64 48 55 55 31 23 0.1 0 0 0",
+        )
+    });
+    assert_has(
+        &e,
+        &[
+            "cameras.txt:4: field MODEL",
+            "camera model OPENCV_FISHEYE is not supported",
+        ],
+    );
+    let e = colmap_txt_error("cameras.txt", |t| t.replace("31 23 0.05", "31 23"));
+    assert_has(&e, &["cameras.txt:4: field PARAMS k", "missing"]);
+    let e = colmap_txt_error("cameras.txt", |t| {
+        t.replace("2 SIMPLE_RADIAL 64 48 55", "2 SIMPLE_RADIAL 64 48 -55")
+    });
+    assert_has(&e, &["cameras.txt:4: field PARAMS f", "positive"]);
+    // images.txt: 3 comment lines, then two lines per image (a on lines 4-5, b on 6-7, ...).
+    let e = colmap_txt_error("images.txt", |t| {
+        let mut lines: Vec<String> = t.lines().map(str::to_string).collect();
+        lines[6] = lines[6].replacen(" 101", " 999", 1);
+        lines.join("\n")
+    });
+    assert_has(
+        &e,
+        &[
+            "images.txt:7: field POINT3D_ID",
+            "2D point 0 of image b.png observes 3D point 999, which is not in",
+            "points3D.txt",
+        ],
+    );
+    let e = colmap_txt_error("images.txt", |t| t.replacen("7 1 0 0 0", "7 1.2 0 0 0", 1));
+    assert_has(
+        &e,
+        &["images.txt:4: field QW,QX,QY,QZ", "quaternion norm 1.2000"],
+    );
+    let e = colmap_txt_error("images.txt", |t| t.replacen(" 1 c.png", " 4 c.png", 1));
+    assert_has(
+        &e,
+        &[
+            "images.txt:8: field CAMERA_ID",
+            "camera 4 of image c.png is not in",
+            "cameras.txt",
+        ],
+    );
+    let e = colmap_txt_error("images.txt", |t| t.replacen(" 10 11 -1", " 10 11", 1));
+    assert_has(
+        &e,
+        &[
+            "images.txt:5: field POINTS2D",
+            "17 values, expected X Y POINT3D_ID triples",
+        ],
+    );
+    let e = colmap_txt_error("images.txt", |t| t.replacen(" 1 c.png", " 1 b.png", 1));
+    assert_has(&e, &["images.txt:", "field NAME", "duplicate image b.png"]);
+    let e = colmap_txt_error("images.txt", |t| t.replacen(" 1 c.png", " 1 ../c.png", 1));
+    assert_has(&e, &["images.txt:8: field NAME", "without `..`"]);
+    let e = colmap_txt_error("points3D.txt", |t| t.replacen(" 0.25 7 0", " 0.25 8 0", 1));
+    assert_has(
+        &e,
+        &[
+            "points3D.txt:2: field TRACK",
+            "3D point 101 is observed by image 8, which is not in the model",
+        ],
+    );
+    let e = colmap_txt_error("points3D.txt", |t| t.replacen(" 0.25 7 0", " 0.25 7 40", 1));
+    assert_has(
+        &e,
+        &[
+            "points3D.txt:2: field TRACK",
+            "2D point 40 of image 7, which has 6 2D points",
+        ],
+    );
+    // An image missing on disk, at its line.
+    let m = ColmapModel::new(1);
+    let dir = m.write("txt");
+    fs::remove_file(dir.path().join("images/c.png")).unwrap();
+    let e = error(import(
+        Format::Colmap,
+        dir.path(),
+        &ImportOptions::default(),
+    ));
+    assert_has(
+        &e,
+        &[
+            "images.txt:8: field NAME",
+            "image file images/c.png not found",
+            "1 of the 5",
+        ],
+    );
+    // Split rules: an unknown query name at its line, and a split with two cameras.
+    write(&dir.path().join("images/c.png"), "");
+    png(&dir.path().join("images/c.png"), COLMAP_W, COLMAP_H);
+    write(&dir.path().join("q.txt"), "a.png\n\nzz.png\n");
+    let e = error(import(
+        Format::Colmap,
+        dir.path(),
+        &colmap_options(None, Some("q.txt")),
+    ));
+    assert_has(
+        &e,
+        &[
+            "q.txt:3: field image",
+            "\"zz.png\" is not a registered image",
+        ],
+    );
+    let e = error(import(
+        Format::Colmap,
+        dir.path(),
+        &colmap_options(Some(1), None),
+    ));
+    assert_has(&e, &["test_every must be at least 2"]);
+    let e = error(import(
+        Format::Colmap,
+        dir.path(),
+        &colmap_options(Some(2), Some("q.txt")),
+    ));
+    assert_has(&e, &["not both"]);
+    let e = error(import(
+        Format::Cambridge,
+        dir.path(),
+        &colmap_options(Some(2), None),
+    ));
+    assert_has(&e, &["split a COLMAP model", "cambridge"]);
+    let m2 = ColmapModel::new(2);
+    let dir = m2.write("txt");
+    let e = error(import(
+        Format::Colmap,
+        dir.path(),
+        &colmap_options(Some(2), None),
+    ));
+    assert_has(
+        &e,
+        &[
+            "images.txt:10: field CAMERA_ID",
+            "image d.png has camera 2",
+            "b.png of the same split \"train\" has camera 1",
+            "one camera per split",
+        ],
+    );
+    // No model at all.
+    let empty = TempDir::new().unwrap();
+    let e = error(import(
+        Format::Colmap,
+        empty.path(),
+        &ImportOptions::default(),
+    ));
+    assert_has(&e, &["sparse/0/cameras.bin", "no COLMAP model"]);
+}
+
+#[test]
+fn colmap_bad_binary_input_names_file_record_and_field() {
+    // Camera 2's model id (after the count, camera 1's 4 + 4 + 16 + 64 bytes and camera
+    // 2's id) is an unsupported model.
+    let e = colmap_bin_error("cameras.bin", |b| {
+        b[8 + 88 + 4..8 + 88 + 8].copy_from_slice(&5i32.to_le_bytes())
+    });
+    assert_has(
+        &e,
+        &[
+            "cameras.bin: field MODEL of record 2",
+            "camera model OPENCV_FISHEYE is not supported",
+        ],
+    );
+    let e = colmap_bin_error("cameras.bin", |b| {
+        b[8 + 88 + 4..8 + 88 + 8].copy_from_slice(&42i32.to_le_bytes())
+    });
+    assert_has(
+        &e,
+        &[
+            "cameras.bin: field MODEL of record 2",
+            "unknown camera model \"model id 42\"",
+        ],
+    );
+    // Image a's qw (after the count and its id) made 1.2.
+    let e = colmap_bin_error("images.bin", |b| {
+        b[12..20].copy_from_slice(&1.2f64.to_le_bytes())
+    });
+    assert_has(
+        &e,
+        &[
+            "images.bin: field QW,QX,QY,QZ of record 1",
+            "quaternion norm 1.2000",
+        ],
+    );
+    // Image a's first 2D point's point id: after the count, id, pose, camera id, "a.png\0"
+    // and the point count, then x and y.
+    let at = 8 + 4 + 56 + 4 + 6 + 8 + 16;
+    let e = colmap_bin_error("images.bin", |b| {
+        b[at..at + 8].copy_from_slice(&999u64.to_le_bytes())
+    });
+    assert_has(
+        &e,
+        &[
+            "images.bin: field POINT3D_ID of record 1",
+            "observes 3D point 999, which is not in",
+            "points3D.bin",
+        ],
+    );
+    let e = colmap_bin_error("images.bin", |b| b.truncate(b.len() - 3));
+    assert_has(
+        &e,
+        &[
+            "images.bin: field POINTS2D count of record 5",
+            "6 records of at least 24 bytes do not fit",
+        ],
+    );
+    let e = colmap_bin_error("cameras.bin", |b| b.truncate(b.len() - 3));
+    assert_has(
+        &e,
+        &[
+            "cameras.bin: field PARAMS p2 of record 3",
+            "the value at byte 232 needs 8 bytes and the file ends at byte 237",
+        ],
+    );
+    let e = colmap_bin_error("points3D.bin", |b| {
+        b[..8].copy_from_slice(&(1u64 << 40).to_le_bytes())
+    });
+    assert_has(&e, &["points3D.bin: field point count", "do not fit"]);
+    // An image missing on disk: its record and NAME.
+    let m = ColmapModel::new(1);
+    let dir = m.write("bin");
+    fs::remove_file(dir.path().join("images/e.png")).unwrap();
+    let e = error(import(
+        Format::Colmap,
+        dir.path(),
+        &ImportOptions::default(),
+    ));
+    assert_has(
+        &e,
+        &[
+            "images.bin: field NAME of record 5",
+            "image file images/e.png not found",
         ],
     );
 }

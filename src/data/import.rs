@@ -7,13 +7,14 @@
 //! write anything, so nothing is ever half-imported.
 
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use super::colmap::SplitRule;
 use super::parse::image_size;
-use super::{DataError, Dataset, Frame, cambridge, kitti, manifest, sevenscenes};
+use super::{DataError, Dataset, Frame, cambridge, colmap, kitti, manifest, sevenscenes};
 
 /// A data set format that can be imported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -30,14 +31,18 @@ pub enum Format {
     /// KITTI odometry (`sequences/NN/`, `poses/NN.txt`).
     #[serde(rename = "kitti")]
     Kitti,
+    /// A COLMAP sparse model (`sparse/0/{cameras,images,points3D}.{bin,txt}`, `images/`).
+    #[serde(rename = "colmap")]
+    Colmap,
 }
 
 impl Format {
-    pub const ALL: [Format; 4] = [
+    pub const ALL: [Format; 5] = [
         Format::Manifest,
         Format::Cambridge,
         Format::SevenScenes,
         Format::Kitti,
+        Format::Colmap,
     ];
 
     /// What a folder in this format holds and where to get such data: the message a user
@@ -56,6 +61,9 @@ impl Format {
             Format::Kitti => {
                 "KITTI odometry (https://www.cvlibs.net/datasets/kitti/eval_odometry.php): the root holding sequences/NN/{calib.txt, image_0/} and poses/NN.txt, or one sequences/NN folder."
             }
+            Format::Colmap => {
+                "A COLMAP project (https://colmap.github.io/format.html): the folder holding sparse/0/ (or sparse/, or itself) with cameras, images and points3D as .bin or .txt, and images/ with the images they name; split it with test_every = N or test_list = \"FILE\"."
+            }
         }
     }
 
@@ -66,6 +74,7 @@ impl Format {
             Format::Cambridge => "cambridge",
             Format::SevenScenes => "7scenes",
             Format::Kitti => "kitti",
+            Format::Colmap => "colmap",
         }
     }
 }
@@ -103,6 +112,7 @@ impl FromStr for Format {
             "cambridge" => Ok(Format::Cambridge),
             "7scenes" | "7-scenes" | "sevenscenes" => Ok(Format::SevenScenes),
             "kitti" => Ok(Format::Kitti),
+            "colmap" => Ok(Format::Colmap),
             _ => Err(UnknownFormat(s.to_string())),
         }
     }
@@ -113,6 +123,31 @@ impl FromStr for Format {
 pub struct ImportOptions {
     /// Focal length in pixels, for Cambridge Landmarks without a `reconstruction.nvm`.
     pub focal: Option<f64>,
+    /// COLMAP: every Nth image in name order is a query (split `test`), the NeRF convention.
+    pub test_every: Option<usize>,
+    /// COLMAP: a file naming the query images (relative to the data set root).
+    pub test_list: Option<PathBuf>,
+}
+
+impl ImportOptions {
+    /// How a COLMAP model is split, refused for the formats that have their own splits.
+    fn split_rule(&self, format: Format, path: &Path) -> Result<SplitRule, DataError> {
+        match (self.test_every, &self.test_list) {
+            (None, None) => Ok(SplitRule::AllTrain),
+            _ if format != Format::Colmap => Err(DataError::file(
+                path,
+                format!(
+                    "test_every and test_list split a COLMAP model: a {format} data set has its own splits"
+                ),
+            )),
+            (Some(_), Some(_)) => Err(DataError::file(
+                path,
+                "give test_every or test_list, not both",
+            )),
+            (Some(n), None) => Ok(SplitRule::TestEvery(n)),
+            (None, Some(list)) => Ok(SplitRule::TestList(list.clone())),
+        }
+    }
 }
 
 /// Reads and validates the data set at `path`. Nothing is written.
@@ -123,11 +158,13 @@ pub fn import(format: Format, path: &Path, options: &ImportOptions) -> Result<Da
             format!("not found (importing a {format} data set)"),
         ));
     }
+    let rule = options.split_rule(format, path)?;
     let dataset = match format {
         Format::Manifest => manifest::read(path),
         Format::Cambridge => cambridge::read(path, options.focal),
         Format::SevenScenes => sevenscenes::read(path),
         Format::Kitti => kitti::read(path),
+        Format::Colmap => colmap::read(path, &rule),
     }?;
     check_image_sizes(&dataset)?;
     Ok(dataset)

@@ -2,6 +2,7 @@
 //! importers for users' data, and the locbench manifest v1 that generated sets are stored in.
 
 pub mod cambridge;
+pub mod colmap;
 pub mod coverage;
 pub mod error;
 pub mod export;

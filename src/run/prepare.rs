@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 
 use crate::cache::{Cache, Origin};
 use crate::data::generate::{atrium, quadrotor};
-use crate::data::import::{ImportOptions, import};
+use crate::data::import::import;
 use crate::data::{Dataset, manifest};
 use crate::render::Mode;
 use crate::suite::{DataSpec, Suite};
@@ -37,11 +37,7 @@ pub fn prepare(suite: &Suite, cache: &Cache, quiet: bool) -> Result<PreparedData
     let seed = suite.seed;
     let (path, origin, rendered_splits) = match &suite.data {
         DataSpec::Import(spec) => {
-            let mut dataset = import(
-                spec.format,
-                &spec.path,
-                &ImportOptions { focal: spec.focal },
-            )?;
+            let mut dataset = import(spec.format, &spec.path, &spec.options())?;
             apply_random_splits(suite, &mut dataset)?;
             suite
                 .check_splits(&split_names(&dataset))

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::classical::pipeline::ClassicalConfig;
 use crate::data::generate::{atrium::AtriumConfig, quadrotor::QuadrotorConfig};
-use crate::data::import::Format;
+use crate::data::import::{Format, ImportOptions};
 use crate::eval::compare::Tolerances;
 use crate::learned::LearnedConfig;
 use crate::record::RecordingSpec;
@@ -81,6 +81,22 @@ pub struct ImportSpec {
     pub path: PathBuf,
     /// Focal length in pixels, for Cambridge Landmarks without a `reconstruction.nvm`.
     pub focal: Option<f64>,
+    /// COLMAP: every Nth image in name order is a query (split `test`), the NeRF convention.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_every: Option<usize>,
+    /// COLMAP: a file naming the query images, relative to `path`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_list: Option<PathBuf>,
+}
+
+impl ImportSpec {
+    pub fn options(&self) -> ImportOptions {
+        ImportOptions {
+            focal: self.focal,
+            test_every: self.test_every,
+            test_list: self.test_list.clone(),
+        }
+    }
 }
 
 /// A named union of splits. `{sequence}` in a split name stands for each evaluation
