@@ -59,6 +59,7 @@ const NOT_CACHED: &[(&str, &str)] = &[
     ("data/sevenscenes.rs", "an importer, as above"),
     ("data/kitti.rs", "an importer, as above"),
     ("data/colmap/", "an importer, as above"),
+    ("data/kapture.rs", "an importer, as above"),
     (
         "data/export.rs",
         "writes a data set for the user, nothing a stage reads",

@@ -1,6 +1,6 @@
-//! The importers (manifest v1, Cambridge Landmarks, 7-Scenes, KITTI odometry, COLMAP) on small
-//! fixtures written here: valid data gives poses computed by hand, bad data gives an error
-//! naming the file, the line and the field.
+//! The importers (manifest v1, Cambridge Landmarks, 7-Scenes, KITTI odometry, COLMAP,
+//! kapture) on small fixtures written here: valid data gives poses computed by hand, bad data
+//! gives an error naming the file, the line and the field.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -88,6 +88,7 @@ fn format_names_parse_display_and_deserialize() {
         ("7scenes", Format::SevenScenes),
         ("kitti", Format::Kitti),
         ("colmap", Format::Colmap),
+        ("kapture", Format::Kapture),
     ] {
         assert_eq!(name.parse::<Format>().unwrap(), format);
         assert_eq!(format.to_string(), name);
@@ -99,7 +100,13 @@ fn format_names_parse_display_and_deserialize() {
         assert_eq!(spec.format, format);
     }
     let e = "nvm".parse::<Format>().unwrap_err().to_string();
-    assert_has(&e, &["nvm", "manifest, cambridge, 7scenes, kitti, colmap"]);
+    assert_has(
+        &e,
+        &[
+            "nvm",
+            "manifest, cambridge, 7scenes, kitti, colmap, kapture",
+        ],
+    );
 }
 
 #[test]
@@ -1175,14 +1182,16 @@ fn images_that_do_not_fit_the_camera_are_refused_with_both_sizes() {
 
 use locbench::data::colmap;
 
+/// (id, world-to-camera rotation (w, x, y, z), translation, camera id, name).
+type ColmapImage = (u32, [f64; 4], [f64; 3], u32, &'static str);
+
 /// A COLMAP model the tests write as text and as binary files: cameras in COLMAP's pixel
 /// convention (the upper left pixel's centre at (0.5, 0.5)), world-to-camera poses, and 2D
 /// points computed here with COLMAP's projection from the 3D points.
 struct ColmapModel {
     /// (id, model, params).
     cameras: Vec<(u32, &'static str, Vec<f64>)>,
-    /// (id, world-to-camera rotation (w, x, y, z), translation, camera id, name).
-    images: Vec<(u32, [f64; 4], [f64; 3], u32, &'static str)>,
+    images: Vec<ColmapImage>,
     /// (id, xyz).
     points: Vec<(u64, [f64; 3])>,
     /// Per image: its 2D points as (x, y, point id), -1 for a point not triangulated.
@@ -1934,5 +1943,248 @@ fn colmap_bad_binary_input_names_file_record_and_field() {
             "images.bin: field NAME of record 5",
             "image file images/e.png not found",
         ],
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// kapture
+
+/// A kapture root: `mapping/` with camera cam01 on its own trajectory (timestamp 0) and
+/// camera cam02 on rig `rig` (timestamp 1), `query/` with camera q (timestamp 5).
+fn kapture_fixture() -> TempDir {
+    let dir = TempDir::new().unwrap();
+    let root = dir.path();
+    let m = root.join("mapping/sensors");
+    write(
+        &m.join("sensors.txt"),
+        "# kapture format: 1.1\n# sensor_device_id, name, sensor_type, [sensor_params]+\n\
+         cam01, Hero7, camera, PINHOLE, 40, 30, 35, 36, 20, 15\n\
+         cam02, , camera, PINHOLE, 40, 30, 35, 36, 20, 15\n\
+         wifi0, , wifi\n",
+    );
+    // Rig to sensor: 90 degrees about x, then (0.5, 0, 0).
+    write(
+        &m.join("rigs.txt"),
+        &format!("# kapture format: 1.1\nrig, cam02, {H}, {H}, 0, 0, 0.5, 0, 0\n"),
+    );
+    // World to device: 90 degrees about z, then (1, 2, 3), for cam01 at 0 and the rig at 1.
+    write(
+        &m.join("trajectories.txt"),
+        &format!(
+            "# kapture format: 1.1\n0, cam01, {H}, 0, 0, {H}, 1, 2, 3\n1, rig, {H}, 0, 0, {H}, 1, 2, 3\n"
+        ),
+    );
+    write(
+        &m.join("records_camera.txt"),
+        "# kapture format: 1.1\n# timestamp, device_id, image_path\n0, cam01, mapping/cam01/0.png\n1, cam02, mapping/cam02/1.png\n",
+    );
+    png(&m.join("records_data/mapping/cam01/0.png"), 40, 30);
+    png(&m.join("records_data/mapping/cam02/1.png"), 40, 30);
+    let q = root.join("query/sensors");
+    write(
+        &q.join("sensors.txt"),
+        "# kapture format: 1.1\nq, phone, camera, SIMPLE_RADIAL, 40, 30, 30, 20.5, 15.5, -0.02\n",
+    );
+    write(
+        &q.join("trajectories.txt"),
+        "# kapture format: 1.1\n5, q, 1, 0, 0, 0, 0, 0, 0\n",
+    );
+    write(
+        &q.join("records_camera.txt"),
+        "# kapture format: 1.1\n5, q, query/q5.png\n",
+    );
+    png(&q.join("records_data/query/q5.png"), 40, 30);
+    dir
+}
+
+#[test]
+fn kapture_poses_are_converted_to_camera_to_world_with_rigs() {
+    let dir = kapture_fixture();
+    let d = import(Format::Kapture, dir.path(), &ImportOptions::default()).unwrap();
+    let names: Vec<(&str, &str)> = d
+        .frames
+        .iter()
+        .map(|f| (f.image.to_str().unwrap(), f.split.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("mapping/sensors/records_data/mapping/cam01/0.png", "train"),
+            ("mapping/sensors/records_data/mapping/cam02/1.png", "train"),
+            ("query/sensors/records_data/query/q5.png", "test"),
+        ]
+    );
+    // cam01, worked by hand: world-to-camera R = Rz(90) = [[0,-1,0],[1,0,0],[0,0,1]],
+    // t = (1, 2, 3); camera-to-world R^T = [[0,1,0],[-1,0,0],[0,0,1]], centre
+    // -R^T t = -(2, -1, 3) = (-2, 1, -3), quaternion (H, 0, 0, -H).
+    let p = &d.frames[0].pose;
+    assert_position(p, [-2.0, 1.0, -3.0]);
+    assert_rotation(
+        p,
+        [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        1e-12,
+    );
+    assert_wxyz(p, [H, 0.0, 0.0, -H], 1e-12);
+    // cam02 on the rig: world-to-camera R = Rx(90) Rz(90) = [[0,-1,0],[0,0,-1],[1,0,0]],
+    // t = Rx(90) (1, 2, 3) + (0.5, 0, 0) = (1.5, -3, 2); camera-to-world R^T =
+    // [[0,0,1],[-1,0,0],[0,-1,0]], centre -R^T t = -(2, -1.5, 3) = (-2, 1.5, -3): the rig's
+    // centre (-2, 1, -3) moved by Rz(90)^T (-0.5, 0, 0) = (0, 0.5, 0).
+    let p = &d.frames[1].pose;
+    assert!(
+        (p.position - Vector3::new(-2.0, 1.5, -3.0)).norm() < 1e-12,
+        "{}",
+        p.position
+    );
+    assert_rotation(
+        p,
+        [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+        1e-12,
+    );
+    // The identity.
+    assert_position(&d.frames[2].pose, [0.0, 0.0, 0.0]);
+    // The cameras: COLMAP's models, pixel centres moved by half a pixel.
+    assert_eq!(
+        d.camera,
+        Camera {
+            fy: 36.0,
+            cx: 19.5,
+            cy: 14.5,
+            ..Camera::pinhole(40, 30, 35.0)
+        }
+    );
+    assert_eq!(
+        d.split_cameras.get("test"),
+        Some(&Camera {
+            k1: -0.02,
+            cx: 20.0,
+            cy: 15.0,
+            ..Camera::pinhole(40, 30, 30.0)
+        })
+    );
+    // A root that is itself one kapture: all train.
+    let d = import(
+        Format::Kapture,
+        &dir.path().join("mapping"),
+        &ImportOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(d.split_counts().get("train"), Some(&2));
+    assert_eq!(
+        d.frames[0].image,
+        Path::new("sensors/records_data/mapping/cam01/0.png")
+    );
+}
+
+#[test]
+fn kapture_bad_input_names_file_line_and_field() {
+    let case = |file: &str, edit: &dyn Fn(String) -> String| {
+        let dir = kapture_fixture();
+        let path = dir.path().join(file);
+        let text = fs::read_to_string(&path).unwrap();
+        fs::write(&path, edit(text)).unwrap();
+        error(import(
+            Format::Kapture,
+            dir.path(),
+            &ImportOptions::default(),
+        ))
+    };
+    // A query without its pose: nothing to evaluate against.
+    let e = case("query/sensors/trajectories.txt", &|_| {
+        "# kapture format: 1.1\n".into()
+    });
+    assert_has(
+        &e,
+        &[
+            "query/sensors/records_camera.txt:2: field image_path",
+            "query/q5.png has no pose",
+            "timestamp 5",
+            "cannot be imported",
+        ],
+    );
+    let e = case("query/sensors/sensors.txt", &|t| {
+        t.replace("SIMPLE_RADIAL", "FISHEYE624")
+    });
+    assert_has(
+        &e,
+        &[
+            "query/sensors/sensors.txt:2: field model",
+            "unknown camera model \"FISHEYE624\"",
+        ],
+    );
+    let e = case("query/sensors/sensors.txt", &|t| {
+        t.replace("SIMPLE_RADIAL", "OPENCV_FISHEYE")
+    });
+    assert_has(
+        &e,
+        &[
+            "sensors.txt:2: field model",
+            "OPENCV_FISHEYE is not supported",
+        ],
+    );
+    let e = case("mapping/sensors/trajectories.txt", &|t| {
+        t.replacen(", 0, 0, ", ", 0.3, 0, ", 1)
+    });
+    assert_has(
+        &e,
+        &[
+            "mapping/sensors/trajectories.txt:2: field qw,qx,qy,qz",
+            "quaternion norm",
+        ],
+    );
+    let e = case("mapping/sensors/rigs.txt", &|t| {
+        t.replace("0.5, 0, 0", "0.5, 0")
+    });
+    assert_has(&e, &["rigs.txt:2: field tz", "missing"]);
+    let e = case("mapping/sensors/records_camera.txt", &|t| {
+        t.replace("1, cam02", "1, cam03")
+    });
+    assert_has(
+        &e,
+        &[
+            "records_camera.txt:4: field device_id",
+            "camera \"cam03\" is not in",
+        ],
+    );
+    let e = case("mapping/sensors/records_camera.txt", &|t| {
+        t.replace("cam02/1.png", "cam02/9.png")
+    });
+    assert_has(
+        &e,
+        &[
+            "mapping/sensors/records_camera.txt:4: field image_path",
+            "mapping/cam02/9.png not found",
+        ],
+    );
+    let e = case("mapping/sensors/sensors.txt", &|t| {
+        t.replace(
+            "cam02, , camera, PINHOLE, 40, 30, 35",
+            "cam02, , camera, PINHOLE, 40, 30, 34",
+        )
+    });
+    assert_has(
+        &e,
+        &[
+            "records_camera.txt:4: field device_id",
+            "other intrinsics than camera \"cam01\" (line 3)",
+        ],
+    );
+    let e = case("mapping/sensors/records_camera.txt", &|t| {
+        t.replace("0, cam01", "x, cam01")
+    });
+    assert_has(
+        &e,
+        &[
+            "records_camera.txt:3: field timestamp",
+            "not a non-negative integer",
+        ],
+    );
+    let empty = TempDir::new().unwrap();
+    assert_has(
+        &error(import(
+            Format::Kapture,
+            empty.path(),
+            &ImportOptions::default(),
+        )),
+        &["mapping/sensors/sensors.txt", "not a kapture"],
     );
 }

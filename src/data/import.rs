@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::colmap::SplitRule;
 use super::parse::image_size;
-use super::{DataError, Dataset, Frame, cambridge, colmap, kitti, manifest, sevenscenes};
+use super::{DataError, Dataset, Frame, cambridge, colmap, kapture, kitti, manifest, sevenscenes};
 
 /// A data set format that can be imported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -34,15 +34,19 @@ pub enum Format {
     /// A COLMAP sparse model (`sparse/0/{cameras,images,points3D}.{bin,txt}`, `images/`).
     #[serde(rename = "colmap")]
     Colmap,
+    /// kapture (`mapping/` and `query/`, each with `sensors/`).
+    #[serde(rename = "kapture")]
+    Kapture,
 }
 
 impl Format {
-    pub const ALL: [Format; 5] = [
+    pub const ALL: [Format; 6] = [
         Format::Manifest,
         Format::Cambridge,
         Format::SevenScenes,
         Format::Kitti,
         Format::Colmap,
+        Format::Kapture,
     ];
 
     /// What a folder in this format holds and where to get such data: the message a user
@@ -64,6 +68,9 @@ impl Format {
             Format::Colmap => {
                 "A COLMAP project (https://colmap.github.io/format.html): the folder holding sparse/0/ (or sparse/, or itself) with cameras, images and points3D as .bin or .txt, and images/ with the images they name; split it with test_every = N or test_list = \"FILE\"."
             }
+            Format::Kapture => {
+                "A kapture (https://github.com/naver/kapture/blob/main/kapture_format.adoc), e.g. a converted benchmark from kapture-localization: the folder holding mapping/ and query/, each with sensors/{sensors.txt, records_camera.txt, trajectories.txt, records_data/} (rigs.txt where present), or a folder holding sensors/ itself."
+            }
         }
     }
 
@@ -75,6 +82,7 @@ impl Format {
             Format::SevenScenes => "7scenes",
             Format::Kitti => "kitti",
             Format::Colmap => "colmap",
+            Format::Kapture => "kapture",
         }
     }
 }
@@ -113,6 +121,7 @@ impl FromStr for Format {
             "7scenes" | "7-scenes" | "sevenscenes" => Ok(Format::SevenScenes),
             "kitti" => Ok(Format::Kitti),
             "colmap" => Ok(Format::Colmap),
+            "kapture" => Ok(Format::Kapture),
             _ => Err(UnknownFormat(s.to_string())),
         }
     }
@@ -165,6 +174,7 @@ pub fn import(format: Format, path: &Path, options: &ImportOptions) -> Result<Da
         Format::SevenScenes => sevenscenes::read(path),
         Format::Kitti => kitti::read(path),
         Format::Colmap => colmap::read(path, &rule),
+        Format::Kapture => kapture::read(path),
     }?;
     check_image_sizes(&dataset)?;
     Ok(dataset)

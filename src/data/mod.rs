@@ -8,6 +8,7 @@ pub mod error;
 pub mod export;
 pub mod generate;
 pub mod import;
+pub mod kapture;
 pub mod kitti;
 pub mod labels;
 pub mod manifest;

@@ -29,7 +29,10 @@ use super::parse::{dataset_name, read_text, relative_path};
 use super::{DataError, Dataset, Frame};
 use crate::geometry::Camera;
 
-pub use model::{At, ModelCamera, ModelImage, Point2D, Point3D};
+pub use model::{
+    At, ModelCamera, ModelImage, Point2D, Point3D, SUPPORTED_MODELS, params_of, supported_model,
+    to_camera,
+};
 
 /// Where the model may lie under the data set root, in the order they are tried.
 pub const MODEL_FOLDERS: [&str; 3] = ["sparse/0", "sparse", "."];

@@ -8,7 +8,7 @@ use crate::geometry::{Camera, Pose};
 
 /// The camera models locbench holds (OpenCV's radial-tangential distortion covers them all),
 /// with the names of their parameters in COLMAP's order.
-pub(super) const SUPPORTED_MODELS: [(&str, &[&str]); 5] = [
+pub const SUPPORTED_MODELS: [(&str, &[&str]); 5] = [
     ("SIMPLE_PINHOLE", &["f", "cx", "cy"]),
     ("PINHOLE", &["fx", "fy", "cx", "cy"]),
     ("SIMPLE_RADIAL", &["f", "cx", "cy", "k"]),
@@ -111,7 +111,7 @@ pub struct Point3D {
 /// A COLMAP camera as locbench's: the parameters of a supported model onto the pinhole and
 /// OpenCV distortion, the principal point moved to OpenCV's pixel centres. `params` are
 /// already counted for `model`.
-pub(super) fn to_camera(
+pub fn to_camera(
     file: &Path,
     at: At,
     model: &str,
@@ -167,7 +167,7 @@ pub(super) fn to_camera(
 }
 
 /// The parameter names of a supported model, None for any other.
-pub(super) fn params_of(model: &str) -> Option<&'static [&'static str]> {
+pub fn params_of(model: &str) -> Option<&'static [&'static str]> {
     SUPPORTED_MODELS
         .iter()
         .find(|(name, _)| *name == model)
@@ -175,7 +175,7 @@ pub(super) fn params_of(model: &str) -> Option<&'static [&'static str]> {
 }
 
 /// The model `name` if locbench takes it, else the error that refuses it by name.
-pub(super) fn supported_model(file: &Path, at: At, name: &str) -> Result<&'static str, DataError> {
+pub fn supported_model(file: &Path, at: At, name: &str) -> Result<&'static str, DataError> {
     if let Some((model, _)) = SUPPORTED_MODELS.iter().find(|(m, _)| *m == name) {
         return Ok(model);
     }
