@@ -7,8 +7,10 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use locbench::cache::Cache;
 use locbench::data::import::{Format, ImportOptions, import};
+use locbench::eval::submission::SubmissionFormat;
 use locbench::run::command::{
-    AfterRun, ToleranceFlags, accept, compare_files, export, generate, merge, print_plan, run_suite,
+    AfterRun, ToleranceFlags, accept, compare_files, export, export_results, generate, merge,
+    print_plan, run_suite,
 };
 use locbench::run::shard;
 use locbench::suite::Suite;
@@ -82,9 +84,25 @@ enum Command {
         #[arg(long, default_value = "baselines")]
         baselines: PathBuf,
     },
+    /// Write a run's estimates for other tools: one file per method, training set and
+    /// sequence (`ltvl`: the visual localization benchmark's `name qw qx qy qz tx ty tz`,
+    /// world-to-camera, queries without an estimate left out; `kapture`: a kapture with
+    /// records_camera.txt and trajectories.txt).
+    Export {
+        results: PathBuf,
+        #[arg(long, value_enum)]
+        format: SubmissionArg,
+        out: PathBuf,
+    },
     /// Generate, import and export data sets.
     #[command(subcommand)]
     Data(DataCommand),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SubmissionArg {
+    Ltvl,
+    Kapture,
 }
 
 #[derive(Subcommand)]
@@ -191,6 +209,17 @@ fn run(cli: Cli) -> Result<i32> {
                 .transpose()?
                 .and_then(|s| s.compare);
             return compare_files(&baseline, &new, &tolerances.apply(suite_tol), across_suites);
+        }
+        Command::Export {
+            results,
+            format,
+            out,
+        } => {
+            let format = match format {
+                SubmissionArg::Ltvl => SubmissionFormat::Ltvl,
+                SubmissionArg::Kapture => SubmissionFormat::Kapture,
+            };
+            export_results(&results, format, &out)?
         }
         Command::Accept { results, baselines } => {
             let to = accept(&results, &baselines)?;

@@ -743,3 +743,192 @@ fn run_writes_results_accepts_and_compares() {
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("PASS"), "{out}");
 }
+
+// ---------------------------------------------------------------------------------------
+// bench export: submissions for other tools
+
+/// A camera-to-world pose at (x, y, z) turned by `deg` about `axis`.
+fn posed(x: f64, y: f64, z: f64, axis: [f64; 3], deg: f64) -> locbench::geometry::Pose {
+    locbench::geometry::Pose::new(
+        nalgebra::Vector3::new(x, y, z),
+        nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Unit::new_normalize(nalgebra::Vector3::from(axis)),
+            deg.to_radians(),
+        ),
+    )
+}
+
+/// A run with a classical row of four queries (q1 not localized, q2 by the fallback), a
+/// learned row and a reference row, written as `bench run` writes it.
+fn export_run(dir: &Path) -> (Vec<QueryResult>, std::path::PathBuf) {
+    let gt = [
+        posed(0.0, 0.0, 0.0, [0.0, 0.0, 1.0], 0.0),
+        posed(1.0, 0.0, 0.0, [0.0, 1.0, 0.0], 30.0),
+        posed(2.0, 1.0, 0.5, [1.0, 0.0, 0.0], -20.0),
+        posed(3.0, -1.0, 0.2, [0.3, 1.0, 0.2], 75.0),
+    ];
+    let est = [
+        Some(posed(0.1, 0.0, -0.05, [0.0, 0.0, 1.0], 2.0)),
+        None,
+        Some(posed(2.5, 1.2, 0.5, [1.0, 0.2, 0.0], -25.0)),
+        Some(posed(2.9, -1.1, 0.3, [0.3, 1.0, 0.1], 170.0)),
+    ];
+    let queries: Vec<QueryResult> = (0..4)
+        .map(|i| {
+            QueryResult::new(
+                format!("seq1/q{i}.png"),
+                Target::Pose(gt[i]),
+                est[i].map(Target::Pose),
+                i == 2,
+            )
+        })
+        .collect();
+    let row = |method: &str, family| {
+        MethodResult::new(
+            method.into(),
+            family,
+            "Train".into(),
+            "test".into(),
+            &queries,
+            &DEFAULT_THRESHOLDS,
+        )
+    };
+    let suite = locbench::eval::results::SuiteId {
+        name: "s".into(),
+        hash: "h".into(),
+        seed: 0,
+    };
+    let (path, _) = locbench::eval::results::write_run(
+        dir,
+        &suite,
+        vec![
+            (row("pnp/SIFT", Family::Classical), queries.clone()),
+            (row("posenet", Family::Learned), queries.clone()),
+            (row("mean-pose", Family::Reference), queries.clone()),
+        ],
+    )
+    .unwrap();
+    (queries, path)
+}
+
+#[test]
+fn export_writes_ltvl_world_to_camera_lines_without_failures_and_kapture_trajectories() {
+    let dir = tempfile::tempdir().unwrap();
+    let (queries, results) = export_run(dir.path());
+    let out = dir.path().join("ltvl");
+    let (ok, stdout, stderr) = common::bench(
+        &[
+            "export",
+            results.to_str().unwrap(),
+            "--format",
+            "ltvl",
+            out.to_str().unwrap(),
+        ],
+        &dir.path().join("cache"),
+    );
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("pnp/SIFT / Train / test: 3 of 4 queries with an estimate"),
+        "{stdout}"
+    );
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    // The reference row is not a method to submit.
+    assert_eq!(files, ["pnp-sift-Train-test.txt", "posenet-Train-test.txt"]);
+    let text = std::fs::read_to_string(out.join("pnp-sift-Train-test.txt")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let names: Vec<&str> = lines.iter().map(|l| l.split(' ').next().unwrap()).collect();
+    assert_eq!(names, ["seq1/q0.png", "seq1/q2.png", "seq1/q3.png"]);
+    for line in &lines {
+        let f: Vec<&str> = line.split(' ').collect();
+        assert_eq!(f.len(), 8, "{line}");
+        let v: Vec<f64> = f[1..].iter().map(|s| s.parse().unwrap()).collect();
+        let q = queries.iter().find(|q| q.query == f[0]).unwrap();
+        let Some(Target::Pose(e)) = &q.estimate else {
+            panic!()
+        };
+        // World-to-camera, worked independently: R_wc = R_cw^T, t = -R_wc c.
+        let r_wc = e.rotation_matrix().transpose();
+        let t = -(r_wc * e.position);
+        let q_line = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            v[0], v[1], v[2], v[3],
+        ));
+        let diff = (q_line.to_rotation_matrix().into_inner() - r_wc)
+            .abs()
+            .max();
+        assert!(diff < 1e-12, "{line}: rotation off by {diff}");
+        assert!(
+            (nalgebra::Vector3::new(v[4], v[5], v[6]) - t).norm() < 1e-12,
+            "{line}"
+        );
+        // Read back as the benchmark reads it, the line gives the row's errors.
+        let back = locbench::geometry::Pose::from_visuallocalization(
+            [v[0], v[1], v[2], v[3]],
+            [v[4], v[5], v[6]],
+        );
+        let Target::Pose(g) = &q.ground_truth else {
+            panic!()
+        };
+        let p_err = locbench::geometry::position_error(g, &back);
+        let r_err = locbench::geometry::rotation_error_deg(g, &back);
+        assert!((p_err - q.position_error_m).abs() < 1e-9, "{line}");
+        assert!((r_err - q.rotation_error_deg).abs() < 1e-9, "{line}");
+    }
+    // An existing folder with files in it is refused.
+    let (ok, _, stderr) = common::bench(
+        &[
+            "export",
+            results.to_str().unwrap(),
+            "--format",
+            "ltvl",
+            out.to_str().unwrap(),
+        ],
+        &dir.path().join("cache"),
+    );
+    assert!(!ok && stderr.contains("not empty"), "{stderr}");
+
+    // kapture: every query recorded, the estimates as world-to-camera trajectories.
+    let out = dir.path().join("kapture");
+    let (ok, _, stderr) = common::bench(
+        &[
+            "export",
+            results.to_str().unwrap(),
+            "--format",
+            "kapture",
+            out.to_str().unwrap(),
+        ],
+        &dir.path().join("cache"),
+    );
+    assert!(ok, "{stderr}");
+    let sensors = out.join("pnp-sift-Train-test/sensors");
+    let records = std::fs::read_to_string(sensors.join("records_camera.txt")).unwrap();
+    let records: Vec<&str> = records.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(
+        records,
+        [
+            "0, query, seq1/q0.png",
+            "1, query, seq1/q1.png",
+            "2, query, seq1/q2.png",
+            "3, query, seq1/q3.png"
+        ]
+    );
+    let traj = std::fs::read_to_string(sensors.join("trajectories.txt")).unwrap();
+    let traj: Vec<Vec<&str>> = traj
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(", ").collect())
+        .collect();
+    let stamps: Vec<&str> = traj.iter().map(|f| f[0]).collect();
+    assert_eq!(stamps, ["0", "2", "3"]);
+    // The same numbers as the ltvl line of q3.
+    let q3 = lines[2].split(' ').skip(1).collect::<Vec<_>>();
+    assert_eq!(traj[2][2..], q3[..]);
+    assert!(
+        std::fs::read_to_string(sensors.join("sensors.txt"))
+            .unwrap()
+            .contains("query, locbench, camera")
+    );
+}

@@ -10,6 +10,7 @@ pub mod outcome;
 pub mod reference;
 pub mod results;
 pub mod significance;
+pub mod submission;
 
 use serde::{Deserialize, Serialize};
 

@@ -15,6 +15,7 @@ use crate::cache::{Cache, Origin};
 use crate::data::import::{Format, ImportOptions};
 use crate::eval::compare::{self, Tolerances, Verdict};
 use crate::eval::results::{NotComparable, Results};
+use crate::eval::submission::SubmissionFormat;
 use crate::suite::Suite;
 
 /// What happens after a run's report.
@@ -236,6 +237,22 @@ pub fn export(
         dataset.frames.len(),
         out.display()
     );
+    Ok(())
+}
+
+/// `bench export`: a run's estimates in another tool's format, one line per file written.
+pub fn export_results(results: &Path, format: SubmissionFormat, out: &Path) -> Result<()> {
+    for e in crate::eval::submission::export(results, format, out)? {
+        println!(
+            "{} / {} / {}: {} of {} queries with an estimate -> {}",
+            e.method,
+            e.training_set,
+            e.sequence,
+            e.estimates,
+            e.queries,
+            e.path.display()
+        );
+    }
     Ok(())
 }
 
