@@ -9,8 +9,8 @@ use locbench::cache::Cache;
 use locbench::data::import::{Format, ImportOptions, import};
 use locbench::eval::submission::SubmissionFormat;
 use locbench::run::command::{
-    AfterRun, ToleranceFlags, accept, compare_files, export, export_results, generate, merge,
-    print_plan, run_suite,
+    AfterRun, ToleranceFlags, accept, compare_files, export, export_results, generate,
+    import_estimates, merge, print_plan, run_suite,
 };
 use locbench::run::shard;
 use locbench::suite::Suite;
@@ -94,9 +94,34 @@ enum Command {
         format: SubmissionArg,
         out: PathBuf,
     },
+    /// Add another tool's estimates (a `name qw qx qy qz tx ty tz` file, world-to-camera) to a
+    /// run's results.json as a row of family `external`, evaluated against the ground truth
+    /// of the sequence's other rows.
+    ImportEstimates {
+        file: PathBuf,
+        #[arg(long, value_enum)]
+        format: EstimatesArg,
+        /// The row's name in the tables.
+        #[arg(long)]
+        method: String,
+        /// The run's results.json.
+        #[arg(long)]
+        results: PathBuf,
+        /// The training set the row stands in (default: the run's only one).
+        #[arg(long)]
+        training_set: Option<String>,
+        /// The sequence the estimates are of (default: the run's only one).
+        #[arg(long)]
+        sequence: Option<String>,
+    },
     /// Generate, import and export data sets.
     #[command(subcommand)]
     Data(DataCommand),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum EstimatesArg {
+    Ltvl,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -221,6 +246,20 @@ fn run(cli: Cli) -> Result<i32> {
             };
             export_results(&results, format, &out)?
         }
+        Command::ImportEstimates {
+            file,
+            format: EstimatesArg::Ltvl,
+            method,
+            results,
+            training_set,
+            sequence,
+        } => import_estimates(
+            &results,
+            &file,
+            &method,
+            training_set.as_deref(),
+            sequence.as_deref(),
+        )?,
         Command::Accept { results, baselines } => {
             let to = accept(&results, &baselines)?;
             println!(

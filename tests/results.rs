@@ -932,3 +932,127 @@ fn export_writes_ltvl_world_to_camera_lines_without_failures_and_kapture_traject
             .contains("query, locbench, camera")
     );
 }
+
+#[test]
+fn exported_ltvl_reimported_with_import_estimates_gives_the_original_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (queries, results) = export_run(dir.path());
+    let out = dir.path().join("ltvl");
+    let cache = dir.path().join("cache");
+    let r = results.to_str().unwrap();
+    let (ok, _, stderr) = common::bench(
+        &["export", r, "--format", "ltvl", out.to_str().unwrap()],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    let file = out.join("pnp-sift-Train-test.txt");
+    let f = file.to_str().unwrap();
+    let (ok, stdout, stderr) = common::bench(
+        &[
+            "import-estimates",
+            f,
+            "--format",
+            "ltvl",
+            "--method",
+            "hloc",
+            "--results",
+            r,
+        ],
+        &cache,
+    );
+    assert!(ok, "{stderr}");
+    assert!(
+        stdout.contains("added hloc / Train / test") && stdout.contains("3 of 4 queries"),
+        "{stdout}"
+    );
+    let run = Results::read(&results).unwrap();
+    let original = run.methods.iter().find(|m| m.method == "pnp/SIFT").unwrap();
+    let external = run.methods.iter().find(|m| m.method == "hloc").unwrap();
+    assert_eq!(external.family, Family::External);
+    // The same per-query errors (q1, left out of the file, a failure in both), to the
+    // precision results.json keeps them.
+    let (a, b) = (
+        original.errors.as_ref().unwrap(),
+        external.errors.as_ref().unwrap(),
+    );
+    assert_eq!(a.queries_hash, b.queries_hash);
+    assert_eq!(a.position_m.len(), 4);
+    for i in 0..4 {
+        let (p, q) = (a.position_m[i], b.position_m[i]);
+        assert!(p == q || (p - q).abs() < 1e-9, "query {i}: {p} vs {q}");
+        let (p, q) = (a.rotation_deg[i], b.rotation_deg[i]);
+        assert!(p == q || (p - q).abs() < 1e-9, "query {i}: {p} vs {q}");
+    }
+    assert!(a.position_m[1].is_infinite() && b.position_m[1].is_infinite());
+    // And the unrounded errors, from the per-query CSV, against the original queries'.
+    let csv =
+        std::fs::read_to_string(dir.path().join(external.per_query_csv.as_ref().unwrap())).unwrap();
+    for (line, q) in csv.lines().skip(1).zip(&queries) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[0], q.query);
+        let (p, r): (f64, f64) = (f[3].parse().unwrap(), f[4].parse().unwrap());
+        assert!(
+            p == q.position_error_m || (p - q.position_error_m).abs() < 1e-9,
+            "{line}"
+        );
+        assert!(
+            r == q.rotation_error_deg || (r - q.rotation_error_deg).abs() < 1e-9,
+            "{line}"
+        );
+    }
+    // The fallback's estimate counts as localized here: another tool's file says no more.
+    assert_eq!((original.localized, external.localized), (2, 3));
+    assert!((original.all.median_position_m - external.all.median_position_m).abs() < 1e-9);
+    // The same row twice, a name that is no query and a bad number are refused.
+    let (ok, _, stderr) = common::bench(
+        &[
+            "import-estimates",
+            f,
+            "--format",
+            "ltvl",
+            "--method",
+            "hloc",
+            "--results",
+            r,
+        ],
+        &cache,
+    );
+    assert!(
+        !ok && stderr.contains("already has a row hloc / Train / test"),
+        "{stderr}"
+    );
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, format!("{text}seq9/nope.png 1 0 0 0 0 0 0\n")).unwrap();
+    let (ok, _, stderr) = common::bench(
+        &[
+            "import-estimates",
+            f,
+            "--format",
+            "ltvl",
+            "--method",
+            "other",
+            "--results",
+            r,
+        ],
+        &cache,
+    );
+    assert!(!ok && stderr.contains("pnp-sift-Train-test.txt:4: field name: \"seq9/nope.png\" is not a query of sequence test"), "{stderr}");
+    std::fs::write(&file, text.replacen(' ', " x", 1)).unwrap();
+    let (ok, _, stderr) = common::bench(
+        &[
+            "import-estimates",
+            f,
+            "--format",
+            "ltvl",
+            "--method",
+            "other",
+            "--results",
+            r,
+        ],
+        &cache,
+    );
+    assert!(
+        !ok && stderr.contains(":1: field qw: not a number"),
+        "{stderr}"
+    );
+}

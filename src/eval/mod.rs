@@ -93,6 +93,8 @@ pub enum Family {
     Learned,
     /// The reference predictors (`mean-pose`, `nearest-training-pose`), see [`reference`].
     Reference,
+    /// Another tool's estimates, brought in with `bench import-estimates`.
+    External,
 }
 
 /// Median, mean and 90th percentile of the position (m) and rotation (°) errors of a set of

@@ -11,16 +11,21 @@
 //! A query's name is its image path relative to the data set root, as the CSV holds it. An
 //! estimate the method gave through its fallback is exported: it is the pose the row was
 //! evaluated with. Rows of the reference predictors and of 4-DoF targets are not exported.
+//!
+//! `bench import-estimates` goes the other way: another tool's `ltvl` file becomes a row
+//! (family `external`) of a run's `results.json`, evaluated against the ground truth that the
+//! run's per-query CSVs of the same sequence hold.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-use super::Family;
-use super::results::Results;
+use super::results::{Results, per_query_csv, per_query_name};
+use super::{Family, MethodResult, QueryResult};
 use crate::geometry::Pose;
 use crate::io::{file_part, write_atomic};
+use crate::learned::Target;
 
 /// The formats `bench export` writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -202,4 +207,176 @@ fn write_kapture(root: &Path, estimates: &[Estimate]) -> Result<()> {
     write_atomic(&sensors.join("records_camera.txt"), records.as_bytes())?;
     write_atomic(&sensors.join("trajectories.txt"), trajectories.as_bytes())?;
     Ok(())
+}
+
+/// Reads an `ltvl` file: (name, camera-to-world pose) per line, errors naming the file, line
+/// and field.
+pub fn read_ltvl(path: &Path) -> Result<Vec<(String, Pose, usize)>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let names = ["name", "qw", "qx", "qy", "qz", "tx", "ty", "tz"];
+    let mut poses = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let n = i + 1;
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        if fields.is_empty() || fields[0].starts_with('#') {
+            continue;
+        }
+        if fields.len() != names.len() {
+            bail!(
+                "{}:{n}: expected {} fields ({}), found {}",
+                path.display(),
+                names.len(),
+                names.join(" "),
+                fields.len()
+            );
+        }
+        let mut v = [0.0; 7];
+        for ((value, text), name) in v.iter_mut().zip(&fields[1..]).zip(&names[1..]) {
+            *value = text
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .with_context(|| {
+                    format!(
+                        "{}:{n}: field {name}: not a number: {text:?}",
+                        path.display()
+                    )
+                })?;
+        }
+        let norm = v[..4].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-2 {
+            bail!(
+                "{}:{n}: field qw,qx,qy,qz: quaternion norm {norm:.4} is not close to 1: not a rotation",
+                path.display()
+            );
+        }
+        let pose = Pose::from_visuallocalization([v[0], v[1], v[2], v[3]], [v[4], v[5], v[6]]);
+        poses.push((fields[0].to_string(), pose, n));
+    }
+    Ok(poses)
+}
+
+/// Adds the estimates of the `ltvl` file `file` to the run at `results_path` as row
+/// `method` (family `external`) of `training_set` and `sequence`, evaluated against the
+/// ground truth of that sequence's rows, with its per-query CSV beside them. A query the
+/// file leaves out is a failure; a name that is no query of the sequence is an error.
+pub fn import_estimates(
+    results_path: &Path,
+    file: &Path,
+    method: &str,
+    training_set: &str,
+    sequence: &str,
+) -> Result<MethodResult> {
+    let mut results = Results::read(results_path)?;
+    let dir = results_path.parent().unwrap_or(Path::new("."));
+    if results
+        .methods
+        .iter()
+        .any(|r| r.method == method && r.training_set == training_set && r.sequence == sequence)
+    {
+        bail!(
+            "{} already has a row {method} / {training_set} / {sequence}",
+            results_path.display()
+        );
+    }
+    // The ground truth and the thresholds of a row of the sequence.
+    let Some(source) = results
+        .methods
+        .iter()
+        .find(|r| r.sequence == sequence && r.per_query_csv.is_some())
+    else {
+        let sequences: std::collections::BTreeSet<&str> = results
+            .methods
+            .iter()
+            .map(|r| r.sequence.as_str())
+            .collect();
+        bail!(
+            "{} has no row of sequence {sequence:?} with per-query results (its sequences: {})",
+            results_path.display(),
+            sequences.into_iter().collect::<Vec<_>>().join(", ")
+        );
+    };
+    let truth = read_ground_truth(&dir.join(source.per_query_csv.as_ref().expect("found")))?;
+    let thresholds: Vec<(f64, f64)> = source
+        .within
+        .iter()
+        .map(|w| (w.position_m, w.rotation_deg))
+        .collect();
+    let mut estimates: std::collections::HashMap<String, Pose> = std::collections::HashMap::new();
+    for (name, pose, line) in read_ltvl(file)? {
+        if !truth.iter().any(|(q, _)| *q == name) {
+            bail!(
+                "{}:{line}: field name: {name:?} is not a query of sequence {sequence}",
+                file.display()
+            );
+        }
+        if estimates.insert(name.clone(), pose).is_some() {
+            bail!(
+                "{}:{line}: field name: {name:?} is listed twice",
+                file.display()
+            );
+        }
+    }
+    let queries: Vec<QueryResult> = truth
+        .into_iter()
+        .map(|(name, gt)| {
+            let estimate = estimates.get(&name).map(|p| Target::Pose(*p));
+            QueryResult::new(name, Target::Pose(gt), estimate, false)
+        })
+        .collect();
+    let mut row = MethodResult::new(
+        method.to_string(),
+        Family::External,
+        training_set.to_string(),
+        sequence.to_string(),
+        &queries,
+        &thresholds,
+    );
+    let name = per_query_name(&row);
+    write_atomic(&dir.join(&name), &per_query_csv(&queries)?)?;
+    row.per_query_csv = Some(name);
+    results.methods.push(row.clone());
+    results.write(dir)?;
+    Ok(row)
+}
+
+/// (query, ground-truth camera-to-world pose) of a per-query CSV, in its order.
+fn read_ground_truth(path: &Path) -> Result<Vec<(String, Pose)>> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let header = r.headers()?.clone();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("{}: no column {name}", path.display()))
+    };
+    let query = column("query")?;
+    let gt: Vec<usize> = ["gt_x", "gt_y", "gt_z", "gt_qw", "gt_qx", "gt_qy", "gt_qz"]
+        .iter()
+        .map(|c| column(c))
+        .collect::<Result<_>>()?;
+    let mut truth = Vec::new();
+    for (i, record) in r.records().enumerate() {
+        let line = i + 2;
+        let record = record.with_context(|| format!("{}:{line}", path.display()))?;
+        let mut v = [0.0; 7];
+        for (value, &k) in v.iter_mut().zip(&gt) {
+            let text = record.get(k).unwrap_or("");
+            *value = text.parse().with_context(|| {
+                format!(
+                    "{}:{line}: field {}: not a number: {text:?} (only camera poses can be imported)",
+                    path.display(),
+                    &header[k]
+                )
+            })?;
+        }
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(v[3], v[4], v[5], v[6]));
+        truth.push((
+            record.get(query).unwrap_or("").to_string(),
+            Pose::new(Vector3::new(v[0], v[1], v[2]), q),
+        ));
+    }
+    Ok(truth)
 }

@@ -283,7 +283,8 @@ pub fn method_color(method: &str, family: Family) -> [u8; 3] {
     let palette: &[[u8; 3]] = match family {
         Family::Classical => &CLASSICAL_PALETTE,
         Family::Learned => &LEARNED_PALETTE,
-        Family::Reference => &REFERENCE_PALETTE,
+        // Another tool's rows are drawn as references are: beside the methods, not among them.
+        Family::Reference | Family::External => &REFERENCE_PALETTE,
     };
     palette[(h % palette.len() as u64) as usize]
 }

@@ -256,6 +256,45 @@ pub fn export_results(results: &Path, format: SubmissionFormat, out: &Path) -> R
     Ok(())
 }
 
+/// `bench import-estimates`: another tool's ltvl file as a row of the run at `results`; the
+/// training set and sequence default to the run's only ones.
+pub fn import_estimates(
+    results: &Path,
+    file: &Path,
+    method: &str,
+    training_set: Option<&str>,
+    sequence: Option<&str>,
+) -> Result<()> {
+    let run = Results::read(results)?;
+    let only = |what: &str, given: Option<&str>, of: fn(&crate::eval::MethodResult) -> &str| {
+        if let Some(g) = given {
+            return Ok(g.to_string());
+        }
+        let all: std::collections::BTreeSet<&str> = run.methods.iter().map(of).collect();
+        match all.len() {
+            1 => Ok(all.into_iter().next().expect("one").to_string()),
+            _ => anyhow::bail!(
+                "{} has {} {what}s ({}): name one with --{what}",
+                results.display(),
+                all.len(),
+                all.into_iter().collect::<Vec<_>>().join(", ")
+            ),
+        }
+    };
+    let set = only("training-set", training_set, |r| &r.training_set)?;
+    let sequence = only("sequence", sequence, |r| &r.sequence)?;
+    let row = crate::eval::submission::import_estimates(results, file, method, &set, &sequence)?;
+    println!(
+        "added {method} / {set} / {sequence} to {}: {} of {} queries estimated, median {:.3} m, {:.2}°",
+        results.display(),
+        row.localized,
+        row.queries,
+        row.all.median_position_m,
+        row.all.median_rotation_deg
+    );
+    Ok(())
+}
+
 /// `bench data generate`: the suite's data, then Table 1.
 pub fn generate(suite: &Suite, cache: &Cache, quiet: bool) -> Result<()> {
     let data = prepare_reporting(suite, cache, quiet)?;
