@@ -1630,6 +1630,19 @@ fn colmap_points_reproject_to_their_observations_through_the_imported_poses_and_
     let d = import(spec.format, &spec.path, &spec.options()).unwrap();
     assert_eq!(d.split_counts().get("test"), Some(&3));
 
+    // The committed suite for a user's own model plans every job on this one: classical
+    // per feature type, and each network trained and predicted.
+    let text = fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("suites/colmap.toml"))
+        .unwrap()
+        .replace("${LOCBENCH_COLMAP}", dir);
+    let suite = locbench::suite::Suite::parse(&text, Path::new("colmap.toml")).unwrap();
+    use locbench::run::plan::{JobKind, Plan};
+    let plan = Plan::new(&suite);
+    let count = |is: fn(&JobKind) -> bool| plan.jobs.iter().filter(|j| is(&j.kind)).count();
+    assert_eq!(count(|k| matches!(k, JobKind::Classical { .. })), 3);
+    assert_eq!(count(|k| matches!(k, JobKind::Train { .. })), 2);
+    assert_eq!(count(|k| matches!(k, JobKind::Predict { .. })), 2);
+
     // Table 1's coverage of the queries (a, c, e) by the training cameras (b, d): the median
     // over the queries of the distance to the nearest training centre, by brute force here.
     let centre = |name: &str| {

@@ -416,6 +416,12 @@ fn bad_suites_are_refused_before_any_work_with_line_and_field() {
     ] {
         assert!(stderr.contains(e), "{e:?} in {stderr}");
     }
+    // So does the suite for a user's own COLMAP model.
+    let (ok, _, stderr) = bench(&["run", suite_file("colmap.toml").to_str().unwrap()], &cache);
+    assert!(!ok);
+    for e in ["LOCBENCH_COLMAP", "is not set", "sparse/0/", "test_every"] {
+        assert!(stderr.contains(e), "{e:?} in {stderr}");
+    }
 }
 
 #[test]
@@ -427,6 +433,7 @@ fn every_suite_in_the_repository_parses_and_plans() {
             .unwrap()
             .to_string_lossy()
             .starts_with("kings_college")
+            || path.ends_with("colmap.toml")
         {
             continue;
         }
@@ -625,8 +632,8 @@ fn plan_status_and_run_take_every_job_key_of_every_committed_suite_from_one_reso
         .collect();
     suites.sort();
     assert!(suites.len() >= 7, "{suites:?}");
-    // King's College's folder and the pretrained weights come from the environment: any
-    // folder, and any file of the weights' name, do here.
+    // King's College's and the COLMAP model's folders and the pretrained weights come from
+    // the environment: any folder, and any file of the weights' name, do here.
     let weights = dir.path().join("weights");
     std::fs::create_dir_all(&weights).unwrap();
     std::fs::write(weights.join("resnet50.pth"), "stand-in").unwrap();
@@ -634,6 +641,7 @@ fn plan_status_and_run_take_every_job_key_of_every_committed_suite_from_one_reso
         let text = std::fs::read_to_string(&path)
             .unwrap()
             .replace("${LOCBENCH_KINGS_COLLEGE}", dir.path().to_str().unwrap())
+            .replace("${LOCBENCH_COLMAP}", dir.path().to_str().unwrap())
             .replace("${LOCBENCH_WEIGHTS}", weights.to_str().unwrap());
         let suite = Suite::parse(&text, &path).unwrap();
         let root = dir.path().join(&suite.name);
