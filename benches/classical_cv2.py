@@ -26,9 +26,11 @@ settings (locbench's defaults):
 Both sides are timed as a user runs them: locbench's queries spread over the cores, the peer as
 a plain Python loop with OpenCV's own threads. Per query: wall seconds for all queries (their
 extraction included) over the number of queries. Prints both, their ratio (peer / locbench;
-2.0 or more means locbench takes at most half the peer's time), each side's single-core stage
-medians, and the figures that show the two compute the same thing: matches and inliers per
-retrieved image, PnP's share localized and median position error.
+2.0 or more means locbench takes at most half the peer's time), each side's stage medians
+(locbench's on one core while the other core runs another query; the peer's with OpenCV's
+threads, so its SIFT extraction uses both cores), and the figures that show the two compute
+the same thing: matches and inliers per retrieved image, PnP's share localized and median
+position error.
 
 The two RANSACs call OpenCV as locbench does, so that the ratio measures the pipeline and not a
 choice of solver. CLASSICAL_PEER_SOLVERS=opencv-defaults gives the peer OpenCV's defaults instead
@@ -302,7 +304,7 @@ def main():
             f"{mine['matches']:>7.1f} {theirs['matches']:>7.1f} {mine['inliers']:>6.1f} {theirs['inliers']:>6.1f} "
             f"{mine['localized']:>6.2f} {theirs['localized']:>6.2f} {mine['pnp_median_m']:>7.3f} {theirs['pnp_median_m']:>7.3f}"
         )
-    print("\nsingle-core stage medians per query, ms (locbench | peer):")
+    print(f"\nstage medians per query, ms (locbench, one core per query | peer, {cv2.getNumThreads()} OpenCV threads):")
     for name, mine, theirs, database_s in rows:
         parts = [f"{s} {mine.get(s + '_ms', float('nan')):.1f} | {theirs[s + '_ms']:.1f}" for s in ("extract", "assign", "retrieve", "match", "ransac", "pnp")]
         print(f"{name.upper():<5} " + ", ".join(parts))

@@ -22,13 +22,14 @@ impl FeatureKind {
     /// (features, vocabulary and maps; paid by the first run on a training set) and per query,
     /// on two cores shared by two jobs: the run's first guess at a job's duration, which it
     /// corrects by what it measures. Fitted to the atrium's six classical jobs from nothing
-    /// (2026-12-23, 2-core EPYC: ORB 190 s and 16 s, SURF 129 s and 40 s, SIFT 181 s and 57 s
-    /// on medium, with the database, and low).
+    /// (2026-12-24, 2-core EPYC, 852 training images, 145 medium and 198 low queries: ORB
+    /// 65.3 s and 6.0 s, SURF 119.7 s and 15.0 s, SIFT 97.7 s and 16.3 s on medium, with the
+    /// database, and low).
     pub fn seconds_per_image(self) -> (f64, f64) {
         match self {
-            FeatureKind::Orb => (0.21, 0.08),
-            FeatureKind::Surf => (0.12, 0.20),
-            FeatureKind::Sift => (0.16, 0.29),
+            FeatureKind::Orb => (0.072, 0.030),
+            FeatureKind::Surf => (0.128, 0.076),
+            FeatureKind::Sift => (0.101, 0.082),
         }
     }
 
