@@ -1,6 +1,9 @@
 //! Paper tables: Table 2's Improvement row and bold cells on hand-made results (answers
 //! worked out by hand), the three renderings of a table, and `report.md` from `bench run`.
 
+// The papers' errors include 3.14 m, which is not π.
+#![allow(clippy::approx_constant)]
+
 use std::process::Command;
 
 use locbench::eval::{DEFAULT_THRESHOLDS, Family, MethodResult, QueryResult};
