@@ -417,7 +417,10 @@ fn bad_suites_are_refused_before_any_work_with_line_and_field() {
         assert!(stderr.contains(e), "{e:?} in {stderr}");
     }
     // So does the suite for a user's own COLMAP model.
-    let (ok, _, stderr) = bench(&["run", suite_file("colmap.toml").to_str().unwrap()], &cache);
+    let (ok, _, stderr) = bench(
+        &["run", suite_file("colmap.toml").to_str().unwrap()],
+        &cache,
+    );
     assert!(!ok);
     for e in ["LOCBENCH_COLMAP", "is not set", "sparse/0/", "test_every"] {
         assert!(stderr.contains(e), "{e:?} in {stderr}");
