@@ -64,21 +64,9 @@ const EST_COLUMNS: [&str; 7] = [
 /// not camera poses (seed 002's 4-DoF object targets, whose ground truth has no quaternion).
 /// An error names the file, line and column of a value that does not read.
 pub fn read_estimates(path: &Path) -> Result<Option<Vec<Estimate>>> {
-    let mut r =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let header = r.headers()?.clone();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("{}: no column {name}", path.display()))
-    };
-    let query = column("query")?;
-    let gt_qw = column("gt_qw")?;
-    let est: Vec<usize> = EST_COLUMNS
-        .iter()
-        .map(|c| column(c))
-        .collect::<Result<_>>()?;
+    let (mut r, _, columns) =
+        open_with_columns(path, &[&["query", "gt_qw"][..], &EST_COLUMNS].concat())?;
+    let (query, gt_qw, est) = (columns[0], columns[1], &columns[2..]);
     let mut estimates = Vec::new();
     for (i, record) in r.records().enumerate() {
         let line = i + 2;
@@ -343,26 +331,17 @@ pub fn import_estimates(
 
 /// (query, ground-truth camera-to-world pose) of a per-query CSV, in its order.
 fn read_ground_truth(path: &Path) -> Result<Vec<(String, Pose)>> {
-    let mut r =
-        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
-    let header = r.headers()?.clone();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("{}: no column {name}", path.display()))
-    };
-    let query = column("query")?;
-    let gt: Vec<usize> = ["gt_x", "gt_y", "gt_z", "gt_qw", "gt_qx", "gt_qy", "gt_qz"]
-        .iter()
-        .map(|c| column(c))
-        .collect::<Result<_>>()?;
+    let names = [
+        "query", "gt_x", "gt_y", "gt_z", "gt_qw", "gt_qx", "gt_qy", "gt_qz",
+    ];
+    let (mut r, header, columns) = open_with_columns(path, &names)?;
+    let (query, gt) = (columns[0], &columns[1..]);
     let mut truth = Vec::new();
     for (i, record) in r.records().enumerate() {
         let line = i + 2;
         let record = record.with_context(|| format!("{}:{line}", path.display()))?;
         let mut v = [0.0; 7];
-        for (value, &k) in v.iter_mut().zip(&gt) {
+        for (value, &k) in v.iter_mut().zip(gt) {
             let text = record.get(k).unwrap_or("");
             *value = text.parse().with_context(|| {
                 format!(
@@ -379,4 +358,25 @@ fn read_ground_truth(path: &Path) -> Result<Vec<(String, Pose)>> {
         ));
     }
     Ok(truth)
+}
+
+/// A per-query CSV opened for reading, its header, and the index of each of `names` in it;
+/// a missing column is an error that names the file and the column.
+fn open_with_columns(
+    path: &Path,
+    names: &[&str],
+) -> Result<(csv::Reader<std::fs::File>, csv::StringRecord, Vec<usize>)> {
+    let mut r =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let header = r.headers()?.clone();
+    let columns = names
+        .iter()
+        .map(|name| {
+            header
+                .iter()
+                .position(|h| h == *name)
+                .with_context(|| format!("{}: no column {name}", path.display()))
+        })
+        .collect::<Result<_>>()?;
+    Ok((r, header, columns))
 }
