@@ -192,8 +192,9 @@ impl Plan {
     }
 
     /// The jobs shard `index` of `count` (1-based) runs: the work is dealt out round-robin
-    /// in groups (the classical runs on one database; a training with its predictions), and every shard adds
-    /// the data and the trainings its groups start from. The report is left to `bench merge`.
+    /// in groups (the classical runs on one database; a training with its predictions), and
+    /// every shard adds the data and the trainings its groups start from. The report is left
+    /// to `bench merge`.
     pub fn shard(&self, index: usize, count: usize) -> BTreeSet<usize> {
         let mut groups: Vec<Vec<usize>> = Vec::new();
         for (i, job) in self.jobs.iter().enumerate() {

@@ -51,7 +51,8 @@ pub struct TwoView {
 /// kind of inlier; the matrix has unit Frobenius norm when refined. None when fewer than 8
 /// (fundamental) / 5 (essential) points or OpenCV finds no model. USAC rather than FM_RANSAC
 /// and RANSAC: its 7-point solver eliminates where FM_RANSAC's takes an SVD, and its local
-/// optimization stops it sooner; on the atrium it keeps 2% more inliers in a third of the time.
+/// optimization stops it sooner; on the atrium's medium sequence (`cargo bench --bench classical`)
+/// RANSAC took about a third of FM_RANSAC's time, with about 2% more inliers.
 pub fn two_view(
     p1: &[[f64; 2]],
     p2: &[[f64; 2]],
