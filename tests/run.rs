@@ -677,7 +677,12 @@ fn plan_status_and_run_take_every_job_key_of_every_committed_suite_from_one_reso
                     );
                     assert_eq!(*key, run_key, "{}", name(i));
                 }
-                (JobKind::Train { init, .. }, Work::Train { config, pairs, key }) => {
+                (
+                    JobKind::Train { init, .. },
+                    Work::Train {
+                        config, pairs, key, ..
+                    },
+                ) => {
                     // What the run's cache stage keys the training by.
                     assert_eq!(*key, learned::train_key(config, pairs), "{}", name(i));
                     match init {

@@ -18,18 +18,19 @@ pub enum FeatureKind {
 }
 
 impl FeatureKind {
-    /// Seconds of a run's wall time per 640 x 480 training image for its database
-    /// (features, vocabulary and maps; paid by the first run on a training set) and per query,
-    /// on two cores shared by two jobs: the run's first guess at a job's duration, which it
-    /// corrects by what it measures. Fitted to the atrium's six classical jobs from nothing
-    /// (2026-12-24, 2-core EPYC, 852 training images, 145 medium and 198 low queries: ORB
-    /// 65.3 s and 6.0 s, SURF 119.7 s and 15.0 s, SIFT 97.7 s and 16.3 s on medium, with the
-    /// database, and low).
+    /// Seconds of a run's wall time per 640 x 480 pixels of a training image for its database
+    /// (features, vocabulary and maps; paid by the first run on a training set) and of a
+    /// query image (its features, matching, poses and ground-truth checks), on two cores
+    /// shared by two jobs: the run's first guess at a job's duration, which it corrects by
+    /// what it measures. Fitted to the atrium's six classical jobs from nothing (2026-12-24,
+    /// 2-core EPYC; 852 training images at 1280 x 960, 145 medium and 198 low queries at
+    /// 752 x 480): ORB 278.8 s and 16.5 s, SURF 119.6 s and 26.8 s, SIFT 259.9 s and 15.5 s
+    /// on medium, with the database, and low.
     pub fn seconds_per_image(self) -> (f64, f64) {
         match self {
-            FeatureKind::Orb => (0.072, 0.030),
-            FeatureKind::Surf => (0.128, 0.076),
-            FeatureKind::Sift => (0.101, 0.082),
+            FeatureKind::Orb => (0.078, 0.071),
+            FeatureKind::Surf => (0.030, 0.115),
+            FeatureKind::Sift => (0.073, 0.067),
         }
     }
 

@@ -5,7 +5,7 @@ mod camera;
 mod reproject;
 
 pub use camera::Camera;
-pub use reproject::reproject_image;
+pub use reproject::{Reprojection, reproject_image};
 
 use nalgebra::{Matrix3, Matrix4, Quaternion, Rotation3, UnitQuaternion, Vector3};
 

@@ -9,34 +9,68 @@ use super::Camera;
 /// its ray projected into `from` (distortion included) and sampled bilinearly; black where
 /// the ray falls outside `img`.
 pub fn reproject_image(img: &RgbImage, from: &Camera, to: &Camera) -> RgbImage {
-    let (w, h) = (img.width() as i64, img.height() as i64);
-    let mut out = RgbImage::new(to.width, to.height);
-    for (x, y, px) in out.enumerate_pixels_mut() {
-        let [u, v] = to.pixel_into(from, [x as f64, y as f64]);
-        // Integer coordinates are pixel centres: the image covers [-0.5, w - 0.5).
-        if !(u >= -0.5 && v >= -0.5 && u < w as f64 - 0.5 && v < h as f64 - 0.5) {
-            continue;
+    Reprojection::new(from, to).apply(img)
+}
+
+/// [`reproject_image`] worked out once for a pair of cameras, to move many images: where each
+/// pixel of `to` samples `from`, with its bilinear weights.
+pub struct Reprojection {
+    from: (u32, u32),
+    to: (u32, u32),
+    /// Per pixel of `to`, row by row: the top-left source pixel and the weights of the
+    /// pixels right of it and below it (None: the ray misses the source image).
+    samples: Vec<Option<([i64; 2], [f64; 2])>>,
+}
+
+impl Reprojection {
+    pub fn new(from: &Camera, to: &Camera) -> Reprojection {
+        let (w, h) = (from.width as f64, from.height as f64);
+        let mut samples = Vec::with_capacity((to.width * to.height) as usize);
+        for y in 0..to.height {
+            for x in 0..to.width {
+                let [u, v] = to.pixel_into(from, [x as f64, y as f64]);
+                // Integer coordinates are pixel centres: the image covers [-0.5, w - 0.5).
+                let inside = u >= -0.5 && v >= -0.5 && u < w - 0.5 && v < h - 0.5;
+                samples.push(inside.then(|| {
+                    let (x0, y0) = (u.floor(), v.floor());
+                    ([x0 as i64, y0 as i64], [u - x0, v - y0])
+                }));
+            }
         }
-        let (x0, y0) = (u.floor(), v.floor());
-        let (ax, ay) = (u - x0, v - y0);
-        let at = |xx: i64, yy: i64| {
-            img.get_pixel(xx.clamp(0, w - 1) as u32, yy.clamp(0, h - 1) as u32)
-                .0
-        };
-        let (x0, y0) = (x0 as i64, y0 as i64);
-        let (p00, p10, p01, p11) = (
-            at(x0, y0),
-            at(x0 + 1, y0),
-            at(x0, y0 + 1),
-            at(x0 + 1, y0 + 1),
-        );
-        for c in 0..3 {
-            let top = p00[c] as f64 * (1.0 - ax) + p10[c] as f64 * ax;
-            let bottom = p01[c] as f64 * (1.0 - ax) + p11[c] as f64 * ax;
-            px.0[c] = (top * (1.0 - ay) + bottom * ay).round().clamp(0.0, 255.0) as u8;
+        Reprojection {
+            from: (from.width, from.height),
+            to: (to.width, to.height),
+            samples,
         }
     }
-    out
+
+    /// `img`, taken by the `from` camera, as the `to` camera sees it.
+    pub fn apply(&self, img: &RgbImage) -> RgbImage {
+        assert_eq!(img.dimensions(), self.from, "an image of the source camera");
+        let (w, h) = (self.from.0 as i64, self.from.1 as i64);
+        let mut out = RgbImage::new(self.to.0, self.to.1);
+        for (px, sample) in out.pixels_mut().zip(&self.samples) {
+            let Some(([x0, y0], [ax, ay])) = *sample else {
+                continue;
+            };
+            let at = |xx: i64, yy: i64| {
+                img.get_pixel(xx.clamp(0, w - 1) as u32, yy.clamp(0, h - 1) as u32)
+                    .0
+            };
+            let (p00, p10, p01, p11) = (
+                at(x0, y0),
+                at(x0 + 1, y0),
+                at(x0, y0 + 1),
+                at(x0 + 1, y0 + 1),
+            );
+            for c in 0..3 {
+                let top = p00[c] as f64 * (1.0 - ax) + p10[c] as f64 * ax;
+                let bottom = p01[c] as f64 * (1.0 - ax) + p11[c] as f64 * ax;
+                px.0[c] = (top * (1.0 - ay) + bottom * ay).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]

@@ -32,21 +32,23 @@ pub enum BackboneKind {
 }
 
 impl BackboneKind {
-    /// Training images per second at width 0.25 and 64 x 48 on one core of the 2-core
-    /// machine, scaled as the square of the width (measured in the suites; SqueezePoseNet
-    /// from the conditions suite's width-0.5 training, 321 s for 852 images x 90 epochs on
-    /// 2026-12-20), then multiplied by what the project's flex kernels gained over burn's own
-    /// modules in `cargo bench --bench learned` (2026-12-20, AVX-512): the run's first guess
-    /// at a training's duration, which it corrects by what it measures.
+    /// Training images per second at width 0.25 and 64 x 48 on the 2-core machine running two
+    /// jobs, scaled as the square of the width: the run's first guess at a training's
+    /// duration, which it corrects by what it measures. Fitted to the suites' trainings from
+    /// nothing with the project's kernels (2026-12-24, 2-core EPYC): the atrium's VGG16
+    /// (width 0.125, 852 images x 50 epochs, 132 to 202 s) and SqueezePoseNet (width 0.5,
+    /// 90 epochs, 163 to 171 s), and cbam's ResNet50 and ResNet50-CBAM (852 x 0.7 images x
+    /// 20 epochs, 65 to 170 s and 90 to 115 s); the others scaled from the kernel bench.
+    /// Decoding the images is counted apart (`run::job`).
     pub fn training_images_per_second(self) -> f64 {
         match self {
             BackboneKind::Vgg16 => 80.0,
             BackboneKind::Resnet18 => 180.0,
             BackboneKind::Resnet34 => 85.0,
-            BackboneKind::Resnet50 => 80.0,
-            BackboneKind::Resnet50Cbam => 47.0,
+            BackboneKind::Resnet50 => 95.0,
+            BackboneKind::Resnet50Cbam => 110.0,
             BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => 340.0,
-            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 1170.0,
+            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 1900.0,
         }
     }
 

@@ -10,7 +10,7 @@ use super::batch::{image_batch, row_target};
 use super::checkpoint::TrainedModel;
 use super::images;
 use super::targets::Target;
-use crate::geometry::{Camera, Pose, reproject_image};
+use crate::geometry::{Camera, Pose, Reprojection};
 
 /// Predictions for a list of images, with timings.
 #[derive(Debug, Clone)]
@@ -46,6 +46,7 @@ impl TrainedModel {
             }
             Some((from, to)) => {
                 use rayon::prelude::*;
+                let reprojection = Reprojection::new(from, to);
                 images
                     .par_iter()
                     .map(|path| -> Result<images::Chw> {
@@ -62,7 +63,7 @@ impl TrainedModel {
                                 from.height
                             );
                         }
-                        let img = reproject_image(&img, from, to);
+                        let img = reprojection.apply(&img);
                         Ok(images::from_rgb(img, self.config.input))
                     })
                     .collect::<Result<Vec<_>>>()?

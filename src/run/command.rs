@@ -64,19 +64,49 @@ pub fn print_plan(suite: &Suite, cache: &Cache) -> Result<()> {
         Some(key) if !cache.contains(STAGE, &key) => None,
         _ => Some(prepare(suite, cache, true)?),
     };
+    let works = match &data {
+        Some(d) => Some(super::job::resolve(&plan, suite, &d.dataset, cache)?),
+        None => None,
+    };
     let status = super::job::status(&plan, suite, data.as_ref(), cache)?;
+    // Each job's estimated seconds from nothing, known once the data is there.
+    let estimates: Vec<Option<f64>> = match (&data, &works) {
+        (Some(d), Some(works)) => works
+            .iter()
+            .map(|w| Some(w.estimated_seconds(&d.dataset)))
+            .collect(),
+        _ => vec![None; plan.jobs.len()],
+    };
     println!("plan of {} ({} jobs):", suite.name, plan.jobs.len());
-    for (i, (job, s)) in plan.jobs.iter().zip(&status).enumerate() {
+    for (i, ((job, s), estimate)) in plan.jobs.iter().zip(&status).zip(&estimates).enumerate() {
         let deps: Vec<String> = job.deps.iter().map(|d| d.to_string()).collect();
         let after = match deps.len() {
             0 => "-".to_string(),
             n if n == i && n > 2 => "every job before".to_string(),
             _ => deps.join(","),
         };
-        println!("{i:>4}  {:<48} {:<24} after {after}", job.name, s.label());
+        let estimate = estimate.map_or("-".into(), |e| format!("{e:.0} s"));
+        println!(
+            "{i:>4}  {:<48} {:<24} {estimate:>7}  after {after}",
+            job.name,
+            s.label()
+        );
     }
     let cached = status.iter().filter(|s| **s == Status::Cached).count();
     println!("{cached} of {} jobs cached", plan.jobs.len());
+    if let (Some(d), Some(works)) = (&data, &works) {
+        let workers = super::default_workers();
+        let todo: Vec<usize> = (1..plan.jobs.len())
+            .filter(|i| !matches!(plan.jobs[*i].kind, super::plan::JobKind::Report))
+            .collect();
+        let eta = super::eta_of(&plan, works, &status, &todo, &d.dataset, workers);
+        println!(
+            "about {} to run, {workers} jobs at a time (a first guess: a run corrects it as it goes)",
+            super::clock(eta.remaining())
+        );
+    } else {
+        println!("the estimates follow once the data is generated (the run's first step)");
+    }
     Ok(())
 }
 
@@ -92,8 +122,7 @@ pub fn run_suite(
     quiet: bool,
     after: &After,
 ) -> Result<i32> {
-    let workers =
-        jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let workers = jobs.unwrap_or_else(super::default_workers);
     let stale = cache.remove_stale()?;
     if stale > 0 {
         eprintln!("removed {stale} temporary folders that killed runs left in the cache");

@@ -1,8 +1,10 @@
 //! The run's ETA. Each job's estimate ([`super::job::Work::estimated_seconds`]) is a guess
 //! for this machine; as jobs finish, the time they took over the time they were estimated
 //! at corrects every job of the same kind still to come (and, until a kind has finished
-//! one, the ratio over all kinds does), and the corrected jobs are laid out on the workers
-//! in plan order, so that the ETA moves steadily and the run's tail is counted as it runs.
+//! one, the ratio over all kinds does). The corrected jobs are then scheduled as the run
+//! schedules them: a worker that frees up takes the first job in plan order whose
+//! dependencies have finished, or waits for one. So the ETA moves steadily, and a tail of
+//! jobs that wait on a long one is counted as the wait it is.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -16,6 +18,8 @@ pub struct Eta {
 struct JobClock {
     class: String,
     estimate: f64,
+    /// The jobs it waits for (those not in the ETA count as done).
+    deps: Vec<usize>,
     started: Option<Instant>,
     took: Option<f64>,
 }
@@ -29,13 +33,14 @@ impl Eta {
         }
     }
 
-    /// A job to do, of kind `class`, estimated at `estimate` seconds.
-    pub fn add(&mut self, job: usize, class: String, estimate: f64) {
+    /// A job to do, of kind `class`, estimated at `estimate` seconds, after the jobs `deps`.
+    pub fn add(&mut self, job: usize, class: String, estimate: f64, deps: &[usize]) {
         self.jobs.insert(
             job,
             JobClock {
                 class,
                 estimate: estimate.max(0.0),
+                deps: deps.to_vec(),
                 started: None,
                 took: None,
             },
@@ -89,27 +94,60 @@ impl Eta {
 
     fn remaining_at(&self, now: Instant) -> Duration {
         let overall = self.ratio(None).unwrap_or(1.0);
-        let mut lanes = vec![0.0_f64; self.workers];
-        // Running jobs first, each on its own worker, then the rest in plan order on the
-        // worker that frees up first.
-        let mut rest = Vec::new();
-        let mut lane = 0;
-        for j in self.jobs.values().filter(|j| j.took.is_none()) {
-            let cost = j.estimate * self.ratio(Some(&j.class)).unwrap_or(overall);
-            match j.started {
-                Some(s) if lane < lanes.len() => {
-                    lanes[lane] = (cost - now.duration_since(s).as_secs_f64()).max(0.0);
-                    lane += 1;
+        let cost = |j: &JobClock| j.estimate * self.ratio(Some(&j.class)).unwrap_or(overall);
+        // Seconds from now at which each job is (expected to be) finished.
+        let mut finished: BTreeMap<usize, f64> = BTreeMap::new();
+        let mut lanes = Vec::with_capacity(self.workers);
+        let mut waiting = Vec::new();
+        for (&i, j) in &self.jobs {
+            match (j.took, j.started) {
+                (Some(_), _) => {
+                    finished.insert(i, 0.0);
                 }
-                _ => rest.push(cost),
+                (None, Some(s)) => {
+                    // A job near or past its estimate is taken to need a quarter of its time
+                    // so far again, so that the ETA does not sit at zero while it runs.
+                    let ran = now.duration_since(s).as_secs_f64();
+                    let left = (cost(j) - ran).max(ran / 4.0);
+                    finished.insert(i, left);
+                    lanes.push(left);
+                }
+                (None, None) => waiting.push(i),
             }
         }
-        for cost in rest {
-            let free = lanes
-                .iter_mut()
-                .min_by(|a, b| a.total_cmp(b))
+        lanes.resize(lanes.len().max(self.workers), 0.0);
+        // When job `i` may start: all its dependencies finished (None: one is not scheduled).
+        let ready_at = |finished: &BTreeMap<usize, f64>, i: usize| -> Option<f64> {
+            self.jobs[&i].deps.iter().try_fold(0.0_f64, |at, d| {
+                match (self.jobs.contains_key(d), finished.get(d)) {
+                    (false, _) => Some(at),
+                    (true, Some(&t)) => Some(at.max(t)),
+                    (true, None) => None,
+                }
+            })
+        };
+        while !waiting.is_empty() {
+            let lane = (0..lanes.len())
+                .min_by(|&a, &b| lanes[a].total_cmp(&lanes[b]))
                 .expect("one worker at least");
-            *free += cost;
+            let free = lanes[lane];
+            let ready: Vec<(usize, f64)> = waiting
+                .iter()
+                .filter_map(|&i| ready_at(&finished, i).map(|at| (i, at)))
+                .collect();
+            // The first job in plan order ready when the worker frees up, else the first
+            // to become ready (the plan's order guarantees that one is).
+            let Some(&(i, at)) = ready
+                .iter()
+                .find(|(_, at)| *at <= free)
+                .or_else(|| ready.iter().min_by(|a, b| a.1.total_cmp(&b.1)))
+            else {
+                break;
+            };
+            let end = free.max(at) + cost(&self.jobs[&i]);
+            lanes[lane] = end;
+            finished.insert(i, end);
+            waiting.retain(|&w| w != i);
         }
         Duration::from_secs_f64(lanes.iter().copied().fold(0.0, f64::max))
     }
@@ -128,27 +166,31 @@ mod tests {
         let mut eta = Eta::new(1);
         let t0 = eta.begun;
         for i in 0..4 {
-            eta.add(i, "train".into(), 10.0);
+            eta.add(i, "train".into(), 10.0, &[]);
         }
-        eta.add(4, "classical".into(), 5.0);
+        eta.add(4, "classical".into(), 5.0, &[]);
         // Before anything finished: the estimates as they are, one after the other.
         assert_eq!(eta.remaining_at(t0).as_secs_f64().round(), 45.0);
         eta.start_at(0, t0);
         eta.finish_at(0, at(t0, 20.0));
         // Three trainings at 20 s each, and the classical job at the overall ratio (2).
         assert_eq!(eta.remaining_at(at(t0, 20.0)).as_secs_f64().round(), 70.0);
-        // A running job counts what is left of it.
+        // A running job counts what is left of it, and a quarter of its time so far once it
+        // runs past 80% of its estimate (20 s here).
         eta.start_at(1, at(t0, 20.0));
         assert_eq!(eta.remaining_at(at(t0, 25.0)).as_secs_f64().round(), 65.0);
+        // At 50 s it has run 30 s: 7.5 s more, then two trainings and the classical job.
+        let late = eta.remaining_at(at(t0, 50.0)).as_secs_f64();
+        assert!((late - (7.5 + 40.0 + 10.0)).abs() < 1e-6, "{late}");
     }
 
     #[test]
     fn two_workers_share_the_rest_and_the_longest_lane_decides() {
         let mut eta = Eta::new(2);
         let t0 = eta.begun;
-        eta.add(0, "a".into(), 30.0);
-        eta.add(1, "b".into(), 10.0);
-        eta.add(2, "b".into(), 10.0);
+        eta.add(0, "a".into(), 30.0, &[]);
+        eta.add(1, "b".into(), 10.0, &[]);
+        eta.add(2, "b".into(), 10.0, &[]);
         // Lanes: 30 | 10 + 10.
         assert_eq!(eta.remaining_at(t0).as_secs_f64().round(), 30.0);
         eta.start_at(0, t0);
@@ -157,5 +199,21 @@ mod tests {
         // b ran at half its estimate, so job 2 takes 5 s; a has finished nothing and takes the
         // ratio over all kinds (0.5): 15 s, of which 10 are left.
         assert_eq!(eta.remaining_at(at(t0, 5.0)).as_secs_f64().round(), 10.0);
+    }
+
+    #[test]
+    fn a_job_waits_for_its_dependencies_as_the_run_makes_it_wait() {
+        let mut eta = Eta::new(2);
+        let t0 = eta.begun;
+        eta.add(0, "a".into(), 30.0, &[]);
+        eta.add(1, "b".into(), 10.0, &[0]);
+        eta.add(2, "b".into(), 10.0, &[]);
+        // A worker takes 0 (0-30 s), the other cannot start 1 and takes 2 (0-10 s), then
+        // waits for 0 and runs 1 (30-40 s).
+        assert_eq!(eta.remaining_at(t0).as_secs_f64().round(), 40.0);
+        // A dependency outside the ETA (the data, or another shard's job) counts as done.
+        let mut eta = Eta::new(1);
+        eta.add(1, "b".into(), 10.0, &[0]);
+        assert_eq!(eta.remaining_at(eta.begun).as_secs_f64().round(), 10.0);
     }
 }

@@ -41,6 +41,8 @@ pub enum Work {
     Train {
         config: Box<LearnedConfig>,
         pairs: Vec<(PathBuf, Target)>,
+        /// The pixels of its images, which it decodes once (for the estimate only).
+        pixels: f64,
         key: String,
     },
     /// The prediction of a sequence with the model of the training whose key is `train_key`.
@@ -118,6 +120,7 @@ pub fn resolve(plan: &Plan, suite: &Suite, dataset: &Dataset, cache: &Cache) -> 
                 Work::Train {
                     config: Box::new(config),
                     pairs,
+                    pixels: splits.iter().map(|s| split_pixels(dataset, s)).sum(),
                     key,
                 }
             }
@@ -142,6 +145,13 @@ pub fn resolve(plan: &Plan, suite: &Suite, dataset: &Dataset, cache: &Cache) -> 
                     l.batch_size,
                     cameras.as_ref().map(|(q, t)| (q, t)),
                 );
+                // A forward pass costs about a third of a training step; each query is
+                // decoded, and reprojected when the cameras differ.
+                let seconds_per_image = training_seconds_per_image(l) / 3.0
+                    + DECODE_SECONDS_PER_PIXEL * pixels(dataset.camera_of(sequence))
+                    + cameras.as_ref().map_or(0.0, |(_, training)| {
+                        REPROJECT_SECONDS_PER_PIXEL * pixels(training)
+                    });
                 Work::Predict {
                     learned: *li,
                     set: set.clone(),
@@ -150,8 +160,7 @@ pub fn resolve(plan: &Plan, suite: &Suite, dataset: &Dataset, cache: &Cache) -> 
                     test,
                     cameras,
                     train_key: train_key.clone(),
-                    // A forward pass costs about a third of a training step.
-                    seconds_per_image: training_seconds_per_image(l) / 3.0,
+                    seconds_per_image,
                     key,
                 }
             }
@@ -192,6 +201,25 @@ pub fn status_of(works: &[Work], cache: &Cache) -> Vec<Status> {
         .collect()
 }
 
+/// Seconds to decode an image and scale it to the network's input, per pixel of its camera:
+/// paid once per image by a training, before its epochs, and per query by a prediction
+/// (fitted to the atrium from nothing, 2026-12-24: its fine-tunings of a few epochs took
+/// about 10 ns per pixel of their images beyond their steps).
+const DECODE_SECONDS_PER_PIXEL: f64 = 10e-9;
+
+/// Seconds to reproject a query into the training camera, per pixel of that camera (a
+/// 752 x 480 query into 1280 x 960 takes 10 ms, 2026-12-24).
+const REPROJECT_SECONDS_PER_PIXEL: f64 = 8e-9;
+
+fn pixels(camera: &Camera) -> f64 {
+    (camera.width * camera.height) as f64
+}
+
+/// The pixels of a split's images.
+fn split_pixels(dataset: &Dataset, split: &str) -> f64 {
+    dataset.split(split).count() as f64 * pixels(dataset.camera_of(split))
+}
+
 /// A training step's estimated seconds per image: the backbone's rate at width 0.25 and
 /// 64 x 48, scaled by the network's size.
 fn training_seconds_per_image(config: &LearnedConfig) -> f64 {
@@ -222,14 +250,12 @@ impl Work {
 
     /// A rough duration from nothing on a 2-core machine running two jobs, for the ETA (the
     /// run corrects it by the rates it measures): per image and feature type for classical
-    /// runs, per image, epoch and network size for trainings (the backbone's own rate).
+    /// runs, per image, epoch and network size for trainings (the backbone's own rate), and
+    /// per pixel for the images a training or a prediction decodes.
     pub fn estimated_seconds(&self, dataset: &Dataset) -> f64 {
-        let pixels = (dataset.camera.width * dataset.camera.height) as f64 / (640.0 * 480.0);
-        let count = |splits: &[String]| -> f64 {
-            splits
-                .iter()
-                .map(|s| dataset.split(s).count())
-                .sum::<usize>() as f64
+        // The classical rates are per 640 x 480 image.
+        let images = |splits: &[String]| -> f64 {
+            splits.iter().map(|s| split_pixels(dataset, s)).sum::<f64>() / (640.0 * 480.0)
         };
         match self {
             Work::Classical {
@@ -241,13 +267,19 @@ impl Work {
             } => {
                 let (per_training_image, per_query) = feature.seconds_per_image();
                 let database = match builds_database {
-                    true => count(splits) * per_training_image,
+                    true => images(splits) * per_training_image,
                     false => 0.0,
                 };
-                pixels * (database + count(std::slice::from_ref(sequence)) * per_query)
+                database + images(std::slice::from_ref(sequence)) * per_query
             }
-            Work::Train { config, pairs, .. } => {
-                pairs.len() as f64 * config.epochs as f64 * training_seconds_per_image(config)
+            Work::Train {
+                config,
+                pairs,
+                pixels,
+                ..
+            } => {
+                pixels * DECODE_SECONDS_PER_PIXEL
+                    + pairs.len() as f64 * config.epochs as f64 * training_seconds_per_image(config)
             }
             Work::Predict {
                 test,
@@ -295,7 +327,9 @@ impl Work {
                 )?;
                 Ok(Output::Classical(Box::new(run)))
             }
-            Work::Train { config, pairs, key } => {
+            Work::Train {
+                config, pairs, key, ..
+            } => {
                 let (_, log, _, dir) = learned::train_cached(cache, config, pairs, quiet)?;
                 ensure!(
                     dir == cache.entry_path(learned::TRAIN_STAGE, key),

@@ -76,14 +76,7 @@ pub fn run_jobs(
         .filter(|i| !matches!(plan.jobs[*i].kind, JobKind::Report))
         .filter(|i| selected.is_none_or(|s| s.contains(i)))
         .collect();
-    let mut eta = Eta::new(workers);
-    for &i in &todo {
-        let (class, seconds) = match status[i] {
-            Status::Cached => ("cached".to_string(), 0.2),
-            _ => (works[i].rate_class(), works[i].estimated_seconds(dataset)),
-        };
-        eta.add(i, class, seconds);
-    }
+    let eta = eta_of(plan, &works, &status, &todo, dataset, workers);
 
     // Bars on a terminal; a log (a file, a pipe, or --quiet) gets a line per finished job
     // with the overall ETA instead, so that it shows where a long run is.
@@ -218,6 +211,32 @@ pub fn run_jobs(
     }
     outcome.sort_for(suite);
     Ok(outcome)
+}
+
+/// The ETA of jobs `todo` of a plan, before any has run: each job's estimate, or a moment
+/// for one in the cache.
+fn eta_of(
+    plan: &Plan,
+    works: &[job::Work],
+    status: &[Status],
+    todo: &[usize],
+    dataset: &crate::data::Dataset,
+    workers: usize,
+) -> Eta {
+    let mut eta = Eta::new(workers);
+    for &i in todo {
+        let (class, seconds) = match status[i] {
+            Status::Cached => ("cached".to_string(), 0.2),
+            _ => (works[i].rate_class(), works[i].estimated_seconds(dataset)),
+        };
+        eta.add(i, class, seconds, &plan.jobs[i].deps);
+    }
+    eta
+}
+
+/// Jobs at a time when the user names none: one per core.
+fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// `h:mm:ss`.
