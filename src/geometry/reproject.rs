@@ -19,21 +19,39 @@ pub struct Reprojection {
     to: (u32, u32),
     /// Per pixel of `to`, row by row: the top-left source pixel and the weights of the
     /// pixels right of it and below it (None: the ray misses the source image).
-    samples: Vec<Option<([i64; 2], [f64; 2])>>,
+    samples: Vec<Option<Sample>>,
+}
+
+/// The four source pixels' offsets in the image's bytes (edges clamped) and the weights of
+/// the right and lower ones.
+#[derive(Clone, Copy)]
+struct Sample {
+    at: [u32; 4],
+    weight: [f64; 2],
 }
 
 impl Reprojection {
     pub fn new(from: &Camera, to: &Camera) -> Reprojection {
-        let (w, h) = (from.width as f64, from.height as f64);
+        let (w, h) = (from.width as i64, from.height as i64);
+        let offset = |x: i64, y: i64| (3 * (y.clamp(0, h - 1) * w + x.clamp(0, w - 1))) as u32;
         let mut samples = Vec::with_capacity((to.width * to.height) as usize);
         for y in 0..to.height {
             for x in 0..to.width {
                 let [u, v] = to.pixel_into(from, [x as f64, y as f64]);
                 // Integer coordinates are pixel centres: the image covers [-0.5, w - 0.5).
-                let inside = u >= -0.5 && v >= -0.5 && u < w - 0.5 && v < h - 0.5;
+                let inside = u >= -0.5 && v >= -0.5 && u < w as f64 - 0.5 && v < h as f64 - 0.5;
                 samples.push(inside.then(|| {
                     let (x0, y0) = (u.floor(), v.floor());
-                    ([x0 as i64, y0 as i64], [u - x0, v - y0])
+                    let (xi, yi) = (x0 as i64, y0 as i64);
+                    Sample {
+                        at: [
+                            offset(xi, yi),
+                            offset(xi + 1, yi),
+                            offset(xi, yi + 1),
+                            offset(xi + 1, yi + 1),
+                        ],
+                        weight: [u - x0, v - y0],
+                    }
                 }));
             }
         }
@@ -47,26 +65,21 @@ impl Reprojection {
     /// `img`, taken by the `from` camera, as the `to` camera sees it.
     pub fn apply(&self, img: &RgbImage) -> RgbImage {
         assert_eq!(img.dimensions(), self.from, "an image of the source camera");
-        let (w, h) = (self.from.0 as i64, self.from.1 as i64);
+        let src = img.as_raw();
         let mut out = RgbImage::new(self.to.0, self.to.1);
-        for (px, sample) in out.pixels_mut().zip(&self.samples) {
-            let Some(([x0, y0], [ax, ay])) = *sample else {
+        for (px, sample) in out.chunks_exact_mut(3).zip(&self.samples) {
+            let Some(Sample {
+                at,
+                weight: [ax, ay],
+            }) = *sample
+            else {
                 continue;
             };
-            let at = |xx: i64, yy: i64| {
-                img.get_pixel(xx.clamp(0, w - 1) as u32, yy.clamp(0, h - 1) as u32)
-                    .0
-            };
-            let (p00, p10, p01, p11) = (
-                at(x0, y0),
-                at(x0 + 1, y0),
-                at(x0, y0 + 1),
-                at(x0 + 1, y0 + 1),
-            );
-            for c in 0..3 {
-                let top = p00[c] as f64 * (1.0 - ax) + p10[c] as f64 * ax;
-                let bottom = p01[c] as f64 * (1.0 - ax) + p11[c] as f64 * ax;
-                px.0[c] = (top * (1.0 - ay) + bottom * ay).round().clamp(0.0, 255.0) as u8;
+            for (c, value) in px.iter_mut().enumerate() {
+                let p = |k: usize| src[at[k] as usize + c] as f64;
+                let top = p(0) * (1.0 - ax) + p(1) * ax;
+                let bottom = p(2) * (1.0 - ax) + p(3) * ax;
+                *value = (top * (1.0 - ay) + bottom * ay).round().clamp(0.0, 255.0) as u8;
             }
         }
         out

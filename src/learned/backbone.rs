@@ -32,23 +32,25 @@ pub enum BackboneKind {
 }
 
 impl BackboneKind {
-    /// Training images per second at width 0.25 and 64 x 48 on the 2-core machine running two
-    /// jobs, scaled as the square of the width: the run's first guess at a training's
-    /// duration, which it corrects by what it measures. Fitted to the suites' trainings from
-    /// nothing with the project's kernels (2026-12-24, 2-core EPYC): the atrium's VGG16
-    /// (width 0.125, 852 images x 50 epochs, 132 to 202 s) and SqueezePoseNet (width 0.5,
-    /// 90 epochs, 163 to 171 s), and cbam's ResNet50 and ResNet50-CBAM (852 x 0.7 images x
-    /// 20 epochs, 65 to 170 s and 90 to 115 s); the others scaled from the kernel bench.
-    /// Decoding the images is counted apart (`run::job`).
-    pub fn training_images_per_second(self) -> f64 {
+    /// Milliseconds of a training step per image at 64 x 48, on the 2-core machine running two
+    /// jobs: a part that the width does not shrink (the graph's and the data's work per
+    /// layer) and the part at width 0.25, which scales as the square of the width. The run's
+    /// first guess at a training's duration, which it corrects by what it measures; decoding
+    /// the images is counted apart (`run::job`). Fitted to the atrium's Real trainings
+    /// (852 images, 2026-12-24, 2-core AMD EPYC with AVX-512, two trainings at a time): VGG16
+    /// at widths 0.125 and 0.25 over 50 epochs took 229 and 325 s, SqueezePoseNet at 0.5 and
+    /// 1 over 90 epochs 254 and 344 s. The others are their measured rates at width 0.25
+    /// (cbam's ResNet50 and ResNet50-CBAM, the kernel bench for the rest), all in the width's
+    /// part.
+    pub fn training_ms_per_image(self) -> (f64, f64) {
         match self {
-            BackboneKind::Vgg16 => 80.0,
-            BackboneKind::Resnet18 => 180.0,
-            BackboneKind::Resnet34 => 85.0,
-            BackboneKind::Resnet50 => 95.0,
-            BackboneKind::Resnet50Cbam => 110.0,
-            BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => 340.0,
-            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => 1900.0,
+            BackboneKind::Vgg16 => (4.4, 3.0),
+            BackboneKind::Resnet18 => (0.0, 5.6),
+            BackboneKind::Resnet34 => (0.0, 11.8),
+            BackboneKind::Resnet50 => (0.0, 10.5),
+            BackboneKind::Resnet50Cbam => (0.0, 9.1),
+            BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => (0.0, 2.9),
+            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => (2.8, 0.1),
         }
     }
 

@@ -207,9 +207,9 @@ pub fn status_of(works: &[Work], cache: &Cache) -> Vec<Status> {
 /// about 10 ns per pixel of their images beyond their steps).
 const DECODE_SECONDS_PER_PIXEL: f64 = 10e-9;
 
-/// Seconds to reproject a query into the training camera, per pixel of that camera (a
-/// 752 x 480 query into 1280 x 960 takes 10 ms, 2026-12-24).
-const REPROJECT_SECONDS_PER_PIXEL: f64 = 8e-9;
+/// Seconds to reproject a query into the training camera, per pixel of that camera (one of
+/// the atrium's 752 x 480 queries into 1280 x 960 took 39 ms on one core, 2026-12-24).
+const REPROJECT_SECONDS_PER_PIXEL: f64 = 32e-9;
 
 fn pixels(camera: &Camera) -> f64 {
     (camera.width * camera.height) as f64
@@ -220,12 +220,12 @@ fn split_pixels(dataset: &Dataset, split: &str) -> f64 {
     dataset.split(split).count() as f64 * pixels(dataset.camera_of(split))
 }
 
-/// A training step's estimated seconds per image: the backbone's rate at width 0.25 and
-/// 64 x 48, scaled by the network's size.
+/// A training step's estimated seconds per image: the backbone's figures at 64 x 48, the
+/// width's part scaled by the network's size, both by the input's pixels.
 fn training_seconds_per_image(config: &LearnedConfig) -> f64 {
-    let size =
-        (config.input[0] * config.input[1]) as f64 / (64.0 * 48.0) * (config.width / 0.25).powi(2);
-    size / config.backbone.training_images_per_second()
+    let (fixed_ms, width_ms) = config.backbone.training_ms_per_image();
+    let pixels = (config.input[0] * config.input[1]) as f64 / (64.0 * 48.0);
+    pixels * (fixed_ms + width_ms * (config.width / 0.25).powi(2)) / 1e3
 }
 
 /// Where the checkpoint of a training job lies in the cache.
