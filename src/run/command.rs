@@ -68,7 +68,7 @@ pub fn print_plan(suite: &Suite, cache: &Cache) -> Result<()> {
         Some(d) => Some(super::job::resolve(&plan, suite, &d.dataset, cache)?),
         None => None,
     };
-    let status = super::job::status(&plan, suite, data.as_ref(), cache)?;
+    let status = super::job::status(&plan, works.as_deref(), cache);
     // Each job's estimated seconds from nothing, known once the data is there.
     let estimates: Vec<Option<f64>> = match (&data, &works) {
         (Some(d), Some(works)) => works
@@ -96,9 +96,7 @@ pub fn print_plan(suite: &Suite, cache: &Cache) -> Result<()> {
     println!("{cached} of {} jobs cached", plan.jobs.len());
     if let (Some(d), Some(works)) = (&data, &works) {
         let workers = super::default_workers();
-        let todo: Vec<usize> = (1..plan.jobs.len())
-            .filter(|i| !matches!(plan.jobs[*i].kind, super::plan::JobKind::Report))
-            .collect();
+        let todo = super::jobs_to_do(&plan, None);
         let eta = super::eta_of(&plan, works, &status, &todo, &d.dataset, workers);
         println!(
             "about {} to run, {workers} jobs at a time (a first guess: a run corrects it as it goes)",

@@ -10,7 +10,6 @@ use anyhow::{Context, Result, ensure};
 
 use super::LearnedRun;
 use super::plan::{JobKind, Plan, Status, labels};
-use super::prepare::PreparedData;
 use crate::cache::Cache;
 use crate::classical::pipeline::{self, ClassicalRun, FeatureKind};
 use crate::data::Dataset;
@@ -171,22 +170,18 @@ pub fn resolve(plan: &Plan, suite: &Suite, dataset: &Dataset, cache: &Cache) -> 
     Ok(works)
 }
 
-/// What of `plan` is cached already. Without the data (generated and not yet there), only
-/// the data job's status is known.
-pub fn status(
-    plan: &Plan,
-    suite: &Suite,
-    data: Option<&PreparedData>,
-    cache: &Cache,
-) -> Result<Vec<Status>> {
-    let Some(data) = data else {
-        let mut s = vec![Status::AfterData; plan.jobs.len()];
-        s[0] = Status::ToRun;
-        *s.last_mut().expect("report") = Status::Always;
-        return Ok(s);
-    };
-    let works = resolve(plan, suite, &data.dataset, cache)?;
-    Ok(status_of(&works, cache))
+/// What of `plan` is cached already, from its resolved works. Without them (generated data
+/// not yet there), only the data job's status is known.
+pub fn status(plan: &Plan, works: Option<&[Work]>, cache: &Cache) -> Vec<Status> {
+    match works {
+        Some(works) => status_of(works, cache),
+        None => {
+            let mut s = vec![Status::AfterData; plan.jobs.len()];
+            s[0] = Status::ToRun;
+            *s.last_mut().expect("report") = Status::Always;
+            s
+        }
+    }
 }
 
 /// Each job's status: whether its entry is in the cache.

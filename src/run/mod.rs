@@ -72,10 +72,7 @@ pub fn run_jobs(
     let dataset = &data.dataset;
     let works = job::resolve(plan, suite, dataset, cache)?;
     let status = job::status_of(&works, cache);
-    let todo: Vec<usize> = (1..plan.jobs.len())
-        .filter(|i| !matches!(plan.jobs[*i].kind, JobKind::Report))
-        .filter(|i| selected.is_none_or(|s| s.contains(i)))
-        .collect();
+    let todo = jobs_to_do(plan, selected);
     let eta = eta_of(plan, &works, &status, &todo, dataset, workers);
 
     // Bars on a terminal; a log (a file, a pipe, or --quiet) gets a line per finished job
@@ -211,6 +208,15 @@ pub fn run_jobs(
     }
     outcome.sort_for(suite);
     Ok(outcome)
+}
+
+/// The jobs a run does: those in `selected` (every one when None), the data and the report
+/// apart.
+fn jobs_to_do(plan: &Plan, selected: Option<&std::collections::BTreeSet<usize>>) -> Vec<usize> {
+    (1..plan.jobs.len())
+        .filter(|i| !matches!(plan.jobs[*i].kind, JobKind::Report))
+        .filter(|i| selected.is_none_or(|s| s.contains(i)))
+        .collect()
 }
 
 /// The ETA of jobs `todo` of a plan, before any has run: each job's estimate, or a moment
