@@ -285,11 +285,10 @@ fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre_a
     assert_eq!(e.position_m[0], 0.123);
     assert_eq!(e.rotation_deg[1], 1.33);
     let json = r.to_json();
-    // 40 queries, two lists of errors, each on one line; the whole file a few dozen lines.
-    assert!(
-        json.contains("\"position_m\": [0.123,0.247,0.37,"),
-        "{json}"
-    );
+    // 40 queries, two lists of errors in whole millimetres and hundredths of a degree, each
+    // on one line; the whole file a few dozen lines.
+    assert!(json.contains("\"position_mm\": [123,247,370,"), "{json}");
+    assert!(json.contains("\"rotation_cdeg\": [33,133,233,"), "{json}");
     assert!(json.lines().count() < 40, "{json}");
     // Every query localized: the statistics over localized ones are those over all, and
     // left out of the file.
@@ -297,11 +296,23 @@ fn a_results_file_keeps_lists_on_one_line_and_per_query_errors_to_a_millimetre_a
     assert_eq!(Results::from_json(&json).unwrap(), r);
     // An older, pretty-printed file with unrounded errors reads as today's, so that a
     // baseline accepted before compares identical to a rerun now.
+    // Those wrote the errors as metres and degrees.
     let mut old: serde_json::Value = serde_json::from_str(&json).unwrap();
-    old["methods"][0]["errors"]["position_m"][0] = serde_json::json!(0.123456789);
+    let positions: Vec<f64> = errors.iter().map(|e| e.unwrap().0).collect();
+    let rotations: Vec<f64> = errors.iter().map(|e| e.unwrap().1).collect();
+    old["methods"][0]["errors"] = serde_json::json!({
+        "queries_hash": e.queries_hash, "position_m": positions, "rotation_deg": rotations,
+    });
     let old = serde_json::to_string_pretty(&old).unwrap();
     assert!(old.lines().count() > 100);
     assert_eq!(Results::from_json(&old).unwrap(), r);
+    // Both spellings at once are refused, naming the fields.
+    let both = json.replace(
+        "\"position_mm\":",
+        "\"position_m\": [0.1],\n\"position_mm\":",
+    );
+    let err = format!("{:#}", Results::from_json(&both).unwrap_err());
+    assert!(err.contains("position_mm, position_m"), "{err}");
     // A statistic reads back to the bit (serde_json's float_roundtrip).
     let mut exact = r.clone();
     exact.methods[0].all.median_position_m = 3.215754239291559;
@@ -529,6 +540,35 @@ fn compare_decides_learned_rows_by_their_repeats() {
         out.contains("not tested") && out.contains("repeats"),
         "{out}"
     );
+    // Repeats whose shares agree exactly on each side (0.5 against 0.4, two networks each)
+    // measure no noise in the share: it is not tested, rather than a certain regression of a
+    // zero-variance t-test.
+    let share = |within: f64, networks: usize| {
+        let mut l = learned(0.0, true);
+        l.repeats.truncate(networks);
+        let figures = l.repeats.iter().map(|f| RepeatFigures {
+            within,
+            ..f.clone()
+        });
+        MethodResult {
+            repeats: vec![],
+            ..l
+        }
+        .with_repeats(figures.collect())
+    };
+    let two = write(dir.path(), "two.json", &results("abc", vec![share(0.5, 2)]));
+    let lower = write(
+        dir.path(),
+        "lower.json",
+        &results("abc", vec![share(0.4, 2)]),
+    );
+    let (code, out, _) = bench(&["compare", &two, &lower]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("not tested (no spread in the repeats)"),
+        "{out}"
+    );
+    assert!(out.contains("1 learned rows changed a metric"), "{out}");
 }
 
 #[test]
@@ -1059,4 +1099,29 @@ fn exported_ltvl_reimported_with_import_estimates_gives_the_original_errors() {
         !ok && stderr.contains(":1: field qw: not a number"),
         "{stderr}"
     );
+}
+
+/// Every committed baseline reads, and stays small enough that a diff of it can be read
+/// (per-query errors in whole steps, lists on one line).
+#[test]
+fn committed_baselines_read_and_stay_under_300_kb() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("baselines");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.len() < 300_000,
+            "{}: {} bytes",
+            path.display(),
+            text.len()
+        );
+        let r = Results::from_json(&text).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+        assert!(!r.methods.is_empty(), "{}", path.display());
+        seen += 1;
+    }
+    assert!(seen >= 6, "baselines found: {seen}");
 }

@@ -581,6 +581,7 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
     text += "| method | training set | sequence | median position (base → new, Δ [interval], p) | median rotation | within 0.5 m, 5° | decided by | status |\n|---|---|---|---|---|---|---|---|\n";
     let mut regressed = false;
     let mut untested = 0;
+    let mut untested_unspread = 0;
     for (i, r) in rows.iter().enumerate() {
         let mut worse = Vec::new();
         for (j, m) in Metric::ALL.iter().enumerate() {
@@ -597,9 +598,13 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
                 worse.push(m.name());
             }
         }
+        // Repeats without spread on either side leave a changed metric untested.
+        let unspread = matches!(r.decision, Decision::Repeats(..))
+            && r.cells.iter().any(|c| c.p.is_none() && c.base != c.new);
         if r.decision == Decision::NoSpread {
             untested += 1;
         }
+        untested_unspread += usize::from(unspread && worse.is_empty());
         let status = match (worse.is_empty(), &r.decision) {
             (false, _) => {
                 regressed = true;
@@ -607,6 +612,7 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
             }
             (true, Decision::Identical) => "ok (identical)".into(),
             (true, Decision::NoSpread) => "not tested".into(),
+            (true, _) if unspread => "not tested (no spread in the repeats)".into(),
             (true, _) => "ok".into(),
         };
         let units = [(" m", 1.0), ("°", 1.0), ("%", 100.0)];
@@ -650,6 +656,13 @@ pub fn compare(base: &Results, new: &Results, tol: &Tolerances, across_suites: b
         writeln!(
             text,
             "{untested} learned rows differ but have one network on each side: not tested (give them `repeats = N` in the suite, or `--repeats N`)"
+        )
+        .unwrap();
+    }
+    if untested_unspread > 0 {
+        writeln!(
+            text,
+            "{untested_unspread} learned rows changed a metric whose repeats agree exactly on each side: that metric is not tested (more repeats measure its noise)"
         )
         .unwrap();
     }

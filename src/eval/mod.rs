@@ -340,22 +340,16 @@ pub struct MeanPoseRatio {
 
 /// Per-query errors of a row, in query order, and a hash of the query names so that two
 /// runs are only paired query by query when they evaluated the same queries. The errors are
-/// kept to [`POSITION_STEP_M`] and [`ROTATION_STEP_DEG`] (made so and read so, older files
-/// included), ten times finer than the smallest tolerances (`bench compare`'s 0.01 m and 0.1
-/// degrees), so that a baseline stays small and a rerun from the cache reads back identical.
+/// kept to [`POSITION_STEP_M`] and [`ROTATION_STEP_DEG`], ten times finer than the smallest
+/// tolerances (`bench compare`'s 0.01 m and 0.1 degrees), and written as whole numbers of
+/// those steps (`position_mm`, `rotation_cdeg`), so that a baseline stays small and a rerun
+/// from the cache reads back identical. Older files, with metres and degrees
+/// (`position_m`, `rotation_deg`), read to the same values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "QueryErrorsFile", into = "QueryErrorsFile")]
 pub struct QueryErrors {
     pub queries_hash: String,
-    #[serde(
-        serialize_with = "json_f64::vec::serialize",
-        deserialize_with = "positions_read"
-    )]
     pub position_m: Vec<f64>,
-    #[serde(
-        serialize_with = "json_f64::vec::serialize",
-        deserialize_with = "rotations_read"
-    )]
     pub rotation_deg: Vec<f64>,
 }
 
@@ -374,18 +368,94 @@ pub fn round_to(v: f64, step: f64) -> f64 {
     }
 }
 
-fn positions_read<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    let v = json_f64::vec::deserialize(d)?;
-    Ok(v.into_iter()
-        .map(|x| round_to(x, POSITION_STEP_M))
-        .collect())
+/// [`QueryErrors`] as written: whole steps, or (older files) metres and degrees.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct QueryErrorsFile {
+    queries_hash: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    position_mm: Option<Vec<Steps>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rotation_cdeg: Option<Vec<Steps>>,
+    #[serde(
+        default,
+        skip_serializing,
+        deserialize_with = "json_f64::vec::deserialize_some"
+    )]
+    position_m: Option<Vec<f64>>,
+    #[serde(
+        default,
+        skip_serializing,
+        deserialize_with = "json_f64::vec::deserialize_some"
+    )]
+    rotation_deg: Option<Vec<f64>>,
 }
 
-fn rotations_read<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    let v = json_f64::vec::deserialize(d)?;
-    Ok(v.into_iter()
-        .map(|x| round_to(x, ROTATION_STEP_DEG))
-        .collect())
+/// A whole number of steps, or a non-finite value as [`json_f64`] writes it.
+#[derive(Clone, Copy, Serialize, Deserialize)]
+#[serde(untagged)]
+enum Steps {
+    Whole(i64),
+    Other(#[serde(with = "json_f64")] f64),
+}
+
+impl Steps {
+    fn of(v: f64, step: f64) -> Steps {
+        match v.is_finite() {
+            true => Steps::Whole((v * step.recip().round()).round() as i64),
+            false => Steps::Other(v),
+        }
+    }
+
+    /// The value, exactly as [`round_to`] gives it.
+    fn value(self, step: f64) -> f64 {
+        match self {
+            Steps::Whole(n) => n as f64 / step.recip().round(),
+            Steps::Other(v) => round_to(v, step),
+        }
+    }
+}
+
+impl From<QueryErrors> for QueryErrorsFile {
+    fn from(e: QueryErrors) -> Self {
+        let steps = |v: &[f64], step| Some(v.iter().map(|&x| Steps::of(x, step)).collect());
+        QueryErrorsFile {
+            position_mm: steps(&e.position_m, POSITION_STEP_M),
+            rotation_cdeg: steps(&e.rotation_deg, ROTATION_STEP_DEG),
+            queries_hash: e.queries_hash,
+            position_m: None,
+            rotation_deg: None,
+        }
+    }
+}
+
+impl TryFrom<QueryErrorsFile> for QueryErrors {
+    type Error = String;
+
+    fn try_from(f: QueryErrorsFile) -> Result<Self, String> {
+        let read = |steps: Option<Vec<Steps>>, old: Option<Vec<f64>>, step, names: &str| match (
+            steps, old,
+        ) {
+            (Some(s), None) => Ok(s.into_iter().map(|x| x.value(step)).collect()),
+            (None, Some(v)) => Ok(v.into_iter().map(|x| round_to(x, step)).collect()),
+            _ => Err(format!("errors: expected exactly one of {names}")),
+        };
+        Ok(QueryErrors {
+            position_m: read(
+                f.position_mm,
+                f.position_m,
+                POSITION_STEP_M,
+                "position_mm, position_m",
+            )?,
+            rotation_deg: read(
+                f.rotation_cdeg,
+                f.rotation_deg,
+                ROTATION_STEP_DEG,
+                "rotation_cdeg, rotation_deg",
+            )?,
+            queries_hash: f.queries_hash,
+        })
+    }
 }
 
 impl QueryErrors {
@@ -624,6 +694,13 @@ pub mod json_f64 {
                 .into_iter()
                 .map(|v| v.0)
                 .collect())
+        }
+
+        /// For an optional field (absent: `None`, with `#[serde(default)]`).
+        pub fn deserialize_some<'de, D: Deserializer<'de>>(
+            d: D,
+        ) -> Result<Option<Vec<f64>>, D::Error> {
+            deserialize(d).map(Some)
         }
     }
 }

@@ -28,7 +28,7 @@
 //!       "training_seconds": null,      // learned: seconds of training
 //!       "inference_ms_per_image": 35.1,
 //!       "per_query_csv": "queries-pnp-sift-Real-medium.csv",
-//!       "errors": { "queries_hash": "…", "position_m": [0.2, "inf", …], "rotation_deg": [1.1, "inf", …] },
+//!       "errors": { "queries_hash": "…", "position_mm": [200, "inf", …], "rotation_cdeg": [110, "inf", …] },
 //!       // learned rows with repeats >= 2: every network's tracked figures, the first being
 //!       // the row's own, and their mean and sd; and the row against mean-pose:
 //!       "repeats": [ { "seed": 0, "median_position_m": 7.4, "median_rotation_deg": 13.4,
@@ -47,8 +47,9 @@
 //! Fields added since the first format-1 files (`errors`, `repeats`, `repeat_spread`,
 //! `mean_pose_ratio`, `matching`, `oracle`, `simd`, `threads`) are optional, so older files
 //! still read. `localized_only` is left out where every query was localized (it equals
-//! `all` then). Per-query errors are kept to 1 mm and 0.01 degrees, and read so from older
-//! files too. Lists of numbers and objects of plain values are written on one line.
+//! `all` then). Per-query errors are kept to 1 mm and 0.01 degrees and written
+//! as whole millimetres and hundredths of a degree; older files, which wrote them as
+//! `position_m` and `rotation_deg`, read to the same values. Lists of numbers and objects of plain values are written on one line.
 //!
 //! Errors are metres and degrees. JSON has no infinity: an infinite statistic (a failed query
 //! counts as an infinite error, so a mean over all queries with one failure is infinite) is

@@ -138,7 +138,7 @@ pub struct TwoSample {
 
 /// Student's two-sample t-test (pooled variance) that `new` is larger than `base`. Needs
 /// three values at least, one side with two; None otherwise, with a non-finite value, or
-/// when every value on both sides is the same (nothing to test).
+/// when the values of each side are all the same (no spread to measure the noise by).
 pub fn pooled_t_greater(base: &[f64], new: &[f64], confidence: f64) -> Option<TwoSample> {
     let (n1, n2) = (base.len(), new.len());
     if n1 == 0 || n2 == 0 || n1 + n2 < 3 || base.iter().chain(new).any(|v| !v.is_finite()) {
@@ -152,16 +152,9 @@ pub fn pooled_t_greater(base: &[f64], new: &[f64], confidence: f64) -> Option<Tw
     let se = sp * (1.0 / n1 as f64 + 1.0 / n2 as f64).sqrt();
     let change = m2 - m1;
     if se == 0.0 {
-        if change == 0.0 {
-            return None;
-        }
-        // No spread on either side: any difference is certain.
-        let p = if change > 0.0 { 0.0 } else { 1.0 };
-        return Some(TwoSample {
-            change,
-            interval: (change, change),
-            p_greater: p,
-        });
+        // No spread within either side: the noise is unmeasured, not zero (two repeats of
+        // a share often agree exactly), so nothing can be concluded.
+        return None;
     }
     let t = StudentsT::new(0.0, 1.0, df).ok()?;
     let half = t.inverse_cdf(0.5 + confidence / 2.0) * se;
@@ -302,6 +295,9 @@ mod tests {
             r.interval
         );
         assert_eq!(pooled_t_greater(&[1.0], &[2.0], 0.95), None);
+        // One network against two that agree exactly: no spread, so no test (not p = 0).
+        assert_eq!(pooled_t_greater(&[0.40], &[0.43, 0.43], 0.95), None);
+        assert_eq!(pooled_t_greater(&[0.4, 0.4], &[0.43, 0.43], 0.95), None);
     }
 
     #[test]
