@@ -317,7 +317,7 @@ fn localize(
         .collect();
     // Table 3 counts an image's inliers only when it passes the two-view check that the pose
     // methods use (`min_inliers`): below it RANSAC's model fits chance matches (on the
-    // atrium, 3 to 8% of the inliers of such images are right by the ground truth).
+    // atrium, 2 to 10% of the inliers of such images are right by the ground truth).
     let verified = |n: usize| n >= config.min_inliers;
     let inliers = ransac_inliers
         .iter()

@@ -36,21 +36,25 @@ impl BackboneKind {
     /// jobs: a part that the width does not shrink (the graph's and the data's work per
     /// layer) and the part at width 0.25, which scales as the square of the width. The run's
     /// first guess at a training's duration, which it corrects by what it measures; decoding
-    /// the images is counted apart (`run::job`). Fitted to the atrium's Real trainings
-    /// (852 images, 2026-12-24, 2-core AMD EPYC with AVX-512, two trainings at a time): VGG16
-    /// at widths 0.125 and 0.25 over 50 epochs took 229 and 325 s, SqueezePoseNet at 0.5 and
-    /// 1 over 90 epochs 254 and 344 s. The others are their measured rates at width 0.25
-    /// (cbam's ResNet50 and ResNet50-CBAM, the kernel bench for the rest), all in the width's
-    /// part.
+    /// the images is counted apart (`run::job`). VGG16 and SqueezePoseNet are fitted by least
+    /// squares to every training of two atrium runs from nothing (2026-12-24, 2-core AMD EPYC
+    /// with AVX-512, two jobs at a time): VGG16 at widths 0.125 and 0.25, SqueezePoseNet at
+    /// 0.5 and 1, each from scratch on Real and fine-tuned on the other sets. Their Real
+    /// trainings took 132 to 202 s and 427 to 486 s (VGG16), 163 to 171 s and 553 to 557 s
+    /// (SqueezePoseNet). SqueezeNet keeps the figures first fitted with SqueezePoseNet's (the
+    /// quadrotor's ETA held with them: 44 min left printed after its first job, 41 left). The
+    /// others are their measured rates at width 0.25 (cbam's ResNet50 and ResNet50-CBAM, the
+    /// kernel bench for the rest), all in the width's part.
     pub fn training_ms_per_image(self) -> (f64, f64) {
         match self {
-            BackboneKind::Vgg16 => (4.4, 3.0),
+            BackboneKind::Vgg16 => (1.2, 9.5),
+            BackboneKind::Squeezeposenet => (0.33, 0.43),
             BackboneKind::Resnet18 => (0.0, 5.6),
             BackboneKind::Resnet34 => (0.0, 11.8),
             BackboneKind::Resnet50 => (0.0, 10.5),
             BackboneKind::Resnet50Cbam => (0.0, 9.1),
             BackboneKind::Mobilenetv2 | BackboneKind::Mnasnet => (0.0, 2.9),
-            BackboneKind::Squeezeposenet | BackboneKind::Squeezenet => (2.8, 0.1),
+            BackboneKind::Squeezenet => (2.8, 0.1),
         }
     }
 

@@ -1,13 +1,18 @@
 //! The run's ETA. Each job's estimate ([`super::job::Work::estimated_seconds`]) is a guess
 //! for this machine; as jobs finish, the time they took over the time they were estimated
 //! at corrects every job of the same kind still to come (and, until a kind has finished
-//! one, the ratio over all kinds does). The corrected jobs are then scheduled as the run
+//! one, the ratio over all kinds does, tempered by the estimates). The corrected jobs are then scheduled as the run
 //! schedules them: a worker that frees up takes the first job in plan order whose
 //! dependencies have finished, or waits for one. So the ETA moves steadily, and a tail of
 //! jobs that wait on a long one is counted as the wait it is.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
+
+/// The weight of the estimates in the ratio of kinds not yet measured, in estimated seconds
+/// (replayed on the atrium's logs from nothing: 240 s kept every ETA after the first tenth
+/// within 23% in two runs, against 30% and 50% without).
+const PRIOR_SECONDS: f64 = 240.0;
 
 pub struct Eta {
     workers: usize,
@@ -81,20 +86,33 @@ impl Eta {
         self.remaining_at(Instant::now())
     }
 
-    /// Measured over estimated time of the finished jobs of `class` (None: none finished).
-    fn ratio(&self, class: Option<&str>) -> Option<f64> {
-        let (took, estimate) = self
-            .jobs
+    /// Measured and estimated seconds of the finished jobs of `class` (all kinds: None).
+    fn took_and_estimated(&self, class: Option<&str>) -> (f64, f64) {
+        self.jobs
             .values()
             .filter(|j| class.is_none_or(|c| j.class == c) && j.estimate > 0.0)
             .filter_map(|j| j.took.map(|t| (t, j.estimate)))
-            .fold((0.0, 0.0), |(a, b), (t, e)| (a + t, b + e));
+            .fold((0.0, 0.0), |(a, b), (t, e)| (a + t, b + e))
+    }
+
+    /// Measured over estimated time of the finished jobs of `class` (None: none finished).
+    fn ratio(&self, class: &str) -> Option<f64> {
+        let (took, estimate) = self.took_and_estimated(Some(class));
         (estimate > 0.0).then(|| took / estimate)
     }
 
+    /// The ratio for a kind none of whose jobs has finished: that over every finished job,
+    /// with the estimates counted as [`PRIOR_SECONDS`] more at their own rate. One early job
+    /// says little of another kind: on the atrium, ORB's first job ran at 0.52 of its
+    /// estimate and SURF's, beside it, at 0.71.
+    fn overall_ratio(&self) -> f64 {
+        let (took, estimate) = self.took_and_estimated(None);
+        (took + PRIOR_SECONDS) / (estimate + PRIOR_SECONDS)
+    }
+
     fn remaining_at(&self, now: Instant) -> Duration {
-        let overall = self.ratio(None).unwrap_or(1.0);
-        let cost = |j: &JobClock| j.estimate * self.ratio(Some(&j.class)).unwrap_or(overall);
+        let overall = self.overall_ratio();
+        let cost = |j: &JobClock| j.estimate * self.ratio(&j.class).unwrap_or(overall);
         // Seconds from now at which each job is (expected to be) finished.
         let mut finished: BTreeMap<usize, f64> = BTreeMap::new();
         let mut lanes = Vec::with_capacity(self.workers);
@@ -168,20 +186,23 @@ mod tests {
         for i in 0..4 {
             eta.add(i, "train".into(), 10.0, &[]);
         }
-        eta.add(4, "classical".into(), 5.0, &[]);
+        eta.add(4, "classical".into(), 250.0, &[]);
         // Before anything finished: the estimates as they are, one after the other.
-        assert_eq!(eta.remaining_at(t0).as_secs_f64().round(), 45.0);
+        assert_eq!(eta.remaining_at(t0).as_secs_f64().round(), 290.0);
         eta.start_at(0, t0);
         eta.finish_at(0, at(t0, 20.0));
-        // Three trainings at 20 s each, and the classical job at the overall ratio (2).
-        assert_eq!(eta.remaining_at(at(t0, 20.0)).as_secs_f64().round(), 70.0);
+        // Three trainings at 20 s each, and the classical job at the overall ratio with the
+        // prior: (20 + 240) / (10 + 240) = 1.04, so 260 s.
+        let rest = eta.remaining_at(at(t0, 20.0)).as_secs_f64();
+        assert!((rest - (60.0 + 260.0)).abs() < 1e-6, "{rest}");
         // A running job counts what is left of it, and a quarter of its time so far once it
         // runs past 80% of its estimate (20 s here).
         eta.start_at(1, at(t0, 20.0));
-        assert_eq!(eta.remaining_at(at(t0, 25.0)).as_secs_f64().round(), 65.0);
+        let rest = eta.remaining_at(at(t0, 25.0)).as_secs_f64();
+        assert!((rest - (15.0 + 40.0 + 260.0)).abs() < 1e-6, "{rest}");
         // At 50 s it has run 30 s: 7.5 s more, then two trainings and the classical job.
         let late = eta.remaining_at(at(t0, 50.0)).as_secs_f64();
-        assert!((late - (7.5 + 40.0 + 10.0)).abs() < 1e-6, "{late}");
+        assert!((late - (7.5 + 40.0 + 260.0)).abs() < 1e-6, "{late}");
     }
 
     #[test]
@@ -197,8 +218,10 @@ mod tests {
         eta.start_at(1, t0);
         eta.finish_at(1, at(t0, 5.0));
         // b ran at half its estimate, so job 2 takes 5 s; a has finished nothing and takes the
-        // ratio over all kinds (0.5): 15 s, of which 10 are left.
-        assert_eq!(eta.remaining_at(at(t0, 5.0)).as_secs_f64().round(), 10.0);
+        // ratio over all kinds with the prior, (5 + 240) / (10 + 240) = 0.98: 29.4 s, of which
+        // 24.4 are left.
+        let rest = eta.remaining_at(at(t0, 5.0)).as_secs_f64();
+        assert!((rest - 24.4).abs() < 1e-6, "{rest}");
     }
 
     #[test]
