@@ -73,6 +73,16 @@ pub fn run_jobs(
     let works = job::resolve(plan, suite, dataset, cache)?;
     let status = job::status_of(&works, cache);
     let todo = jobs_to_do(plan, selected);
+    let to_run = todo
+        .iter()
+        .filter(|&&i| status[i] != Status::Cached)
+        .count();
+    let workers = workers.clamp(1, to_run.max(1));
+    // Jobs side by side each run on a pool of their worker's own, with their share of the
+    // threads: on one shared pool, two jobs took each other's threads unevenly (one ran at
+    // three times its usual time while the other ran faster), so no job's time could be
+    // foreseen, and a prediction took every thread from the training beside it.
+    let threads_per_worker = (rayon::current_num_threads() / workers).max(1);
     let eta = eta_of(plan, &works, &status, &todo, dataset, workers);
 
     // Bars on a terminal; a log (a file, a pipe, or --quiet) gets a line per finished job
@@ -89,10 +99,7 @@ pub fn run_jobs(
             .progress_chars("=> "),
     );
     overall.set_prefix("jobs");
-    let cached = todo
-        .iter()
-        .filter(|&&i| status[i] == Status::Cached)
-        .count();
+    let cached = todo.len() - to_run;
     eprintln!(
         "{} jobs to do ({cached} cached), {workers} at a time",
         todo.len()
@@ -115,8 +122,16 @@ pub fn run_jobs(
     overall.set_message(format!("0/{n_todo}"));
 
     std::thread::scope(|scope| {
-        for _ in 0..workers.max(1) {
+        for _ in 0..workers {
             scope.spawn(|| {
+                let own_pool = (workers > 1)
+                    .then(|| {
+                        rayon::ThreadPoolBuilder::new()
+                            .num_threads(threads_per_worker)
+                            .build()
+                            .ok()
+                    })
+                    .flatten();
                 loop {
                     let mut st = state.lock().expect("no worker panicked");
                     let next = loop {
@@ -151,9 +166,12 @@ pub fn run_jobs(
                     line.set_message(format!("{} [{}]", job.name, status[next].label()));
                     line.enable_steady_tick(Duration::from_millis(200));
                     let start = Instant::now();
-                    let result = works[next]
-                        .run(suite, dataset, cache, model)
-                        .with_context(|| format!("job {:?}", job.name));
+                    let run = || works[next].run(suite, dataset, cache, model);
+                    let result = match &own_pool {
+                        Some(pool) => pool.install(run),
+                        None => run(),
+                    }
+                    .with_context(|| format!("job {:?}", job.name));
                     line.finish_and_clear();
                     multi.remove(&line);
 
