@@ -222,11 +222,12 @@ pub fn run(
         &format!("{} {training_set} {sequence}", feature.name()),
         quiet,
     );
+    let depths = truth::DepthCache::new(DEPTH_CACHE_BYTES);
     let records = query_frames
         .par_iter()
         .zip(queries.features.par_iter().zip(&queries.extract_ms))
         .map(|(frame, (features, extract_ms))| {
-            let r = localize(dataset, &db, frame, features, *extract_ms, config);
+            let r = localize(dataset, &db, &depths, frame, features, *extract_ms, config);
             bar.inc(1);
             r
         })
@@ -246,6 +247,10 @@ pub fn run(
     })
 }
 
+/// The decoded training depth a job keeps for its queries' ground truth: 100 of the atrium's
+/// 1280 x 960 images.
+const DEPTH_CACHE_BYTES: usize = 256 << 20;
+
 fn ms_since(start: Instant) -> f64 {
     start.elapsed().as_secs_f64() * 1e3
 }
@@ -253,6 +258,7 @@ fn ms_since(start: Instant) -> f64 {
 fn localize(
     dataset: &Dataset,
     db: &Database,
+    depths: &truth::DepthCache,
     frame: &Frame,
     features: &Features,
     extract_ms: f64,
@@ -334,7 +340,15 @@ fn localize(
                 .map(|v| v.inliers.as_slice())
         })
         .collect();
-    let truth = truth::judge(dataset, frame, &retrieved_frames, &pixels, &masks, camera)?;
+    let truth = truth::judge(
+        dataset,
+        depths,
+        frame,
+        &retrieved_frames,
+        &pixels,
+        &masks,
+        camera,
+    )?;
 
     let t = Instant::now();
     let top1 = retrieved.first().map(|(i, _)| db.frames[*i].pose);

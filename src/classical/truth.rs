@@ -4,6 +4,10 @@
 //! matches can be told from wrong retrievals, and inliers that only fit a wrong model from
 //! inliers on the same surface point.
 
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
 use anyhow::Result;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -29,6 +33,65 @@ const OVERLAP_GRID: usize = 16;
 /// point's own within this fraction (plus 5 cm): nothing stands in front of it.
 const VISIBLE_DEPTH_TOLERANCE: f64 = 0.05;
 
+/// Decoded training depth images, shared by one job's queries: consecutive queries of a
+/// sequence retrieve many of the same images, and decoding a 1280 x 960 depth PNG takes
+/// longer than the rest of an ORB query. The least recently used go past `budget_bytes`.
+pub struct DepthCache {
+    budget_bytes: usize,
+    held: Mutex<Held>,
+}
+
+#[derive(Default)]
+struct Held {
+    clock: u64,
+    bytes: usize,
+    images: HashMap<PathBuf, (Arc<DepthImage>, u64)>,
+}
+
+impl DepthCache {
+    pub fn new(budget_bytes: usize) -> DepthCache {
+        DepthCache {
+            budget_bytes,
+            held: Mutex::default(),
+        }
+    }
+
+    pub fn read(&self, path: &Path) -> Result<Arc<DepthImage>> {
+        {
+            let mut held = self.held.lock().expect("no reader panicked");
+            held.clock += 1;
+            let now = held.clock;
+            if let Some((image, used)) = held.images.get_mut(path) {
+                *used = now;
+                return Ok(image.clone());
+            }
+        }
+        // Decoded outside the lock, so that queries side by side decode side by side.
+        let image = Arc::new(DepthImage::read(path)?);
+        let mut held = self.held.lock().expect("no reader panicked");
+        if !held.images.contains_key(path) {
+            held.bytes += bytes_of(&image);
+            let now = held.clock;
+            held.images.insert(path.to_path_buf(), (image.clone(), now));
+        }
+        while held.bytes > self.budget_bytes && held.images.len() > 1 {
+            let oldest = held
+                .images
+                .iter()
+                .min_by_key(|(_, (_, used))| *used)
+                .map(|(p, _)| p.clone())
+                .expect("not empty");
+            let (evicted, _) = held.images.remove(&oldest).expect("present");
+            held.bytes -= bytes_of(&evicted);
+        }
+        Ok(image)
+    }
+}
+
+fn bytes_of(image: &DepthImage) -> usize {
+    image.width as usize * image.height as usize * std::mem::size_of::<u16>()
+}
+
 /// The ground truth of one (query, retrieved image) pair.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PairTruth {
@@ -41,9 +104,11 @@ pub struct PairTruth {
 /// The truth of each retrieved pair, None when the query or a retrieved image has no depth.
 /// `pixels[i]` are pair i's matched pixels (training image's, query's), both in the pixels
 /// of `camera` (the training images' camera, into which the query keypoints were moved);
-/// `inliers[i]` marks pair i's RANSAC inliers (None: no model, no inliers).
+/// `inliers[i]` marks pair i's RANSAC inliers (None: no model, no inliers). The training
+/// images' depth comes through `depths`.
 pub fn judge(
     dataset: &Dataset,
+    depths: &DepthCache,
     query: &Frame,
     retrieved: &[&Frame],
     pixels: &[(Vec<[f64; 2]>, Vec<[f64; 2]>)],
@@ -63,7 +128,7 @@ pub fn judge(
         .zip(pixels)
         .zip(inliers)
         .map(|((train, (pt, pq)), mask)| {
-            let depth = DepthImage::read(&dataset.depth_path(train).expect("checked above"))?;
+            let depth = depths.read(&dataset.depth_path(train).expect("checked above"))?;
             let right: Vec<bool> = pt
                 .iter()
                 .zip(pq)
@@ -205,16 +270,25 @@ mod tests {
             ],
         );
         let mask = [true, false, true];
-        let truth = judge(
-            &d,
-            f(0),
-            &[f(1), f(2), f(3)],
-            &[pairs.clone(), pairs.clone(), pairs],
-            &[Some(&mask), None, Some(&mask)],
-            &d.camera,
-        )
-        .unwrap()
-        .unwrap();
+        // Room for one depth image: each pair evicts the last, so a second judgement reads
+        // through the cache after evictions and must find the same.
+        let depths = DepthCache::new(640 * 480 * 2);
+        let judged = || {
+            judge(
+                &d,
+                &depths,
+                f(0),
+                &[f(1), f(2), f(3)],
+                &[pairs.clone(), pairs.clone(), pairs.clone()],
+                &[Some(&mask), None, Some(&mask)],
+                &d.camera,
+            )
+            .unwrap()
+            .unwrap()
+        };
+        let truth = judged();
+        assert_eq!(judged(), truth);
+        assert_eq!(depths.held.lock().unwrap().images.len(), 1);
         // Right: the exact pixel and one 3 px off; wrong: 55 px off. Of the two inliers,
         // one is right.
         assert_eq!((truth[0].right_matches, truth[0].right_inliers), (2, 1));
@@ -247,6 +321,7 @@ mod tests {
         d.frames[1].depth = None;
         let none = judge(
             &d,
+            &DepthCache::new(0),
             &d.frames[0],
             &[&d.frames[1]],
             &[(vec![], vec![])],
