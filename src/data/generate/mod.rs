@@ -152,13 +152,17 @@ pub fn render_frames(
     })
 }
 
+/// PNGs filtered by the row above: every image is decoded many times (features per type, the
+/// maps, the ground truth of each query), and the png crate unfilters Paeth rows (which the
+/// adaptive filter picks for most rows) byte by byte: at 1280 x 960 `Up` decodes a depth image
+/// in 4.1 ms against 9.1 and a colour image in 5.7 against 10.6, for files 35% and 9% larger.
 fn png_encoder(path: &Path) -> Result<PngEncoder<std::io::BufWriter<std::fs::File>>> {
     let file =
         std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     Ok(PngEncoder::new_with_quality(
         std::io::BufWriter::new(file),
         CompressionType::Fast,
-        FilterType::Adaptive,
+        FilterType::Up,
     ))
 }
 
