@@ -68,10 +68,102 @@ fn corners<const N: usize>(lobes: &[Lobe; N], stride: usize) -> [Corners; N] {
     })
 }
 
+/// The determinant and trace of the Hessian along one row of samples, from the responses of
+/// the `[dxx, dyy, dxy]` filters whose top-left corners are integral indices `row + c * step`
+/// (most of SURF's time). Compiled for the widest vectors the CPU has: the same operations in
+/// the same order (no fused multiply-add), so the same values to the bit.
+fn hessian_row(
+    data: &[f64],
+    filters: [&[Corners]; 3],
+    row: usize,
+    step: usize,
+    out: (&mut [f32], &mut [f32]),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has the instructions the function is compiled for.
+        return unsafe { hessian_row_avx512(data, filters, row, step, out) };
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: as above.
+        return unsafe { hessian_row_avx2(data, filters, row, step, out) };
+    }
+    hessian_row_portable(data, filters, row, step, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn hessian_row_avx512(
+    data: &[f64],
+    filters: [&[Corners]; 3],
+    row: usize,
+    step: usize,
+    out: (&mut [f32], &mut [f32]),
+) {
+    hessian_row_portable(data, filters, row, step, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn hessian_row_avx2(
+    data: &[f64],
+    filters: [&[Corners]; 3],
+    row: usize,
+    step: usize,
+    out: (&mut [f32], &mut [f32]),
+) {
+    hessian_row_portable(data, filters, row, step, out)
+}
+
+#[inline(always)]
+fn hessian_row_portable(
+    data: &[f64],
+    [dxx, dyy, dxy]: [&[Corners]; 3],
+    row: usize,
+    step: usize,
+    (det, trace): (&mut [f32], &mut [f32]),
+) {
+    let n = det.len();
+    let (mut a, mut b, mut d) = (vec![0.0f64; n], vec![0.0f64; n], vec![0.0f64; n]);
+    respond_row(data, dxx, row, step, &mut a);
+    respond_row(data, dyy, row, step, &mut b);
+    respond_row(data, dxy, row, step, &mut d);
+    for c in 0..n {
+        det[c] = (a[c] * b[c] - 0.81 * d[c] * d[c]) as f32;
+        trace[c] = (a[c] + b[c]) as f32;
+    }
+}
+
 /// The responses of `lobes` along one row of samples: `out[c]` for the filter whose top-left
 /// corner is integral index `row + c * step`. Lobe by lobe over the whole row, so that the box
-/// sums vectorize; each sample still adds its lobes' weighted box sums in order.
+/// sums vectorize; each sample still adds its lobes' weighted box sums in order. The first
+/// octave samples every pixel: its rows are contiguous.
+#[inline(always)]
 fn respond_row(data: &[f64], lobes: &[Corners], row: usize, step: usize, out: &mut [f64]) {
+    if step == 1 {
+        respond_contiguous(data, lobes, row, out)
+    } else {
+        respond_strided(data, lobes, row, step, out)
+    }
+}
+
+#[inline(always)]
+fn respond_contiguous(data: &[f64], lobes: &[Corners], row: usize, out: &mut [f64]) {
+    let n = out.len();
+    let corner = |offset: usize| &data[row + offset..row + offset + n];
+    for (k, l) in lobes.iter().enumerate() {
+        let (br, tr) = (corner(l.bottom_right), corner(l.top_right));
+        let (bl, tl) = (corner(l.bottom_left), corner(l.top_left));
+        for c in 0..n {
+            let lobe = l.weight * (br[c] - tr[c] - bl[c] + tl[c]);
+            out[c] = if k == 0 { lobe } else { out[c] + lobe };
+        }
+    }
+}
+
+#[inline(always)]
+fn respond_strided(data: &[f64], lobes: &[Corners], row: usize, step: usize, out: &mut [f64]) {
     let n = out.len();
     let corner = |offset: usize| &data[row + offset..row + offset + (n - 1) * step + 1];
     for (k, l) in lobes.iter().enumerate() {
@@ -129,20 +221,12 @@ fn compute_layer(ii: &Integral, size: usize, step: usize) -> Layer {
             .take(samples_r)
             .enumerate()
             .for_each(|(r, (det_row, trace_row))| {
-                let row = r * step * stride;
-                let (mut a, mut b, mut d) = (
-                    vec![0.0f64; samples_c],
-                    vec![0.0f64; samples_c],
-                    vec![0.0f64; samples_c],
+                let filters = [dxx.as_slice(), dyy.as_slice(), dxy.as_slice()];
+                let out = (
+                    &mut det_row[margin..margin + samples_c],
+                    &mut trace_row[margin..margin + samples_c],
                 );
-                respond_row(data, &dxx, row, step, &mut a);
-                respond_row(data, &dyy, row, step, &mut b);
-                respond_row(data, &dxy, row, step, &mut d);
-                let (det_row, trace_row) = (&mut det_row[margin..], &mut trace_row[margin..]);
-                for c in 0..samples_c {
-                    det_row[c] = (a[c] * b[c] - 0.81 * d[c] * d[c]) as f32;
-                    trace_row[c] = (a[c] + b[c]) as f32;
-                }
+                hessian_row(data, filters, r * step * stride, step, out);
             });
     }
     Layer {
@@ -283,4 +367,55 @@ fn interpolate(
         },
         laplacian: 0,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The rows as the dispatch computes them (the CPU's widest vectors, contiguous on the
+    /// first octave) equal, to the bit, the strided loop on baseline x86-64 that every octave
+    /// used before: on the integral of a random image, every filter size of two octaves.
+    #[test]
+    fn the_vector_hessian_rows_equal_the_strided_scalar_ones() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let image = image::GrayImage::from_fn(203, 157, |_, _| image::Luma([rng.r#gen::<u8>()]));
+        let ii = Integral::new(&image);
+        let (stride, data) = ii.raw();
+        for (octave, layer) in [(0, 0), (0, 1), (0, 3), (1, 0), (1, 2)] {
+            let (size, step) = (filter_size(octave, layer), 1 << octave);
+            let (dxx, dyy, dxy) = (
+                corners(&scaled(&DXX_9, size), stride),
+                corners(&scaled(&DYY_9, size), stride),
+                corners(&scaled(&DXY_9, size), stride),
+            );
+            let filters: [&[Corners]; 3] = [&dxx, &dyy, &dxy];
+            let samples = 1 + (ii.width - size) / step;
+            for r in [0, 7, (ii.height - size) / step] {
+                let row = r * step * stride;
+                let (mut det, mut trace) = (vec![0.0f32; samples], vec![0.0f32; samples]);
+                hessian_row(data, filters, row, step, (&mut det, &mut trace));
+                let strided = |lobes: &[Corners]| {
+                    let mut out = vec![0.0f64; samples];
+                    respond_strided(data, lobes, row, step, &mut out);
+                    out
+                };
+                let (a, b, d) = (
+                    strided(&filters[0]),
+                    strided(&filters[1]),
+                    strided(&filters[2]),
+                );
+                for c in 0..samples {
+                    let want = (a[c] * b[c] - 0.81 * d[c] * d[c]) as f32;
+                    assert_eq!(
+                        det[c].to_bits(),
+                        want.to_bits(),
+                        "size {size}, row {r}, {c}"
+                    );
+                    assert_eq!(trace[c].to_bits(), ((a[c] + b[c]) as f32).to_bits());
+                }
+            }
+        }
+    }
 }
