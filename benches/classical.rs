@@ -1,8 +1,8 @@
 //! Where the classical pipeline's time goes on the atrium's medium sequence (issue 34), per
 //! feature type:
 //! - per query: queries per second and the median milliseconds of each stage (extract,
-//!   assign, retrieve, match, RANSAC, pose), SURF's native extraction beside OpenCV's ORB
-//!   and SIFT on the same images;
+//!   assign, retrieve, match, RANSAC, the ground truth's verdict on the matches, pose), SURF's
+//!   native extraction beside OpenCV's ORB and SIFT on the same images;
 //! - the pose step split by method;
 //! - the database side, each part timed here without the cache: the training images'
 //!   features (the sum of one core's milliseconds per image, as extracted), the k-means
@@ -10,8 +10,11 @@
 //!
 //! It also prints, per feature type, one `per query:` line for `benches/classical_cv2.py`, the
 //! OpenCV peer: the wall time per query as a user runs it (the queries' extraction on all
-//! cores, then the queries on all cores), each stage's median, the mean matches and inliers
-//! per retrieved image, and PnP's share localized and median position error.
+//! cores, then the queries on all cores, the database read from the cache beforehand, as the
+//! peer builds its own before its loop), each stage's median, the mean matches and inliers
+//! per retrieved image, and PnP's share localized and median position error. Those queries
+//! run without the depth images unless a method needs them: the peer has no ground truth to
+//! judge its matches by.
 //!
 //! `cargo bench --bench classical` (CLASSICAL_BENCH_FEATURES=orb,sift picks feature types,
 //! CLASSICAL_BENCH_METHODS=pnp the pose methods).
@@ -21,6 +24,7 @@
 use std::time::Instant;
 
 use locbench::cache::Cache;
+use locbench::classical::database::database;
 use locbench::classical::features::Features;
 use locbench::classical::map;
 use locbench::classical::pipeline::{self, ClassicalConfig};
@@ -66,12 +70,28 @@ fn main() -> anyhow::Result<()> {
         data.dataset.camera.width, data.dataset.camera.height
     );
     println!(
-        "{:<6} {:>9} {:>10} {:>9} {:>11} {:>9} {:>9} {:>9} {:>9}",
-        "", "queries/s", "extract", "assign", "retrieve", "match", "ransac", "pose", "features"
+        "{:<6} {:>9} {:>10} {:>9} {:>11} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "",
+        "queries/s",
+        "extract",
+        "assign",
+        "retrieve",
+        "match",
+        "ransac",
+        "truth",
+        "pose",
+        "features"
     );
+    // The peer has no ground truth to judge its matches by: the timed queries run without the
+    // depth images where no pose method needs them, so that both sides do the same steps.
+    let mut same_steps = data.dataset.clone();
+    if !config.methods.contains(&pipeline::PoseMethod::PnpDepth) {
+        same_steps.frames.iter_mut().for_each(|f| f.depth = None);
+    }
     for &feature in &config.features {
-        // Extraction is cached with the features; warm the cache, then time the queries.
-        pipeline::run(
+        // Extraction is cached with the features; warm the cache (and time the stages, the
+        // ground truth's among them), then time the queries.
+        let judged = pipeline::run(
             &data.dataset,
             feature,
             "Real",
@@ -82,29 +102,31 @@ fn main() -> anyhow::Result<()> {
             &cache,
             false,
         )?;
-        let start = Instant::now();
-        let run = pipeline::run(
-            &data.dataset,
+        // The queries alone, as the peer times its loop: the database read beforehand.
+        let db = database(
+            &same_steps,
             feature,
-            "Real",
             &["real".into()],
-            "medium",
             &config,
             suite.seed,
             &cache,
             true,
         )?;
-        let wall = start.elapsed().as_secs_f64();
         let (bank, _) = locbench::classical::extract::split_features(
-            &data.dataset,
+            &same_steps,
             "medium",
             feature,
             &config,
             &cache,
             true,
         )?;
+        let start = Instant::now();
+        let queries =
+            pipeline::localize_sequence(&same_steps, &db, "medium", &bank, &config, "", true)?;
+        let wall = start.elapsed().as_secs_f64();
         let stage = |f: &dyn Fn(&pipeline::StageTimes) -> f64| {
-            median(&run.queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN)
+            let times: Vec<f64> = judged.queries.iter().map(|q| f(&q.times)).collect();
+            median(&times).unwrap_or(f64::NAN)
         };
         let keypoints = median(
             &bank
@@ -115,14 +137,15 @@ fn main() -> anyhow::Result<()> {
         )
         .unwrap_or(0.0);
         println!(
-            "{:<6} {:>9.1} {:>8.1}ms {:>7.2}ms {:>9.2}ms {:>7.1}ms {:>7.1}ms {:>7.1}ms {:>9.0}",
+            "{:<6} {:>9.1} {:>8.1}ms {:>7.2}ms {:>9.2}ms {:>7.1}ms {:>7.1}ms {:>7.1}ms {:>7.1}ms {:>9.0}",
             feature.name(),
-            run.queries.len() as f64 / wall,
+            queries.len() as f64 / wall,
             stage(&|t| t.extract_ms),
             stage(&|t| t.assign_ms),
             stage(&|t| t.retrieve_ms),
             stage(&|t| t.match_ms),
             stage(&|t| t.ransac_ms),
+            stage(&|t| t.truth_ms),
             stage(&|t| t.pose_ms),
             keypoints
         );
@@ -131,7 +154,7 @@ fn main() -> anyhow::Result<()> {
             .iter()
             .enumerate()
             .map(|(i, m)| {
-                let ms = run
+                let ms = judged
                     .queries
                     .iter()
                     .filter_map(|q| q.times.method_ms.get(i).copied())
@@ -144,11 +167,11 @@ fn main() -> anyhow::Result<()> {
         println!(
             "{} per query: {}",
             feature.name(),
-            peer_figures(&run, &config, (extract_wall + wall) * 1e3)
+            peer_figures(&queries, &config, (extract_wall + wall) * 1e3)
         );
     }
     println!(
-        "medians per query; queries/s excludes extraction (cached) and uses all cores; extract = one image on one core"
+        "medians per query; queries/s excludes extraction (cached) and uses all cores; extract = one image on one core; truth = the ground truth's verdict on the matches, left out of queries/s and the per-query lines where no method needs depth"
     );
     for &feature in &config.features {
         database_side(&data.dataset, feature, &config, suite.seed, &cache)?;
@@ -178,17 +201,21 @@ fn query_extraction_seconds(
 }
 
 /// The figures `benches/classical_cv2.py` compares, as `name=value` pairs.
-fn peer_figures(run: &pipeline::ClassicalRun, config: &ClassicalConfig, wall_ms: f64) -> String {
-    let n = run.queries.len().max(1) as f64;
+fn peer_figures(
+    queries: &[pipeline::QueryRecord],
+    config: &ClassicalConfig,
+    wall_ms: f64,
+) -> String {
+    let n = queries.len().max(1) as f64;
     let mean = |v: Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let matches = mean(
-        run.queries
+        queries
             .iter()
             .flat_map(|q| q.matches.iter().map(|&m| m as f64))
             .collect(),
     );
     let inliers = mean(
-        run.queries
+        queries
             .iter()
             .flat_map(|q| q.inliers.iter().map(|&m| m as f64))
             .collect(),
@@ -197,8 +224,7 @@ fn peer_figures(run: &pipeline::ClassicalRun, config: &ClassicalConfig, wall_ms:
         .methods
         .iter()
         .position(|m| *m == pipeline::PoseMethod::Pnp);
-    let errors: Vec<f64> = run
-        .queries
+    let errors: Vec<f64> = queries
         .iter()
         .filter_map(|q| {
             let e = &q.estimates[pnp?];
@@ -207,7 +233,7 @@ fn peer_figures(run: &pipeline::ClassicalRun, config: &ClassicalConfig, wall_ms:
         })
         .collect();
     let stage = |f: &dyn Fn(&pipeline::StageTimes) -> f64| {
-        median(&run.queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN)
+        median(&queries.iter().map(|q| f(&q.times)).collect::<Vec<_>>()).unwrap_or(f64::NAN)
     };
     let pnp_ms = stage(&|t| {
         pnp.and_then(|i| t.method_ms.get(i).copied())

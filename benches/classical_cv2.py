@@ -24,7 +24,9 @@ settings (locbench's defaults):
   keypoint.
 
 Both sides are timed as a user runs them: locbench's queries spread over the cores, the peer as
-a plain Python loop with OpenCV's own threads. Per query: wall seconds for all queries (their
+a plain Python loop with OpenCV's own threads. Neither side judges its matches by the ground
+truth (locbench's Table 3 columns of right matches and overlap, from the depth images): the peer
+has no such step, so the bench times locbench's queries without the depth images. Per query: wall seconds for all queries (their
 extraction included) over the number of queries. Prints both, their ratio (peer / locbench;
 2.0 or more means locbench takes at most half the peer's time), each side's stage medians
 (locbench's on one core while the other core runs another query; the peer's with OpenCV's

@@ -144,6 +144,32 @@ fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_
         "{right} of {inliers} inliers right"
     );
     assert!(truths.iter().all(|t| (0.0..=1.0).contains(&t.overlap)));
+    // The verdict is a stage of its own in the per-query log, beside the others.
+    let log = dir.path().join("classical.csv");
+    locbench::classical::log::write_csv(&first, &log).unwrap();
+    let mut rows = csv::Reader::from_path(&log).unwrap();
+    let column = rows.headers().unwrap().iter().position(|h| h == "truth_ms");
+    let column = column.expect("a truth_ms column");
+    let logged: Vec<f64> = rows
+        .records()
+        .map(|r| r.unwrap()[column].parse().unwrap())
+        .collect();
+    let timed: Vec<f64> = first
+        .queries
+        .iter()
+        .flat_map(|q| std::iter::repeat_n(q.times.truth_ms, q.estimates.len()))
+        .collect();
+    assert_eq!(logged.len(), timed.len());
+    assert!(
+        logged
+            .iter()
+            .zip(&timed)
+            .all(|(l, t)| (l - t).abs() <= 0.005)
+    );
+    assert!(
+        timed.iter().all(|&t| t > 0.0),
+        "every query's verdict timed"
+    );
 
     // Seeded and cached: a second run (features, words and map from the cache) and a run
     // from a fresh cache give the same records.
@@ -186,6 +212,18 @@ fn pnp_localizes_medium_queries_deterministically_on_a_triangulated_and_a_depth_
         .clone();
     swapped.frames[first_query].image = other;
     assert_ne!(key(&swapped), key(&data.dataset));
+    // The ground truth's verdicts read the depth images: other depth, another run; none, too.
+    let mut other_depth = data.dataset.clone();
+    let real_depth = other_depth
+        .frames
+        .iter()
+        .find(|f| f.split == "real")
+        .unwrap();
+    other_depth.frames[first_query].depth = real_depth.depth.clone();
+    assert_ne!(key(&other_depth), key(&data.dataset));
+    let mut no_depth = data.dataset.clone();
+    no_depth.frames[first_query].depth = None;
+    assert_ne!(key(&no_depth), key(&data.dataset));
 
     // The same images at other training poses (a user who fixed their poses): the maps are
     // built again at the new poses, not read back from the cache.

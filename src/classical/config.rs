@@ -18,23 +18,6 @@ pub enum FeatureKind {
 }
 
 impl FeatureKind {
-    /// Seconds of a run's wall time per 640 x 480 pixels of a training image for its database
-    /// (features, vocabulary and maps; paid by the first run on a training set) and of a
-    /// query image (its features, matching, poses and ground-truth checks), on one core of
-    /// two, beside another job: the run's first guess at a job's duration, which it corrects
-    /// by what it measures. Fitted to the atrium's six classical jobs from nothing
-    /// (2026-12-24, 2-core AMD EPYC with AVX-512, each job on its worker's own thread; 852
-    /// training images at 1280 x 960, 145 medium and 198 low queries at 752 x 480): ORB
-    /// 134.8 s and 18.7 s, SURF 257.0 s and 29.3 s, SIFT 290.7 s and 33.5 s on medium, with
-    /// the database, and low.
-    pub fn seconds_per_image(self) -> (f64, f64) {
-        match self {
-            FeatureKind::Orb => (0.0355, 0.080),
-            FeatureKind::Surf => (0.069, 0.126),
-            FeatureKind::Sift => (0.078, 0.144),
-        }
-    }
-
     pub fn name(self) -> &'static str {
         match self {
             FeatureKind::Surf => "SURF",

@@ -2,7 +2,8 @@
 //! retrieved images and their similarity, matches and inliers per retrieved image (and
 //! where the data has depth, how many of them are right and how much of the query's view
 //! each image shares), the estimate (empty when not localized), its errors, and the time of
-//! each stage (the pose step's whole, and the row's own method).
+//! each stage (the ground truth's verdict among them; the pose step's whole, and the row's
+//! own method).
 
 use std::path::Path;
 
@@ -48,6 +49,7 @@ fn write_rows(run: &ClassicalRun, tmp: &Path) -> Result<()> {
         "retrieve_ms",
         "match_ms",
         "ransac_ms",
+        "truth_ms",
         "pose_ms",
         "method_ms",
     ])?;
@@ -103,6 +105,7 @@ fn write_rows(run: &ClassicalRun, tmp: &Path) -> Result<()> {
                     t.retrieve_ms,
                     t.match_ms,
                     t.ransac_ms,
+                    t.truth_ms,
                     t.pose_ms,
                     t.method_ms.get(i).copied().unwrap_or(f64::NAN),
                 ]

@@ -13,7 +13,7 @@ use super::averaging::weighted_mean;
 pub use super::config::{ClassicalConfig, Fallback, FeatureKind, PoseMethod};
 use super::cv::{self, Geometry};
 use super::database::{Database, database};
-use super::extract::{image_digest, split_features};
+use super::extract::{FeatureBank, image_digest, split_features};
 use super::features::{Features, Keypoint};
 use super::pose_methods::{essential_pose, essential_within, pnp_pose};
 use super::truth::{self, PairTruth};
@@ -32,6 +32,9 @@ pub struct StageTimes {
     pub retrieve_ms: f64,
     pub match_ms: f64,
     pub ransac_ms: f64,
+    /// The ground truth's verdict on the matches (data with depth images only): not part of
+    /// localizing, so not part of a comparison with another pipeline's time.
+    pub truth_ms: f64,
     pub pose_ms: f64,
     /// The pose step split by method, in the order of the query's estimates.
     pub method_ms: Vec<f64>,
@@ -98,8 +101,9 @@ impl ClassicalRun {
 }
 
 /// The cache key of one [`run`]: the frames of its splits (image names under the data's root,
-/// contents and poses: the records name the images), the feature type, the whole
-/// configuration, the seed and the pipeline's source.
+/// contents, poses and depth images' contents: the records name the images, and the ground
+/// truth's verdicts read the depth), the feature type, the whole configuration, the seed and
+/// the pipeline's source.
 pub fn run_key(
     dataset: &Dataset,
     feature: FeatureKind,
@@ -108,14 +112,17 @@ pub fn run_key(
     config: &ClassicalConfig,
     seed: u64,
 ) -> String {
-    let frames: Vec<(String, String, &Pose)> = training_splits
+    let frames: Vec<(String, String, &Pose, Option<String>)> = training_splits
         .iter()
         .map(String::as_str)
         .chain([sequence])
         .flat_map(|s| dataset.split(s))
         .map(|f| {
             let name = f.image.to_string_lossy().into_owned();
-            (name, image_digest(dataset, f), &f.pose)
+            let depth = dataset
+                .depth_path(f)
+                .map(|d| crate::cache::content_digest(&d));
+            (name, image_digest(dataset, f), &f.pose, depth)
         })
         .collect();
     let code = crate::cache::code_digest(module_path!());
@@ -216,23 +223,8 @@ pub fn run(
         quiet,
     )?;
     let (queries, _) = split_features(dataset, sequence, feature, config, cache, quiet)?;
-    let query_frames: Vec<&Frame> = dataset.split(sequence).collect();
-    let bar = progress_bar(
-        query_frames.len() as u64,
-        &format!("{} {training_set} {sequence}", feature.name()),
-        quiet,
-    );
-    let depths = truth::DepthCache::new(DEPTH_CACHE_BYTES);
-    let records = query_frames
-        .par_iter()
-        .zip(queries.features.par_iter().zip(&queries.extract_ms))
-        .map(|(frame, (features, extract_ms))| {
-            let r = localize(dataset, &db, &depths, frame, features, *extract_ms, config);
-            bar.inc(1);
-            r
-        })
-        .collect::<Result<Vec<_>>>()?;
-    bar.finish_and_clear();
+    let label = format!("{} {training_set} {sequence}", feature.name());
+    let records = localize_sequence(dataset, &db, sequence, &queries, config, &label, quiet)?;
     Ok(ClassicalRun {
         feature,
         training_set: training_set.to_string(),
@@ -245,6 +237,33 @@ pub fn run(
         training_poses: db.frames.iter().map(|f| f.pose).collect(),
         queries: records,
     })
+}
+
+/// Localizes every query of `sequence` (its features `queries`, in split order) against `db`,
+/// on all cores, with a progress bar named `label`.
+pub fn localize_sequence(
+    dataset: &Dataset,
+    db: &Database,
+    sequence: &str,
+    queries: &FeatureBank,
+    config: &ClassicalConfig,
+    label: &str,
+    quiet: bool,
+) -> Result<Vec<QueryRecord>> {
+    let query_frames: Vec<&Frame> = dataset.split(sequence).collect();
+    let bar = progress_bar(query_frames.len() as u64, label, quiet);
+    let depths = truth::DepthCache::new(DEPTH_CACHE_BYTES);
+    let records = query_frames
+        .par_iter()
+        .zip(queries.features.par_iter().zip(&queries.extract_ms))
+        .map(|(frame, (features, extract_ms))| {
+            let r = localize(dataset, db, &depths, frame, features, *extract_ms, config);
+            bar.inc(1);
+            r
+        })
+        .collect::<Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+    Ok(records)
 }
 
 /// The decoded training depth a job keeps for its queries' ground truth: 100 of the atrium's
@@ -340,6 +359,7 @@ fn localize(
                 .map(|v| v.inliers.as_slice())
         })
         .collect();
+    let t = Instant::now();
     let truth = truth::judge(
         dataset,
         depths,
@@ -349,6 +369,7 @@ fn localize(
         &masks,
         camera,
     )?;
+    times.truth_ms = ms_since(t);
 
     let t = Instant::now();
     let top1 = retrieved.first().map(|(i, _)| db.frames[*i].pose);

@@ -33,9 +33,9 @@ const OVERLAP_GRID: usize = 16;
 /// point's own within this fraction (plus 5 cm): nothing stands in front of it.
 const VISIBLE_DEPTH_TOLERANCE: f64 = 0.05;
 
-/// Decoded training depth images, shared by one job's queries: consecutive queries of a
-/// sequence retrieve many of the same images, and decoding a 1280 x 960 depth PNG takes
-/// longer than the rest of an ORB query. The least recently used go past `budget_bytes`.
+/// Decoded training depth images, shared by one job's queries, which retrieve some of the
+/// same images (a 1280 x 960 depth PNG takes 4 to 9 ms to decode, an ORB query about 50 ms
+/// of one core in all). The least recently used go past `budget_bytes`.
 pub struct DepthCache {
     budget_bytes: usize,
     held: Mutex<Held>,

@@ -67,7 +67,8 @@ pub fn evaluate(protocol: &Protocol, dataset: &Dataset, outcome: &Outcome) -> Re
     let mut evaluated = Vec::new();
     let methods = protocol.methods;
     for run in &outcome.classical {
-        // The stages are shared by the pose methods: their sum per query, averaged.
+        // The stages are shared by the pose methods: their sum per query, averaged (the
+        // ground truth's verdict on the matches is no part of localizing).
         let ms = run
             .queries
             .iter()

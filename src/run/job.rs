@@ -206,6 +206,21 @@ const DECODE_SECONDS_PER_PIXEL: f64 = 10e-9;
 /// the atrium's 752 x 480 queries into 1280 x 960 took 39 ms on one core, 2026-12-24).
 const REPROJECT_SECONDS_PER_PIXEL: f64 = 32e-9;
 
+/// Seconds of a classical job's wall time per 640 x 480 pixels of a training image for its
+/// database (features, vocabulary and maps; paid by the first job on a training set) and of
+/// a query image (its features, matching, poses and ground-truth verdicts), on one core of
+/// two, beside another job. Fitted to the atrium's six classical jobs from nothing
+/// (2026-12-24, 2-core AMD EPYC with AVX-512; 852 training images at 1280 x 960, 145 medium
+/// and 198 low queries at 752 x 480): ORB 63.1 s and 16.8 s, SURF 203.3 s and 33.6 s, SIFT
+/// 277.0 s and 33.7 s on medium, with the database, and low.
+fn classical_seconds_per_image(feature: FeatureKind) -> (f64, f64) {
+    match feature {
+        FeatureKind::Orb => (0.0149, 0.072),
+        FeatureKind::Surf => (0.0524, 0.144),
+        FeatureKind::Sift => (0.074, 0.145),
+    }
+}
+
 fn pixels(camera: &Camera) -> f64 {
     (camera.width * camera.height) as f64
 }
@@ -260,7 +275,7 @@ impl Work {
                 builds_database,
                 ..
             } => {
-                let (per_training_image, per_query) = feature.seconds_per_image();
+                let (per_training_image, per_query) = classical_seconds_per_image(*feature);
                 let database = match builds_database {
                     true => images(splits) * per_training_image,
                     false => 0.0,
