@@ -37,6 +37,8 @@ position error.
 The two RANSACs call OpenCV as locbench does, so that the ratio measures the pipeline and not a
 choice of solver. CLASSICAL_PEER_SOLVERS=opencv-defaults gives the peer OpenCV's defaults instead
 (FM_RANSAC, EPnP samples with SOLVEPNP_ITERATIVE), what locbench called before 2026-12-24.
+CLASSICAL_PEER_THREADS=1 puts the peer's OpenCV on one thread, as each of locbench's queries is,
+to tell the OpenCV version's part in the stage medians from the threads'.
 
 OpenCV and scikit-learn are not dependencies of locbench: whoever runs this installs them
 (`pip install opencv-python-headless scikit-learn`).
@@ -291,6 +293,8 @@ def peer(root, name, figures_out):
 
 
 def main():
+    if "CLASSICAL_PEER_THREADS" in os.environ:
+        cv2.setNumThreads(int(os.environ["CLASSICAL_PEER_THREADS"]))
     root, ours = locbench_side()
     print(f"\ndata: {root}, training split {TRAIN_SPLIT}, queries {QUERY_SPLIT}, OpenCV {cv2.__version__}, {cv2.getNumThreads()} OpenCV threads")
     print(f"{'':<5} {'per query (wall)':>28} {'ratio':>6}  {'matches':>15} {'inliers':>13} {'localized':>13} {'pnp median m':>15}")
